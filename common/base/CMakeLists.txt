@@ -1,0 +1,3 @@
+parallax_library(base
+  SOURCES src/log.cpp
+  PUBLIC_LINKS spdlog::spdlog)

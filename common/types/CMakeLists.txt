@@ -1,0 +1,3 @@
+parallax_library(types
+  SOURCES src/keyframe.cpp
+  PUBLIC_LINKS parallax::geometry opencv_core)

@@ -1,0 +1,123 @@
+#pragma once
+/// Domain types exchanged between the robot EKF, the human camera and the cooperative
+/// initializer. These are *not* wire types: common/dds converts them to/from idl/parallax.idl.
+///
+/// Frames: T_w_c is world-from-camera. Pose covariances are 6×6 over [δp; δθ] (see se3.hpp).
+/// Inverse-depth feature (Civera, Davison, Montiel, T-RO 2008): y = (x0, y0, z0, θ, φ, ρ),
+/// the anchor (camera centre at first observation) in world coordinates, azimuth θ and
+/// elevation φ of the ray, inverse depth ρ along it:
+///     p_w = (x0, y0, z0) + m(θ, φ) / ρ,   m(θ, φ) = (cos φ sin θ, −sin φ, cos φ cos θ).
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "parallax/geometry/camera.hpp"
+#include "parallax/geometry/se3.hpp"
+
+namespace parallax {
+
+using Vec6d = Eigen::Matrix<double, 6, 1>;
+using Descriptor = std::array<std::uint8_t, 32>;  ///< 256-bit BRIEF
+
+enum class AgentRole : std::uint8_t { kRobot = 0, kHuman = 1, kInitializer = 2 };
+
+struct PoseWithCovariance {
+  geometry::SE3 T_w_c;
+  Mat6 cov = Mat6::Zero();  ///< over [δp; δθ]
+};
+
+enum class FeatureParametrization : std::uint8_t { kInverseDepth = 0, kXyz = 1 };
+
+/// One robot feature as the cooperative initializer needs it.
+struct KeyframeFeature {
+  FeatureId id = 0;
+  Vec2 uv = Vec2::Zero();          ///< pixel in the robot keyframe image
+  Descriptor descriptor{};         ///< BRIEF at uv in the robot image (unrotated)
+  FeatureParametrization parametrization = FeatureParametrization::kInverseDepth;
+  Vec6d inverse_depth = Vec6d::Zero();  ///< (x0, y0, z0, θ, φ, ρ); valid for kInverseDepth
+  Mat6 inverse_depth_cov = Mat6::Zero();
+  Vec3 p_w = Vec3::Zero();              ///< valid for kXyz
+  Mat3 p_w_cov = Mat3::Zero();
+};
+
+struct RobotKeyframe {
+  AgentId robot_id = 0;
+  KeyframeSeq seq = 0;
+  TimestampNs stamp = 0;
+  geometry::CameraIntrinsics intrinsics;
+  PoseWithCovariance pose;  ///< estimated T_w_c of the robot camera at this keyframe
+  std::vector<KeyframeFeature> features;
+  cv::Mat image;  ///< optional (empty or CV_8UC1), for display only
+};
+
+enum class ImageEncoding : std::uint8_t { kRaw = 0, kPng = 1, kJpeg = 2 };
+
+struct HumanKeyframe {
+  AgentId human_id = 0;
+  KeyframeSeq seq = 0;
+  TimestampNs stamp = 0;
+  geometry::CameraIntrinsics intrinsics;
+  PoseWithCovariance pose;  ///< known T_w_c (from the human's sensors) and its covariance
+  cv::Mat image;            ///< CV_8UC1, intrinsics.width × intrinsics.height
+};
+
+/// Outcome of the cooperative initializer for one feature: exactly one per feature.
+enum class MatchStatus : std::uint8_t {
+  kInitialized = 0,          ///< matched and triangulated
+  kOutsideCommonRegion = 1,  ///< its search segment does not meet the common region
+  kOutsideImage2 = 2,        ///< the segment projects outside the second image
+  kNoMatch = 3,              ///< best cost above the threshold
+  kAmbiguous = 4,            ///< best and second-best costs too close
+  kLowParallax = 5,          ///< triangulated with parallax under φ_min
+  kBehindCamera = 6,         ///< triangulated point behind either camera
+  kInvalidFeature = 7,       ///< non-finite or inconsistent feature data
+};
+const char* to_string(MatchStatus s);
+inline constexpr int kMatchStatusCount = 8;
+
+/// The second camera of a landmark update (a human keyframe, or another robot's camera).
+struct SecondView {
+  AgentId agent_id = 0;
+  KeyframeSeq seq = 0;
+  TimestampNs stamp = 0;
+  geometry::CameraIntrinsics intrinsics;
+  PoseWithCovariance pose;
+};
+
+struct LandmarkMatch {
+  FeatureId feature_id = 0;
+  MatchStatus status = MatchStatus::kNoMatch;
+  std::int32_t view_index = -1;  ///< index into LandmarkUpdate::views; -1 when unmatched
+  Vec2 uv_second = Vec2::Zero(); ///< matched pixel in the second image
+  Vec3 p_w = Vec3::Zero();       ///< triangulated point
+  Mat3 p_w_cov = Mat3::Zero();
+  double cost = 0.0;             ///< Hamming distance of the best match (bits)
+  double parallax_rad = 0.0;
+};
+
+struct LandmarkUpdate {
+  AgentId robot_id = 0;
+  KeyframeSeq keyframe_seq = 0;  ///< the robot keyframe this answers
+  TimestampNs stamp = 0;         ///< when the initializer produced it
+  std::vector<SecondView> views;
+  std::vector<LandmarkMatch> matches;
+};
+
+struct AgentStatus {
+  AgentId agent_id = 0;
+  AgentRole role = AgentRole::kRobot;
+  std::string state;  ///< "starting", "running", "finished", "failed"
+  TimestampNs stamp = 0;
+  std::int64_t frames = 0;
+  std::int64_t features = 0;
+  std::int64_t keyframes_sent = 0;
+  std::int64_t updates_applied = 0;
+  std::int64_t messages_rejected = 0;
+  std::int64_t bytes_sent = 0;
+};
+
+}  // namespace parallax
