@@ -1,0 +1,76 @@
+#pragma once
+/// Steered BRIEF (Calonder, Lepetit, Strecha, Fua, "BRIEF: Binary Robust Independent
+/// Elementary Features", ECCV 2010; steering as in ORB, Rublee et al., ICCV 2011), the
+/// descriptor of the cooperative initializer (seed 000, "BRIEF descriptor"):
+///
+///  1. Smooth the image once with a Gaussian (σ = smoothing_sigma, default 2 px).
+///  2. A fixed list of 256 point pairs (x_i, y_i) is drawn once from an isotropic Gaussian
+///     N(0, pair_variance_factor·S²·I) (default S²/25: the BRIEF paper's G II; the seed's slide
+///     writes S²/10 — configurable), clipped to the S×S patch, with a fixed seed (mt19937).
+///  3. Bit i of the descriptor of patch p is τ(p; x_i, y_i) = 1 if p(x_i) < p(y_i), else 0.
+///  4. Steering: the pairs are rotated by the in-plane angle a (image x-axis towards the
+///     y-axis, i.e. clockwise on screen since y points down): x' = R(a)·x. Pixels are read
+///     with bilinear interpolation, so a rotated patch is sampled at the rotated points and a
+///     descriptor of an image rotated by a about uv, described with angle a, equals the
+///     unrotated descriptor up to interpolation.
+///  5. Cost: the Hamming distance (the seed's norm-1 on bits), std::popcount over four
+///     uint64 words. With -march=x86-64-v2 (PARALLAX_ISA) this compiles to the POPCNT
+///     instruction (checked with objdump on brief.cpp.o: 4 × popcnt in Brief::distance).
+///
+/// describe() returns false when any rotated sample (plus the bilinear neighbour) would leave
+/// the image; radius() is the distance from uv that the unrotated-or-rotated patch can reach.
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "parallax/geometry/types.hpp"
+#include "parallax/types/keyframe.hpp"
+
+namespace parallax::vision {
+
+struct BriefOptions {
+  int patch_size = 31;             ///< S, odd, ≥ 5
+  double smoothing_sigma = 2.0;    ///< Gaussian σ in pixels (≤ 0: no smoothing)
+  std::uint32_t seed = 0x9E3779B9u;
+  double pair_variance_factor = 1.0 / 25.0;  ///< pair coordinates ~ N(0, factor·S²)
+};
+
+class Brief {
+ public:
+  static constexpr int kBits = 256;
+
+  /// Throws std::invalid_argument for an even or too small patch size.
+  explicit Brief(const BriefOptions& options = {});
+
+  /// Gaussian smoothing of a CV_8UC1 image, once per image. Returns a CV_32F image (so
+  /// the bilinear samples keep sub-grey-level precision). Throws std::invalid_argument for
+  /// an empty or non-CV_8UC1 image.
+  cv::Mat smooth(const cv::Mat& gray) const;
+
+  /// Steered BRIEF at uv of a smooth()ed image, sampling pairs rotated by angle_rad. false
+  /// if the rotated patch leaves the image (or uv / angle is not finite).
+  bool describe(const cv::Mat& smoothed, const Vec2& uv, double angle_rad, Descriptor& out) const;
+
+  /// Same, on a batch of pixels sharing one angle (the pairs are rotated once); ok[i] tells
+  /// whether out[i] is valid. out and ok are resized to uvs.size().
+  void describe_many(const cv::Mat& smoothed, const std::vector<Vec2>& uvs, double angle_rad,
+                     std::vector<Descriptor>& out, std::vector<std::uint8_t>& ok) const;
+
+  /// Hamming distance in bits (hardware popcount).
+  static int distance(const Descriptor& a, const Descriptor& b);
+
+  /// Pixels needed around uv for any angle: max |pair point| + 1 (bilinear neighbour).
+  int radius() const { return radius_; }
+
+  const BriefOptions& options() const { return options_; }
+  /// The unrotated pairs (x_i, y_i), i = 0..255, as 4-vectors (x_i.u, x_i.v, y_i.u, y_i.v).
+  const std::vector<Eigen::Vector4f>& pairs() const { return pairs_; }
+
+ private:
+  BriefOptions options_;
+  std::vector<Eigen::Vector4f> pairs_;
+  int radius_ = 0;
+};
+
+}  // namespace parallax::vision
