@@ -1,0 +1,154 @@
+#include "parallax/vision/brief.hpp"
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+namespace parallax::vision {
+
+namespace {
+
+/// One rotated sample pair resolved for bilinear reading at an integer base pixel:
+/// top-left pixel offsets (row-major, in elements) and the four bilinear weights of x and y.
+struct ResolvedPair {
+  int off_x, off_y;
+  float wx[4], wy[4];
+};
+
+/// Rotated pairs resolved for a given angle and a sub-pixel fraction of the centre.
+/// Returns the largest |offset| (in pixels, rounded up) reached by any sample's 2×2 cell.
+int resolve(const std::vector<Eigen::Vector4f>& pairs, double angle, double fx, double fy, int step,
+            std::vector<ResolvedPair>& out) {
+  const float c = static_cast<float>(std::cos(angle)), s = static_cast<float>(std::sin(angle));
+  out.resize(pairs.size());
+  int reach = 0;
+  auto one = [&](float px, float py, int& off, float* w) {
+    // x' = R(a) x, a measured from the image x-axis towards the y-axis.
+    const float rx = c * px - s * py + static_cast<float>(fx);
+    const float ry = s * px + c * py + static_cast<float>(fy);
+    const float flx = std::floor(rx), fly = std::floor(ry);
+    const int ix = static_cast<int>(flx), iy = static_cast<int>(fly);
+    const float ax = rx - flx, ay = ry - fly;
+    w[0] = (1 - ax) * (1 - ay);
+    w[1] = ax * (1 - ay);
+    w[2] = (1 - ax) * ay;
+    w[3] = ax * ay;
+    off = iy * step + ix;
+    reach = std::max({reach, std::abs(ix), std::abs(ix + 1), std::abs(iy), std::abs(iy + 1)});
+  };
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    one(pairs[i][0], pairs[i][1], out[i].off_x, out[i].wx);
+    one(pairs[i][2], pairs[i][3], out[i].off_y, out[i].wy);
+  }
+  return reach;
+}
+
+inline float sample(const float* p, int step, const float* w) {
+  return w[0] * p[0] + w[1] * p[1] + w[2] * p[step] + w[3] * p[step + 1];
+}
+
+void describe_at(const float* base, int step, const std::vector<ResolvedPair>& table, Descriptor& out) {
+  std::uint64_t words[4] = {0, 0, 0, 0};
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    const ResolvedPair& r = table[i];
+    const float a = sample(base + r.off_x, step, r.wx);
+    const float b = sample(base + r.off_y, step, r.wy);
+    words[i >> 6] |= static_cast<std::uint64_t>(a < b) << (i & 63);
+  }
+  std::memcpy(out.data(), words, sizeof(words));
+}
+
+}  // namespace
+
+Brief::Brief(const BriefOptions& options) : options_(options) {
+  const int S = options_.patch_size;
+  if (S < 5 || S % 2 == 0) {
+    throw std::invalid_argument("BriefOptions.patch_size must be odd and >= 5, got " + std::to_string(S));
+  }
+  if (!(options_.pair_variance_factor > 0.0) || !std::isfinite(options_.smoothing_sigma)) {
+    throw std::invalid_argument("BriefOptions: pair_variance_factor must be > 0 and smoothing_sigma finite");
+  }
+  std::mt19937 rng(options_.seed);
+  std::normal_distribution<double> gauss(0.0, std::sqrt(options_.pair_variance_factor) * S);
+  const double half = (S - 1) / 2.0;
+  auto draw = [&] { return static_cast<float>(std::clamp(std::round(gauss(rng)), -half, half)); };
+  pairs_.reserve(kBits);
+  while (static_cast<int>(pairs_.size()) < kBits) {
+    Eigen::Vector4f p(draw(), draw(), draw(), draw());
+    if (p[0] == p[2] && p[1] == p[3]) continue;  // a pair of identical points carries no bit
+    pairs_.push_back(p);
+  }
+  float r = 0;
+  for (const auto& p : pairs_) r = std::max({r, p.head<2>().norm(), p.tail<2>().norm()});
+  radius_ = static_cast<int>(std::ceil(r)) + 2;  // bilinear neighbour + sub-pixel centre
+}
+
+cv::Mat Brief::smooth(const cv::Mat& gray) const {
+  if (gray.empty() || gray.type() != CV_8UC1) {
+    throw std::invalid_argument("Brief::smooth expects a non-empty CV_8UC1 image");
+  }
+  cv::Mat f;
+  gray.convertTo(f, CV_32F);
+  if (options_.smoothing_sigma > 0) {
+    cv::GaussianBlur(f, f, cv::Size(0, 0), options_.smoothing_sigma, options_.smoothing_sigma, cv::BORDER_REFLECT_101);
+  }
+  return f;
+}
+
+bool Brief::describe(const cv::Mat& smoothed, const Vec2& uv, double angle_rad, Descriptor& out) const {
+  if (smoothed.empty() || smoothed.type() != CV_32FC1 || !uv.allFinite() || !std::isfinite(angle_rad)) return false;
+  const double bx = std::floor(uv.x()), by = std::floor(uv.y());
+  if (bx < radius_ || by < radius_ || bx > smoothed.cols - 1 - radius_ || by > smoothed.rows - 1 - radius_) {
+    return false;
+  }
+  const int step = static_cast<int>(smoothed.step1());
+  std::vector<ResolvedPair> table;
+  resolve(pairs_, angle_rad, uv.x() - bx, uv.y() - by, step, table);
+  const float* base = smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx);
+  describe_at(base, step, table, out);
+  return true;
+}
+
+void Brief::describe_many(const cv::Mat& smoothed, const std::vector<Vec2>& uvs, double angle_rad,
+                          std::vector<Descriptor>& out, std::vector<std::uint8_t>& ok) const {
+  out.resize(uvs.size());
+  ok.assign(uvs.size(), 0);
+  if (smoothed.empty() || smoothed.type() != CV_32FC1 || !std::isfinite(angle_rad)) return;
+  const int step = static_cast<int>(smoothed.step1());
+  thread_local std::vector<ResolvedPair> table;
+  bool have_integer_table = false;
+  for (std::size_t i = 0; i < uvs.size(); ++i) {
+    const Vec2& uv = uvs[i];
+    if (!uv.allFinite()) continue;
+    const double bx = std::floor(uv.x()), by = std::floor(uv.y());
+    if (bx < radius_ || by < radius_ || bx > smoothed.cols - 1 - radius_ || by > smoothed.rows - 1 - radius_) continue;
+    const double fx = uv.x() - bx, fy = uv.y() - by;
+    if (fx == 0.0 && fy == 0.0) {
+      // Integer pixels (the discretised segment): one table for the whole batch.
+      if (!have_integer_table) {
+        resolve(pairs_, angle_rad, 0.0, 0.0, step, table);
+        have_integer_table = true;
+      }
+    } else {
+      resolve(pairs_, angle_rad, fx, fy, step, table);
+      have_integer_table = false;
+    }
+    describe_at(smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx), step, table, out[i]);
+    ok[i] = 1;
+  }
+}
+
+int Brief::distance(const Descriptor& a, const Descriptor& b) {
+  std::uint64_t wa[4], wb[4];
+  std::memcpy(wa, a.data(), sizeof(wa));
+  std::memcpy(wb, b.data(), sizeof(wb));
+  return std::popcount(wa[0] ^ wb[0]) + std::popcount(wa[1] ^ wb[1]) + std::popcount(wa[2] ^ wb[2]) +
+         std::popcount(wa[3] ^ wb[3]);
+}
+
+}  // namespace parallax::vision
