@@ -1,0 +1,5 @@
+# parallax::eval — trajectory/map/match metrics on TUM and CSV files. Pure: no DDS, no protobuf.
+parallax_library(eval
+  SOURCES src/csv.cpp src/stats.cpp src/trajectory.cpp src/alignment.cpp src/trajectory_metrics.cpp
+          src/map_metrics.cpp src/match_metrics.cpp
+  PUBLIC_LINKS parallax::geometry parallax::base)

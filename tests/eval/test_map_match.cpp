@@ -1,0 +1,223 @@
+// Landmark position/depth errors, depth-σ convergence, and match precision/recall, on real
+// map.csv / landmarks.csv / convergence.csv / matches.csv files with known errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "parallax/base/errors.hpp"
+#include "parallax/eval/map_metrics.hpp"
+#include "parallax/eval/match_metrics.hpp"
+#include "parallax/geometry/so3.hpp"
+
+namespace parallax::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path out_dir(const std::string& name) {
+  const fs::path d = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "eval" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(MapMetrics, PositionErrorsRawAndAligned) {
+  const fs::path d = out_dir("map");
+  // Truth on a grid; the estimate is S⁻¹(truth) plus a known error e_k of norm 0.05·k in the
+  // truth frame (so after applying S the error is exactly e_k).
+  Sim3 S;
+  S.R = geometry::so3_exp(Vec3(0.0, 0.4, 0.0));
+  S.t = Vec3(0.5, 0.0, -1.0);
+  S.s = 0.8;
+  std::vector<double> expected_aligned, expected_raw;
+  {
+    std::ofstream o(d / "map.csv");
+    o << "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z\n";
+    for (int k = 0; k < 10; ++k) {
+      const Vec3 gt(k % 5, -1.0 - 0.1 * k, 3.0 + k / 5);
+      const Vec3 e = 0.05 * k * Vec3(1, 2, 2).normalized();
+      const Vec3 est = S.R.transpose() * (gt + e - S.t) / S.s;
+      expected_aligned.push_back(e.norm());
+      expected_raw.push_back((est - gt).norm());
+      o << k << "," << est.x() << "," << est.y() << "," << est.z() << ",0.01,0.001,0,0.02,0,0.03,"
+        << (k % 2 ? "xyz" : "inverse_depth") << "," << 3 * k << "," << k % 3 << "," << gt.x() << "," << gt.y()
+        << "," << gt.z() << "\n";
+    }
+    o << "10,1,2,3,0.01,0,0,0.01,0,0.01,xyz,4,0,nan,nan,nan\n";        // no truth: counted, not scored
+    o << "11,1,2,3,-0.5,0,0,0.01,0,0.01,xyz,4,0,1,2,3\n";              // negative variance: rejected
+    o << "12,1,2,oops,0.01,0,0,0.01,0,0.01,xyz,4,0,1,2,3\n";           // not a number: rejected
+    o << "13,1,2,3,0.01,0,0";                                            // truncated
+  }
+  const MapFile m = read_map_csv(d / "map.csv");
+  ASSERT_EQ(m.landmarks.size(), 11u);
+  ASSERT_EQ(m.rejected.size(), 3u);
+  EXPECT_EQ(m.rejected[0].line, 15u);  // the truncated row is found first (field count)
+  EXPECT_NE(m.rejected[0].reason.find("truncated"), std::string::npos);
+  EXPECT_EQ(m.rejected[1].line, 13u);
+  EXPECT_NE(m.rejected[1].reason.find("semi-definite"), std::string::npos);
+  EXPECT_EQ(m.rejected[2].line, 14u);
+  EXPECT_NE(m.rejected[2].reason.find("column z"), std::string::npos);
+  EXPECT_EQ(m.landmarks[3].parametrization, "xyz");
+  EXPECT_DOUBLE_EQ(m.landmarks[3].cov(0, 1), 0.001);
+  EXPECT_DOUBLE_EQ(m.landmarks[3].cov(1, 0), 0.001);
+
+  const PositionErrors e = landmark_position_errors(m.landmarks, S);
+  EXPECT_EQ(e.landmarks, 11u);
+  EXPECT_EQ(e.with_truth, 10u);
+  const Stats want_aligned = summarize(expected_aligned);
+  const Stats want_raw = summarize(expected_raw);
+  EXPECT_NEAR(e.aligned_m.mean, want_aligned.mean, 1e-5);  // csv written with 6 significant digits
+  EXPECT_NEAR(e.aligned_m.max, 0.45, 1e-5);
+  EXPECT_NEAR(e.raw_m.mean, want_raw.mean, 1e-5);
+  EXPECT_GT(e.raw_m.mean, e.aligned_m.mean);
+}
+
+TEST(MapMetrics, DepthErrorsAndConvergence) {
+  const fs::path d = out_dir("landmarks");
+  {
+    std::ofstream o(d / "landmarks.csv");
+    o << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth\n";
+    // Estimated depths are 1.25× the truth: relative error 0.25, scale-corrected error 0 for s = 0.8.
+    o << "1,0,100,120,nan,12,nan,2.5,0.1,2\n";
+    o << "2,3,200,120,40,4,5,5,0.2,4\n";
+    o << "3,5,300,200,nan,nan,nan,10,1.5,8\n";
+    o << "4,9,310,210,nan,2,10,1.25,0.05,1\n";
+    o << "5,9,311,211,nan,nan,nan,nan,nan,3\n";  // depth unknown: created but not scored
+  }
+  const LandmarkFile f = read_landmarks_csv(d / "landmarks.csv");
+  ASSERT_TRUE(f.rejected.empty());
+  ASSERT_EQ(f.landmarks.size(), 5u);
+  EXPECT_TRUE(std::isnan(f.landmarks[0].deleted_frame));
+  const DepthErrors e = landmark_depth_errors(f.landmarks, 0.8);
+  EXPECT_EQ(e.created, 5u);
+  EXPECT_EQ(e.with_truth, 4u);
+  // |d − d_gt| = 0.5, 1, 2, 0.25
+  EXPECT_NEAR(e.abs_m.mean, (0.5 + 1 + 2 + 0.25) / 4, 1e-12);
+  EXPECT_NEAR(e.abs_m.max, 2.0, 1e-12);
+  EXPECT_NEAR(e.relative.min, 0.25, 1e-12);
+  EXPECT_NEAR(e.relative.max, 0.25, 1e-12);
+  EXPECT_NEAR(e.scaled_abs_m.max, 0.0, 1e-12);
+  EXPECT_EQ(e.converged, 3u);
+  EXPECT_NEAR(e.frames_to_converge.median, 4.0, 1e-12);
+  EXPECT_EQ(e.with_coop, 2u);
+  EXPECT_NEAR(e.frames_to_converge_coop.mean, 3.0, 1e-12);
+
+  {
+    std::ofstream o(d / "convergence.csv");
+    o << "id,age,depth_sigma,depth_error\n";
+    // Three landmarks, σ = c/(age+1) with c = 1, 2, 3; error = −σ/2 (sign ignored); the third dies at age 5.
+    for (int id = 1; id <= 3; ++id) {
+      for (int age = 0; age < (id == 3 ? 5 : 10); ++age) {
+        const double s = id / (age + 1.0);
+        o << id << "," << age << "," << s << "," << -s / 2 << "\n";
+      }
+    }
+    o << "4,-3,1,1\n";      // bad age
+    o << "4,x,1,1\n";       // not an integer
+  }
+  const ConvergenceFile c = read_convergence_csv(d / "convergence.csv");
+  EXPECT_EQ(c.rejected.size(), 2u);
+  const ConvergenceCurve curve = convergence_curve(c.samples);
+  ASSERT_EQ(curve.age.size(), 10u);
+  EXPECT_NEAR(curve.median_sigma[0], 2.0, 1e-9);          // median of 1, 2, 3
+  EXPECT_NEAR(curve.median_abs_error[0], 1.0, 1e-9);
+  EXPECT_EQ(curve.count[4], 3u);
+  EXPECT_EQ(curve.count[5], 2u);
+  EXPECT_NEAR(curve.median_sigma[9], 1.5 / 10.0, 1e-6);   // median of 0.1, 0.2
+  EXPECT_EQ(convergence_curve(c.samples, 3).age.size(), 5u);
+}
+
+TEST(MapMetrics, MissingFileOrColumnIsConfigError) {
+  const fs::path d = out_dir("map_bad");
+  EXPECT_THROW(read_map_csv(d / "map.csv"), ConfigError);
+  {
+    std::ofstream o(d / "landmarks.csv");
+    o << "id,birth_frame,depth\n1,2,3\n";
+  }
+  try {
+    read_landmarks_csv(d / "landmarks.csv");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing column 'birth_u'"), std::string::npos) << e.what();
+  }
+  { std::ofstream o(d / "convergence.csv"); }
+  EXPECT_THROW(read_convergence_csv(d / "convergence.csv"), ConfigError);
+}
+
+const char* kMatchHeader = "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,gt_x,gt_y,gt_z";
+
+TEST(MatchMetrics, PixelCriterionCounts) {
+  const fs::path d = out_dir("matches_px");
+  {
+    std::ofstream o(d / "matches.csv");
+    o << kMatchHeader << ",gt_u2,gt_v2\n";
+    // robot 1: 4 initialized at 0, 1.5, 1.99, 3 px from the truth; one ambiguous with truth
+    // visible; one outside the common region whose truth is not visible (nan).
+    o << "1,0,9,0,10,initialized,100,100,20,5,1,2,3,1,2,3,100,100\n";
+    o << "1,0,9,0,11,initialized,101.5,100,22,5,1,2,3,1,2,3,100,100\n";
+    o << "1,0,9,0,12,initialized,100,101.99,25,5,1,2,3,1,2,3,100,100\n";
+    o << "1,0,9,0,13,initialized,103,100,30,5,1,2,3,1,2,3,100,100\n";
+    o << "1,0,9,0,14,ambiguous,nan,nan,40,nan,nan,nan,nan,1,2,3,50,60\n";
+    o << "1,0,9,0,15,outside_common_region,nan,nan,nan,nan,nan,nan,nan,1,2,3,nan,nan\n";
+    // robot 2: one correct, one no_match with visible truth.
+    o << "2,4,9,1,20,initialized,10,10,20,5,1,2,3,1,2,3,10.5,10.5\n";
+    o << "2,4,9,1,21,no_match,nan,nan,80,nan,nan,nan,nan,1,2,3,30,30\n";
+    o << "2,4,9,1,22,initialized,10,10,20,5,1,2";  // truncated
+  }
+  const MatchFile f = read_matches_csv(d / "matches.csv");
+  EXPECT_TRUE(f.has_pixel_truth);
+  ASSERT_EQ(f.rows.size(), 8u);
+  ASSERT_EQ(f.rejected.size(), 1u);
+  EXPECT_EQ(f.rejected[0].line, 10u);
+
+  const MatchCounts all = match_precision_recall(f);
+  EXPECT_EQ(all.criterion, "pixel");
+  EXPECT_EQ(all.rows, 8u);
+  EXPECT_EQ(all.accepted, 5u);
+  EXPECT_EQ(all.judged, 5u);
+  EXPECT_EQ(all.correct, 4u);   // 0, 1.5, 1.99 px and robot 2's 0.71 px
+  EXPECT_EQ(all.possible, 7u);  // all but the one whose truth is not visible
+  EXPECT_DOUBLE_EQ(all.precision, 4.0 / 5.0);
+  EXPECT_DOUBLE_EQ(all.recall, 4.0 / 7.0);
+  EXPECT_EQ(all.by_status.at("initialized"), 5u);
+  EXPECT_EQ(all.by_status.at("outside_common_region"), 1u);
+
+  const MatchCounts r1 = match_precision_recall(f, {}, 1);
+  EXPECT_EQ(r1.rows, 6u);
+  EXPECT_EQ(r1.correct, 3u);
+  EXPECT_DOUBLE_EQ(r1.precision, 3.0 / 4.0);
+  EXPECT_DOUBLE_EQ(r1.recall, 3.0 / 5.0);
+  // A stricter criterion changes the counts: only the exact match and 0.71 px remain.
+  const MatchCounts strict = match_precision_recall(f, {.max_pixel_error = 1.0});
+  EXPECT_EQ(strict.correct, 2u);
+}
+
+TEST(MatchMetrics, ThreeDCriterionWithoutPixelTruth) {
+  const fs::path d = out_dir("matches_3d");
+  {
+    std::ofstream o(d / "matches.csv");
+    o << kMatchHeader << "\n";
+    o << "1,0,9,0,10,initialized,1,1,20,5,1.00,2,3,1,2,3\n";      // 0 m
+    o << "1,0,9,0,11,initialized,1,1,20,5,1.08,2,3,1,2,3\n";      // 0.08 m
+    o << "1,0,9,0,12,initialized,1,1,20,5,1.5,2,3,1,2,3\n";       // 0.5 m: wrong
+    o << "1,0,9,0,13,initialized,1,1,20,5,1,2,3,nan,nan,nan\n";   // no truth: not judged
+    o << "1,0,9,0,14,low_parallax,1,1,20,0.5,1,2,3,1,2,3\n";      // searched, possible
+    o << "1,0,9,0,15,outside_image2,nan,nan,nan,nan,nan,nan,nan,1,2,3\n";  // not searched
+  }
+  const MatchFile f = read_matches_csv(d / "matches.csv");
+  EXPECT_FALSE(f.has_pixel_truth);
+  const MatchCounts m = match_precision_recall(f);
+  EXPECT_EQ(m.criterion, "3d");
+  EXPECT_EQ(m.accepted, 4u);
+  EXPECT_EQ(m.judged, 3u);
+  EXPECT_EQ(m.correct, 2u);
+  EXPECT_EQ(m.possible, 4u);
+  EXPECT_DOUBLE_EQ(m.precision, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(m.recall, 2.0 / 4.0);
+}
+
+}  // namespace
+}  // namespace parallax::eval
