@@ -1,0 +1,108 @@
+#pragma once
+/// A dataset folder in the TUM RGB-D convention (layout in docs/formats.md):
+///
+///     DIR/rgb.txt            `timestamp path` per image (`#` comments)
+///     DIR/rgb/<stamp>.png    8-bit gray (colour images are converted to gray on reading:
+///                            cv::COLOR_BGR2GRAY, Y = 0.299 R + 0.587 G + 0.114 B)
+///     DIR/groundtruth.txt    `timestamp tx ty tz qx qy qz qw` (T_w_c), optional
+///     DIR/camera.pbtxt       camera file (idl/camera.proto); required unless given explicitly
+///     DIR/depth.txt          `timestamp path`, optional
+///     DIR/depth/<stamp>.png  16-bit PNG, depth in units of 1/5000 m (TUM scale), 0 = no depth
+///                            or DIR/depth/<stamp>.tiff: 32-bit float TIFF, metres (exact)
+///
+/// Depth images are associated with an rgb stamp by nearest stamp within 0.02 s; ground
+/// truth is looked up with Trajectory::lookup (interpolated, see tum.hpp).
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "parallax/dataset/frame_source.hpp"
+#include "parallax/dataset/tum.hpp"
+
+namespace parallax::dataset {
+
+/// TUM depth scale: 16-bit depth value = metres × 5000.
+inline constexpr double kTumDepthScale = 5000.0;
+
+enum class DepthFormat {
+  kPng16,    ///< TUM convention: 16-bit PNG, metres × 5000 (0.2 mm steps, up to 13.1 m)
+  kTiff32f,  ///< 32-bit float TIFF in metres (bit-exact)
+};
+
+class TumDatasetSource : public FrameSource {
+ public:
+  struct Options {
+    std::filesystem::path camera_file;  ///< default: DIR/camera.pbtxt
+    bool load_depth = true;             ///< read depth.txt when present
+    Trajectory::LookupOptions groundtruth_lookup;
+  };
+
+  /// Reads rgb.txt, groundtruth.txt and depth.txt up front (malformed lines → ConfigError
+  /// "<file>:<line>: ..."); images are read lazily by next(): a missing or unreadable image
+  /// is a ConfigError naming the image and the rgb.txt line.
+  explicit TumDatasetSource(const std::filesystem::path& dir, const Options& options);
+  explicit TumDatasetSource(const std::filesystem::path& dir) : TumDatasetSource(dir, Options{}) {}
+
+  std::optional<Frame> next() override;
+  const config::CameraSpec& camera() const override { return camera_; }
+  std::optional<std::int64_t> size() const override { return static_cast<std::int64_t>(rgb_.size()); }
+  std::string describe() const override;
+
+  const std::vector<ListEntry>& rgb_list() const { return rgb_; }
+  const Trajectory& groundtruth() const { return groundtruth_; }
+
+ private:
+  std::filesystem::path dir_;
+  Options options_;
+  config::CameraSpec camera_;
+  std::vector<ListEntry> rgb_;
+  std::vector<ListEntry> depth_;
+  Trajectory groundtruth_;
+  std::size_t pos_ = 0;
+};
+
+/// Writes a camera's frames as a TUM dataset folder (created if needed; existing list files
+/// are overwritten). Images are written as `rgb/<stamp>.png`, depth (when enabled and present
+/// in the frame) as `depth/<stamp>.png|.tiff`; groundtruth.txt gets a line for every frame
+/// with T_w_c. close() (or the destructor) finishes the list files.
+class TumDatasetWriter {
+ public:
+  struct Options {
+    bool write_depth = false;
+    DepthFormat depth_format = DepthFormat::kPng16;
+  };
+
+  TumDatasetWriter(const std::filesystem::path& dir, const config::CameraSpec& camera, const Options& options);
+  TumDatasetWriter(const std::filesystem::path& dir, const config::CameraSpec& camera)
+      : TumDatasetWriter(dir, camera, Options{}) {}
+  ~TumDatasetWriter();
+  TumDatasetWriter(const TumDatasetWriter&) = delete;
+  TumDatasetWriter& operator=(const TumDatasetWriter&) = delete;
+
+  void write(const Frame& frame);
+  void close();
+  std::int64_t frames_written() const { return count_; }
+
+ private:
+  std::filesystem::path dir_;
+  Options options_;
+  int width_ = 0;
+  int height_ = 0;
+  std::ofstream rgb_;
+  std::ofstream depth_;
+  std::ofstream gt_;
+  std::int64_t count_ = 0;
+  TimestampNs last_stamp_ = 0;
+  bool closed_ = false;
+};
+
+/// An image file as CV_8UC1: colour (BGR/BGRA) converted with cv::cvtColor, 16-bit scaled
+/// by 1/257. Empty if the file is missing, unreadable or of another type.
+cv::Mat read_gray_image(const std::filesystem::path& path);
+
+/// Depth image (CV_32FC1 metres) ↔ file. Reading accepts a 16-bit PNG (TUM scale) or a 32-bit
+/// float image (TIFF/EXR, metres); throws std::runtime_error naming the file.
+cv::Mat read_depth_image(const std::filesystem::path& path);
+void write_depth_image(const std::filesystem::path& path, const cv::Mat& depth_m, DepthFormat format);
+
+}  // namespace parallax::dataset

@@ -1,0 +1,208 @@
+#include "parallax/dataset/tum_dataset.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "parallax/base/errors.hpp"
+#include "parallax/base/log.hpp"
+
+namespace parallax::dataset {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr TimestampNs kDepthAssociationNs = 20'000'000;  // 0.02 s, as TUM's associate.py
+
+std::string at_line(const fs::path& list, int line) { return list.string() + ":" + std::to_string(line); }
+
+}  // namespace
+
+cv::Mat read_gray_image(const fs::path& path) {
+  const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (raw.empty()) return raw;
+  cv::Mat gray;
+  switch (raw.channels()) {
+    case 1: gray = raw; break;
+    case 3: cv::cvtColor(raw, gray, cv::COLOR_BGR2GRAY); break;
+    case 4: cv::cvtColor(raw, gray, cv::COLOR_BGRA2GRAY); break;
+    default: return {};
+  }
+  if (gray.depth() == CV_16U) {
+    gray.convertTo(gray, CV_8U, 1.0 / 257.0);
+  } else if (gray.depth() != CV_8U) {
+    return {};
+  }
+  return gray;
+}
+
+cv::Mat read_depth_image(const fs::path& path) {
+  const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
+  if (raw.empty()) throw std::runtime_error("depth image '" + path.string() + "' is missing or unreadable");
+  if (raw.channels() != 1) throw std::runtime_error("depth image '" + path.string() + "' has more than one channel");
+  cv::Mat out;
+  if (raw.depth() == CV_16U) {
+    raw.convertTo(out, CV_32F, 1.0 / kTumDepthScale);
+  } else if (raw.depth() == CV_32F) {
+    out = raw;
+  } else {
+    throw std::runtime_error("depth image '" + path.string() + "' is neither 16-bit (TUM scale 5000/m) nor 32-bit float (m)");
+  }
+  return out;
+}
+
+void write_depth_image(const fs::path& path, const cv::Mat& depth_m, DepthFormat format) {
+  if (depth_m.type() != CV_32FC1) throw std::invalid_argument("write_depth_image: depth must be CV_32FC1 metres");
+  bool ok = false;
+  if (format == DepthFormat::kPng16) {
+    cv::Mat d16(depth_m.size(), CV_16UC1);
+    for (int r = 0; r < depth_m.rows; ++r) {
+      const float* in = depth_m.ptr<float>(r);
+      auto* o = d16.ptr<std::uint16_t>(r);
+      for (int c = 0; c < depth_m.cols; ++c) {
+        const double v = std::isfinite(in[c]) && in[c] > 0 ? std::round(in[c] * kTumDepthScale) : 0.0;
+        o[c] = static_cast<std::uint16_t>(std::min(v, 65535.0));  // beyond 13.107 m: saturated
+      }
+    }
+    ok = cv::imwrite(path.string(), d16);
+  } else {
+    ok = cv::imwrite(path.string(), depth_m);
+  }
+  if (!ok) throw std::runtime_error(path.string() + ": cannot write depth image");
+}
+
+// ---- reader ---------------------------------------------------------------------------------
+
+TumDatasetSource::TumDatasetSource(const fs::path& dir, const Options& options) : dir_(dir), options_(options) {
+  std::error_code ec;
+  if (!fs::is_directory(dir_, ec)) throw ConfigError(dir_.string(), "dataset folder does not exist");
+  const fs::path camera_file = options_.camera_file.empty() ? dir_ / "camera.pbtxt" : options_.camera_file;
+  if (!fs::exists(camera_file, ec)) {
+    throw ConfigError(camera_file.string(),
+                      "camera file missing (a TUM folder needs camera.pbtxt with the intrinsics, or pass one explicitly)");
+  }
+  camera_ = config::load_camera_file(camera_file.string());
+  rgb_ = read_file_list(dir_ / "rgb.txt");
+  if (fs::exists(dir_ / "groundtruth.txt", ec)) groundtruth_ = Trajectory::load(dir_ / "groundtruth.txt");
+  if (options_.load_depth && fs::exists(dir_ / "depth.txt", ec)) depth_ = read_file_list(dir_ / "depth.txt");
+}
+
+std::optional<Frame> TumDatasetSource::next() {
+  if (pos_ >= rgb_.size()) return std::nullopt;
+  const ListEntry& e = rgb_[pos_];
+  Frame f;
+  f.index = static_cast<std::int64_t>(pos_);
+  f.stamp = e.stamp;
+  const fs::path image = dir_ / e.path;
+  ++pos_;  // a bad frame is consumed: a caller may catch, count it and continue
+  f.gray = read_gray_image(image);
+  if (f.gray.empty()) {
+    throw ConfigError(at_line(dir_ / "rgb.txt", e.line), "image '" + image.string() + "' is missing or unreadable");
+  }
+  const auto& k = camera_.intrinsics;
+  if (f.gray.cols != k.width || f.gray.rows != k.height) {
+    throw ConfigError(at_line(dir_ / "rgb.txt", e.line),
+                      "image '" + image.string() + "' is " + std::to_string(f.gray.cols) + "x" + std::to_string(f.gray.rows) +
+                          " but the camera file says " + std::to_string(k.width) + "x" + std::to_string(k.height));
+  }
+  if (!depth_.empty()) {
+    const auto it = std::lower_bound(depth_.begin(), depth_.end(), e.stamp,
+                                     [](const ListEntry& d, TimestampNs s) { return d.stamp < s; });
+    const ListEntry* best = nullptr;
+    if (it != depth_.end()) best = &*it;
+    if (it != depth_.begin() && (best == nullptr || e.stamp - (it - 1)->stamp < best->stamp - e.stamp)) best = &*(it - 1);
+    if (best != nullptr && std::abs(best->stamp - e.stamp) <= kDepthAssociationNs) {
+      try {
+        f.depth = read_depth_image(dir_ / best->path);
+      } catch (const std::runtime_error& err) {
+        throw ConfigError(at_line(dir_ / "depth.txt", best->line), err.what());
+      }
+      if (f.depth.size() != f.gray.size()) {
+        throw ConfigError(at_line(dir_ / "depth.txt", best->line), "depth image size differs from the rgb image size");
+      }
+    }
+  }
+  if (!groundtruth_.empty()) f.T_w_c = groundtruth_.lookup(e.stamp, options_.groundtruth_lookup);
+  return f;
+}
+
+std::string TumDatasetSource::describe() const {
+  return "TUM dataset " + dir_.string() + " (" + std::to_string(rgb_.size()) + " frames" +
+         (groundtruth_.empty() ? "" : ", ground truth") + (depth_.empty() ? "" : ", depth") + ")";
+}
+
+// ---- writer ---------------------------------------------------------------------------------
+
+TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec& camera, const Options& options)
+    : dir_(dir), options_(options), width_(camera.intrinsics.width), height_(camera.intrinsics.height) {
+  std::error_code ec;
+  fs::create_directories(dir_ / "rgb", ec);
+  if (ec) throw std::runtime_error((dir_ / "rgb").string() + ": cannot create folder: " + ec.message());
+  if (options_.write_depth) {
+    fs::create_directories(dir_ / "depth", ec);
+    if (ec) throw std::runtime_error((dir_ / "depth").string() + ": cannot create folder: " + ec.message());
+  }
+  config::save_camera_file((dir_ / "camera.pbtxt").string(), camera);
+  auto open = [&](std::ofstream& out, const char* name, const char* header) {
+    out.open(dir_ / name, std::ios::trunc);
+    if (!out) throw std::runtime_error((dir_ / name).string() + ": cannot open for writing");
+    out << header;
+  };
+  open(rgb_, "rgb.txt", "# gray images (Parallax, TUM RGB-D convention)\n# timestamp filename\n");
+  open(gt_, "groundtruth.txt", "# ground truth T_w_c (Parallax, TUM RGB-D convention)\n# timestamp tx ty tz qx qy qz qw\n");
+  if (options_.write_depth) {
+    open(depth_, "depth.txt",
+         options_.depth_format == DepthFormat::kPng16
+             ? "# depth maps: 16-bit PNG, z-depth in metres x 5000 (TUM), 0 = none\n# timestamp filename\n"
+             : "# depth maps: 32-bit float TIFF, z-depth in metres\n# timestamp filename\n");
+  }
+}
+
+TumDatasetWriter::~TumDatasetWriter() {
+  try {
+    close();
+  } catch (const std::exception& e) {
+    log().error("TUM writer {}: {}", dir_.string(), e.what());
+  }
+}
+
+void TumDatasetWriter::write(const Frame& frame) {
+  if (closed_) throw std::logic_error("TumDatasetWriter::write after close()");
+  if (frame.gray.type() != CV_8UC1 || frame.gray.cols != width_ || frame.gray.rows != height_) {
+    throw std::invalid_argument("TumDatasetWriter: frame " + std::to_string(frame.index) + " is not a " +
+                                std::to_string(width_) + "x" + std::to_string(height_) + " CV_8UC1 image");
+  }
+  if (count_ > 0 && frame.stamp <= last_stamp_) {
+    throw std::invalid_argument("TumDatasetWriter: frame stamps must be strictly increasing");
+  }
+  const std::string stamp = format_stamp(frame.stamp);
+  const std::string rgb_name = "rgb/" + stamp + ".png";
+  if (!cv::imwrite((dir_ / rgb_name).string(), frame.gray)) throw std::runtime_error((dir_ / rgb_name).string() + ": cannot write image");
+  rgb_ << stamp << ' ' << rgb_name << '\n';
+  if (options_.write_depth && !frame.depth.empty()) {
+    const std::string depth_name =
+        "depth/" + stamp + (options_.depth_format == DepthFormat::kPng16 ? ".png" : ".tiff");
+    write_depth_image(dir_ / depth_name, frame.depth, options_.depth_format);
+    depth_ << stamp << ' ' << depth_name << '\n';
+  }
+  if (frame.T_w_c) gt_ << format_pose_line({frame.stamp, *frame.T_w_c}) << '\n';
+  if (!rgb_ || !gt_ || (options_.write_depth && !depth_)) throw std::runtime_error(dir_.string() + ": write error in list files");
+  last_stamp_ = frame.stamp;
+  ++count_;
+}
+
+void TumDatasetWriter::close() {
+  if (closed_) return;
+  closed_ = true;
+  for (std::ofstream* f : {&rgb_, &gt_, &depth_}) {
+    if (f->is_open()) {
+      f->close();
+      if (f->fail()) throw std::runtime_error(dir_.string() + ": error closing list files");
+    }
+  }
+}
+
+}  // namespace parallax::dataset

@@ -1,0 +1,6 @@
+file(GLOB _config_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+set(_links parallax::config parallax::test_support)
+if(TARGET parallax_sim)
+  list(APPEND _links parallax::sim)
+endif()
+parallax_gtest(config SOURCES ${_config_test_sources} LINKS ${_links})
