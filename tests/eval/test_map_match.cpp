@@ -219,5 +219,56 @@ TEST(MatchMetrics, ThreeDCriterionWithoutPixelTruth) {
   EXPECT_DOUBLE_EQ(m.recall, 2.0 / 4.0);
 }
 
+TEST(MatchMetrics, JoinsTruthFromLandmarksAndSecondCamera) {
+  // The run-folder layout: matches.csv without ground truth; true points come from the
+  // robot's landmarks.csv, the human camera's true pose and intrinsics project them.
+  const fs::path d = out_dir("matches_join");
+  geometry::CameraIntrinsics k;  // 640×480, f = 500
+  const geometry::SE3 T_w_h(geometry::quat_exp(Vec3(0.0, 0.3, 0.0)), Vec3(0.5, -0.2, 0.0));
+  const geometry::Camera cam(k);
+  const std::vector<Vec3> pts = {Vec3(0.2, 0.1, 4.0), Vec3(-0.5, 0.3, 5.0), Vec3(1.0, -0.4, 3.0),
+                                 Vec3(0.0, 0.0, -3.0) /* behind the human */};
+  std::vector<Vec2> uv(pts.size());
+  for (std::size_t i = 0; i < 3; ++i) ASSERT_TRUE(cam.project(T_w_h.inverse() * pts[i], uv[i]));
+  {
+    std::ofstream o(d / "matches.csv");
+    o.precision(10);
+    o << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z\n";
+    o << "1,3,7,2,100,initialized," << uv[0].x() + 1.0 << "," << uv[0].y() << ",20,5,0,0,0\n";  // 1 px: correct
+    o << "1,3,7,2,101,initialized," << uv[1].x() << "," << uv[1].y() + 2.5 << ",20,5,0,0,0\n";  // 2.5 px: wrong
+    o << "1,3,7,2,102,no_match,nan,nan,90,nan,nan,nan,nan\n";                                    // missed
+    o << "1,3,7,2,103,outside_common_region,nan,nan,nan,nan,nan,nan,nan\n";                      // truth behind
+    o << "1,3,7,2,104,initialized,10,10,20,5,0,0,0\n";                                           // no truth known
+  }
+  MatchFile f = read_matches_csv(d / "matches.csv");
+  ASSERT_EQ(f.rows.size(), 5u);
+  EXPECT_FALSE(f.has_pixel_truth);
+  MatchTruth truth;
+  for (std::size_t i = 0; i < pts.size(); ++i) truth.points[{1, 100 + static_cast<FeatureId>(i)}] = pts[i];
+  truth.second_poses[{7, 2}] = T_w_h;
+  truth.second_cameras[7] = k;
+  const JoinReport rep = join_match_truth(f, truth);
+  EXPECT_EQ(rep.missing_point, 1u);
+  EXPECT_EQ(rep.missing_pose, 0u);
+  EXPECT_TRUE(f.has_pixel_truth);
+  EXPECT_LT((f.rows[0].gt_uv2 - uv[0]).norm(), 1e-9);
+  EXPECT_FALSE(f.rows[3].gt_uv2.allFinite());
+  const MatchCounts m = match_precision_recall(f);
+  EXPECT_EQ(m.criterion, "pixel");
+  EXPECT_EQ(m.accepted, 3u);
+  EXPECT_EQ(m.judged, 2u);
+  EXPECT_EQ(m.correct, 1u);
+  EXPECT_EQ(m.possible, 3u);
+  EXPECT_DOUBLE_EQ(m.precision, 0.5);
+  EXPECT_DOUBLE_EQ(m.recall, 1.0 / 3.0);
+
+  // Without the camera, the 3-D criterion is used on the joined points.
+  MatchFile g = read_matches_csv(d / "matches.csv");
+  truth.second_cameras.clear();
+  EXPECT_EQ(join_match_truth(g, truth).missing_camera, 4u);
+  EXPECT_FALSE(g.has_pixel_truth);
+  EXPECT_EQ(match_precision_recall(g).criterion, "3d");
+}
+
 }  // namespace
 }  // namespace parallax::eval

@@ -1,14 +1,16 @@
 #include "parallax/eval/match_metrics.hpp"
 
+#include <limits>
 #include <set>
 
 namespace parallax::eval {
 
 MatchFile read_matches_csv(const std::string& path) {
   const CsvTable t = CsvTable::read(path, {"robot_id", "keyframe_seq", "human_id", "human_seq", "feature_id", "status",
-                                           "u2", "v2", "cost", "parallax_deg", "x", "y", "z", "gt_x", "gt_y", "gt_z"});
+                                           "u2", "v2", "cost", "parallax_deg", "x", "y", "z"});
   auto c = [&](const char* name) { return *t.column(name); };
   const auto gu = t.column("gt_u2"), gv = t.column("gt_v2");
+  const auto gx = t.column("gt_x"), gy = t.column("gt_y"), gz = t.column("gt_z");
   MatchFile out;
   out.has_pixel_truth = gu && gv;
   out.rejected = t.rejected();
@@ -25,7 +27,7 @@ MatchFile read_matches_csv(const std::string& path) {
     m.cost = row.num(c("cost"));
     m.parallax_deg = row.num(c("parallax_deg"));
     m.p_w = {row.num(c("x")), row.num(c("y")), row.num(c("z"))};
-    m.p_gt = {row.num(c("gt_x")), row.num(c("gt_y")), row.num(c("gt_z"))};
+    m.p_gt = {row.num_or_nan(gx), row.num_or_nan(gy), row.num_or_nan(gz)};
     if (out.has_pixel_truth) m.gt_uv2 = {row.num(*gu), row.num(*gv)};
     if (!row.ok()) {
       out.rejected.push_back({t.line(r), row.error()});
@@ -38,6 +40,41 @@ MatchFile read_matches_csv(const std::string& path) {
     out.rows.push_back(m);
   }
   return out;
+}
+
+JoinReport join_match_truth(MatchFile& file, const MatchTruth& truth) {
+  JoinReport rep;
+  std::map<AgentId, geometry::Camera> cameras;
+  for (const auto& [id, k] : truth.second_cameras) cameras.emplace(id, geometry::Camera(k));
+  bool all_pixels = true;
+  for (auto& row : file.rows) {
+    if (!row.p_gt.allFinite()) {
+      const auto it = truth.points.find({row.robot_id, row.feature_id});
+      if (it != truth.points.end()) row.p_gt = it->second;
+    }
+    if (!row.p_gt.allFinite()) {
+      ++rep.missing_point;
+      continue;
+    }
+    if (file.has_pixel_truth) continue;  // the file carried its own gt_u2, gt_v2
+    const auto pose = truth.second_poses.find({row.human_id, row.human_seq});
+    const auto cam = cameras.find(row.human_id);
+    if (pose == truth.second_poses.end()) ++rep.missing_pose;
+    if (cam == cameras.end()) ++rep.missing_camera;
+    if (pose == truth.second_poses.end() || cam == cameras.end()) {
+      all_pixels = false;
+      continue;
+    }
+    Vec2 uv;
+    const Vec3 p_c = pose->second.inverse() * row.p_gt;
+    if (cam->second.project(p_c, uv) && cam->second.in_image(uv)) {
+      row.gt_uv2 = uv;
+    } else {
+      row.gt_uv2 = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+  if (!file.has_pixel_truth) file.has_pixel_truth = all_pixels && !file.rows.empty();
+  return rep;
 }
 
 MatchCounts match_precision_recall(const MatchFile& file, const MatchCriterion& criterion, AgentId robot_id) {

@@ -47,6 +47,7 @@ struct LandmarkRecord {
   double frames_to_converge = 0.0;  ///< nan if never
   double coop_frame = 0.0;          ///< nan if no cooperative update was applied
   double depth = 0.0, depth_sigma = 0.0, gt_depth = 0.0;
+  Vec3 p_gt = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< optional gt_x,gt_y,gt_z columns
 };
 
 struct LandmarkFile {
