@@ -27,6 +27,7 @@
 #include "parallax/geometry/camera.hpp"
 #include "parallax/geometry/se3.hpp"
 #include "parallax/sim/scenario.hpp"
+#include "parallax/sim/trajectory.hpp"
 #include "parallax/sim/world.hpp"
 
 namespace parallax::sim {
@@ -38,6 +39,7 @@ struct RayMap {
   bool distorted = false;
   std::vector<double> x, y;      ///< row-major, width·height; NaN where unproject failed
   std::vector<double> norm;      ///< |(x, y, 1)|
+  std::vector<float> normf;      ///< |(x, y, 1)| as float (mip level selection)
 };
 
 struct RenderOutput {
@@ -85,8 +87,10 @@ class Renderer {
 /// (σ gray levels, rounded and saturated to [0, 255]); deterministic in `seed`.
 void apply_image_noise(cv::Mat& gray, const ImageNoise& noise, std::uint64_t seed);
 
-/// Procedural texture of `size` × `size` texels (power of two), tileable, deterministic.
-cv::Mat procedural_texture(std::uint64_t seed, int size, double contrast = 1.0);
+/// Procedural texture of width × height texels (powers of two), tileable (opposite edges
+/// match), deterministic in `seed`: random rotated rectangles, ellipses and triangles with
+/// random gray levels at octaves of size min(width, height)/4 down to 4 texels.
+cv::Mat procedural_texture(std::uint64_t seed, int width, int height, double contrast = 1.0);
 
 /// One simulated frame of an agent.
 struct Frame {
@@ -112,6 +116,7 @@ class AgentSimulator {
   int agent_index_;
   std::shared_ptr<const Renderer> renderer_;
   RayMap rays_;
+  Trajectory trajectory_;
 };
 
 }  // namespace parallax::sim

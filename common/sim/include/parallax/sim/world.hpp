@@ -40,8 +40,8 @@ struct TextureSpec {
   std::string image_path;          ///< kImageFile (absolute, or relative to the cwd of the caller)
   cv::Mat image;                   ///< kImage: CV_8UC1
   int marker_id = 0;               ///< kMarker: 0..49
-  /// Physical size of one texel (metres). For kMarker the marker fills the polygon's
-  /// texture extent instead (see Marker); this field is then ignored.
+  /// Physical size of one texel (metres). For kMarker the drawn marker (rounded to a
+  /// power-of-two side) is stretched to the polygon's texture extent.
   double metres_per_texel = 0.004;
   /// kProcedural: contrast of the drawn shapes, 0..1 (1: gray levels span ~[10, 245]).
   double contrast = 1.0;
