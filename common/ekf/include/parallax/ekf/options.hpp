@@ -1,0 +1,63 @@
+#pragma once
+/// Options of the inverse-depth EKF. Defaults follow Civera's EKF monoSLAM code (per-frame
+/// noise at 30 Hz) where it has one; every field is configurable from proto text
+/// (idl/ekf.proto, common/config ekf_config.hpp).
+#include <cstdint>
+#include <string>
+
+namespace parallax::ekf {
+
+struct EkfOptions {
+  // --- motion model (constant velocity) -----------------------------------------------------
+  /// Std of the linear / angular velocity change per frame, in m/frame² and rad/frame² at the
+  /// nominal frame rate (Civera: 0.007). In SI: σ_a = sigma_a_per_frame · frame_rate_hz².
+  double sigma_a_per_frame = 0.007;
+  double sigma_alpha_per_frame = 0.007;
+  double frame_rate_hz = 30.0;
+  /// Initial std of v (m/s) and ω (rad/s): Civera's 0.025 per frame at 30 Hz.
+  double init_sigma_v = 0.75;
+  double init_sigma_w = 0.75;
+
+  // --- measurements -------------------------------------------------------------------------
+  double pixel_sigma = 1.0;        ///< measurement noise (px)
+  int patch_size = 11;             ///< odd
+  double ncc_threshold = 0.8;
+  double search_chi2 = 5.99;       ///< active-search gate (95 %, 2 dof)
+  int max_search_half_extent = 40; ///< px; clips very large ellipses
+  bool warp_patches = true;        ///< predict the patch appearance (plane ⟂ the init ray)
+
+  // --- 1-point RANSAC (Civera et al. JFR 2010) ----------------------------------------------
+  double ransac_p = 0.99;
+  double ransac_threshold_px = 1.5;  ///< low-innovation inlier threshold ≈ pixel noise
+  int ransac_max_hypotheses = 1000;
+  double rescue_chi2 = 5.99;         ///< high-innovation inlier rescue gate
+  std::uint64_t seed = 1;            ///< RANSAC random generator
+
+  // --- map management -----------------------------------------------------------------------
+  int min_features_in_view = 25;
+  int max_new_per_frame = 25;
+  int delete_min_predicted = 5;      ///< delete a feature found in < delete_min_ratio of > N searches
+  double delete_min_ratio = 0.5;
+  double corner_quality = 0.01;
+  double corner_min_distance = 12.0;
+  int image_border = 12;             ///< px kept free at the image edge for new features
+
+  // --- initialisation -----------------------------------------------------------------------
+  /// Undelayed inverse depth: ρ0 and σ_ρ (1/m). Civera's code: 1, 1. For indoor scenes
+  /// 1–6 m, ρ0 = 0.5, σ_ρ = 0.5 (95 % interval depth ∈ [0.67 m, ∞)) works (tests/ekf).
+  double init_rho = 0.5;
+  double init_sigma_rho = 0.5;
+  double linearity_threshold = 0.1;  ///< convert inverse depth → XYZ when L < this
+  double known_point_sigma = 1e-4;   ///< m, known starting target points
+
+  // --- bookkeeping / cooperative ------------------------------------------------------------
+  double converged_sigma_ratio = 0.1;   ///< depth σ/depth under this: converged
+  double keyframe_sigma_ratio = 0.1;    ///< keyframes carry features with σ_ρ/ρ above this
+  int coop_iterations = 5;
+  double coop_gate_chi2 = 5.99;
+
+  /// Empty when valid; else one sentence naming the field.
+  std::string validate() const;
+};
+
+}  // namespace parallax::ekf

@@ -1,0 +1,72 @@
+#pragma once
+/// Every operation on the EKF covariance (after OpenVINS StateHelper). The state's P is touched
+/// only here.
+///
+///  * predict: x_c ← f(x_c, Δt); P_cc ← F P_cc Fᵀ + Q; P_cf ← F P_cf (feature rows untouched, no
+///    dense F P Fᵀ over the whole state).
+///  * update (m stacked 2-D measurements, H sparse: camera pose columns + the measured feature's
+///    columns): PHᵀ and S = H P Hᵀ + R are formed block-wise in O(n m); S = L Lᵀ (LLT, never
+///    inverted); x ← x + PHᵀ S⁻¹ ν; P ← P − M Mᵀ with M = PHᵀ L⁻ᵀ (symmetric rank-m update,
+///    lower triangle, ≈ n² m / 2 multiply-adds). The quaternion is renormalised afterwards with its
+///    Jacobian applied to the q rows/columns.
+///  * add: undelayed inverse depth (Civera T-RO 2008 §IV): y = g(r, q, uv, ρ0),
+///    P_yy = G_x P_xx G_xᵀ + G_uv σ²_px G_uvᵀ + σ²_ρ e₆e₆ᵀ, P_yx = G_x P_x·; or a known XYZ point.
+///  * delete: drop the feature's rows and columns (marginalisation of a Gaussian).
+///  * convert: inverse depth → XYZ, P' = J P Jᵀ on the feature's rows/columns.
+#include <functional>
+
+#include "parallax/ekf/state.hpp"
+
+namespace parallax::ekf {
+
+class StateHelper {
+ public:
+  static void predict(State& s, double dt, double sigma_a, double sigma_alpha);
+
+  /// Joint EKF update with stacked measurements. Returns false (state unchanged) if an input is
+  /// non-finite or S is not positive definite.
+  static bool update(State& s, const std::vector<FeatureMeasurement>& z);
+
+  /// Innovation covariance S = H P Hᵀ + R of one measurement (O(1) in the state size).
+  static Mat2 innovation_covariance(const State& s, const FeatureMeasurement& z);
+
+  /// Mean correction δx = PHᵀ S⁻¹ ν of a single measurement (covariance not changed): the
+  /// hypothesis step of 1-point RANSAC. Returns false if S is not positive definite.
+  static bool single_mean_correction(const State& s, const FeatureMeasurement& z, Eigen::VectorXd& dx);
+
+  /// Apply a mean correction to x (quaternion renormalised, covariance untouched): used to
+  /// evaluate hypotheses on a copy of the mean.
+  static Eigen::VectorXd corrected_mean(const State& s, const Eigen::VectorXd& dx);
+
+  /// Undelayed inverse-depth initialisation from pixel uv. Returns the new feature index or -1.
+  static int add_inverse_depth(State& s, const geometry::Camera& cam, FeatureId id, const Vec2& uv, double rho0,
+                               double sigma_rho, double sigma_px);
+  /// A feature with known world position and covariance (uncorrelated with the rest).
+  static int add_xyz(State& s, FeatureId id, const Vec3& p_w, const Mat3& cov);
+
+  static void remove(State& s, int feature);
+  static void convert_to_xyz(State& s, int feature);
+
+  /// Iterated EKF update of one feature with a measurement that depends only on that feature
+  /// (e.g. its projection into a second camera of known pose). model(y, h, H_y) evaluates the
+  /// prediction and ∂h/∂y (2×size) at y and returns false if not projectable. Gauss–Newton:
+  ///   y_{i+1} = ŷ + K_i (z − h(y_i) − H_i (ŷ − y_i)),  K_i = P_·y H_iᵀ (H_i P_yy H_iᵀ + R)⁻¹,
+  /// applied to the whole state through the feature's cross-covariances; P updated with the last
+  /// linearisation. The χ² gate is tested at the converged linearisation: ν_iᵀ S_i⁻¹ ν_i with
+  /// ν_i = z − h(y_i) − H_i(ŷ − y_i).
+  struct IteratedResult {
+    bool applied = false;
+    bool gated_out = false;
+    double chi2 = 0.0;
+    int iterations = 0;
+  };
+  using FeatureModel = std::function<bool(const Eigen::VectorXd& y, Vec2& h, Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y)>;
+  static IteratedResult iterated_feature_update(State& s, int feature, const FeatureModel& model, const Vec2& z,
+                                                const Mat2& R, int max_iterations, double gate_chi2);
+
+ private:
+  static void normalize_quaternion(State& s);
+  static void remove_rows_cols(State& s, int offset, int count);
+};
+
+}  // namespace parallax::ekf

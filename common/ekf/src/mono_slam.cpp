@@ -1,0 +1,581 @@
+#include "parallax/ekf/mono_slam.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "parallax/base/log.hpp"
+#include "parallax/vision/brief.hpp"
+#include "parallax/vision/corners.hpp"
+#include "parallax/vision/patch.hpp"
+
+namespace parallax::ekf {
+
+namespace {
+constexpr int kHistoryFrames = 100;
+
+geometry::Camera make_camera(const geometry::CameraIntrinsics& k) {
+  const std::string err = k.validate();
+  if (!err.empty()) throw std::invalid_argument("camera intrinsics: " + err);
+  return geometry::Camera(k);
+}
+}  // namespace
+
+struct MonoSlam::Track {
+  cv::Mat patch;    ///< patch_size² at initialisation
+  cv::Mat source;   ///< (2·patch_size+1)² around the initial pixel, for warping
+  Vec3 r0 = Vec3::Zero();
+  Quat q0 = Quat::Identity();
+  int predicted = 0;
+  int found = 0;
+  bool known = false;
+};
+
+struct MonoSlam::Candidate {
+  int feature = -1;
+  Vec2 z = Vec2::Zero();
+  Vec2 h = Vec2::Zero();
+  FeatureMeasurement m;
+  bool inlier = false;
+};
+
+MonoSlam::MonoSlam(const geometry::CameraIntrinsics& intrinsics, const EkfOptions& options,
+                   const geometry::SE3& T_w_c0, std::vector<KnownPoint> known_points)
+    : camera_(make_camera(intrinsics)),
+      options_(options),
+      T_w_c0_(T_w_c0),
+      known_(std::move(known_points)),
+      rng_(options.seed) {
+  const std::string err = options_.validate();
+  if (!err.empty()) throw std::invalid_argument(err);
+  if (!T_w_c0.is_finite()) throw std::invalid_argument("initial pose: not finite");
+  for (std::size_t i = 0; i < known_.size(); ++i) {
+    if (!known_[i].p_w.allFinite() || !known_[i].uv.allFinite()) {
+      throw std::invalid_argument("known_points[" + std::to_string(i) + "]: not finite");
+    }
+  }
+}
+
+MonoSlam::~MonoSlam() = default;
+
+const State& MonoSlam::state() const {
+  if (!state_) throw std::logic_error("MonoSlam::state(): no frame processed yet");
+  return *state_;
+}
+
+PoseWithCovariance MonoSlam::pose() const {
+  PoseWithCovariance p;
+  if (!state_) {
+    p.T_w_c = T_w_c0_;
+    return p;
+  }
+  p.T_w_c = state_->pose();
+  p.cov = state_->pose_covariance();
+  return p;
+}
+
+void MonoSlam::set_ground_truth_depth(FeatureId id, double depth) {
+  if (id < 0 || id >= static_cast<FeatureId>(records_.size()) || !std::isfinite(depth)) return;
+  records_[id].gt_depth = depth;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+FrameStats MonoSlam::process_frame(TimestampNs stamp, const cv::Mat& gray) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FrameStats st;
+  st.stamp = stamp;
+  auto reject = [&](std::string why) {
+    st.reject_reason = std::move(why);
+    ++counters_.frames_rejected;
+    log().warn("slam: frame at {} rejected: {}", to_seconds(stamp), st.reject_reason);
+    return st;
+  };
+  if (gray.empty()) return reject("empty image");
+  if (gray.type() != CV_8UC1) return reject("image type is not CV_8UC1 (8-bit gray)");
+  if (gray.cols != camera_.width() || gray.rows != camera_.height()) {
+    return reject("image is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + ", camera is " +
+                  std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+  }
+  if (frame_ >= 0 && stamp <= last_stamp_) {
+    return reject("timestamp " + std::to_string(to_seconds(stamp)) + " s not after the previous frame (" +
+                  std::to_string(to_seconds(last_stamp_)) + " s)");
+  }
+  st.accepted = true;
+  born_.clear();
+  tracked_.clear();
+  const double dt = frame_ >= 0 ? to_seconds(stamp - last_stamp_) : 0.0;
+  ++frame_;
+  st.frame = frame_;
+  last_stamp_ = stamp;
+  ++counters_.frames_accepted;
+  if (!state_) {
+    initialize(gray);
+  } else {
+    const double rate2 = options_.frame_rate_hz * options_.frame_rate_hz;
+    StateHelper::predict(*state_, dt, options_.sigma_a_per_frame * rate2, options_.sigma_alpha_per_frame * rate2);
+    std::vector<Candidate> cands;
+    search(gray, cands, st);
+    ransac_update(cands, st);
+  }
+  manage_map(gray, st);
+  update_records();
+  gray.copyTo(last_gray_);
+  st.features_in_state = state_->feature_count();
+  st.coop_applied = coop_since_frame_;
+  coop_since_frame_ = 0;
+  st.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return st;
+}
+
+void MonoSlam::initialize(const cv::Mat& gray) {
+  Vec13 x = Vec13::Zero();
+  x.head<3>() = T_w_c0_.translation();
+  const Quat& q = T_w_c0_.quaternion();
+  x.segment<4>(3) << q.w(), q.x(), q.y(), q.z();
+  Mat13 P = Mat13::Zero();
+  P.diagonal().head<7>().setConstant(1e-12);  // the first camera defines the frame
+  P.diagonal().segment<3>(7).setConstant(options_.init_sigma_v * options_.init_sigma_v);
+  P.diagonal().segment<3>(10).setConstant(options_.init_sigma_w * options_.init_sigma_w);
+  state_ = std::make_unique<State>(x, P);
+  const double s2 = options_.known_point_sigma * options_.known_point_sigma;
+  for (const auto& kp : known_) {
+    Track t;
+    if (!vision::extract_patch(gray, kp.uv, options_.patch_size, t.patch)) {
+      log().warn("slam: known point at pixel ({:.1f}, {:.1f}) too close to the border, skipped", kp.uv.x(), kp.uv.y());
+      continue;
+    }
+    vision::extract_patch(gray, kp.uv, 2 * options_.patch_size + 1, t.source);
+    t.r0 = state_->r();
+    t.q0 = state_->q();
+    t.known = true;
+    const FeatureId id = next_id_++;
+    StateHelper::add_xyz(*state_, id, kp.p_w, s2 * Mat3::Identity());
+    tracks_.emplace(id, std::move(t));
+    LandmarkRecord rec;
+    rec.id = id;
+    rec.known = true;
+    rec.birth_frame = frame_;
+    rec.birth_uv = kp.uv;
+    rec.anchor_w = state_->r();
+    rec.ray_w = (kp.p_w - state_->r()).normalized();
+    records_.push_back(rec);
+    born_.push_back(id);
+    ++counters_.features_created;
+  }
+}
+
+bool MonoSlam::predict_pixel(const Eigen::VectorXd& x, int feature, Vec2& uv) const {
+  const auto& f = state_->features()[feature];
+  const Vec3 r = x.segment<3>(0);
+  const Quat q(x(3), x(4), x(5), x(6));
+  if (f.param == FeatureParametrization::kInverseDepth) {
+    return project_inverse_depth(camera_, r, q, x.segment<6>(f.offset), uv);
+  }
+  return project_xyz(camera_, r, q, x.segment<3>(f.offset), uv);
+}
+
+bool MonoSlam::project_current(int feature, Vec2& uv) const {
+  const State& s = *state_;
+  if (s.features()[feature].param == FeatureParametrization::kInverseDepth) {
+    return project_inverse_depth(camera_, s.r(), s.q(), s.inverse_depth(feature), uv);
+  }
+  return project_xyz(camera_, s.r(), s.q(), s.point(feature), uv);
+}
+
+bool MonoSlam::linearise(int feature, const Vec2& z, FeatureMeasurement& m, Vec2* h_out) const {
+  const State& s = *state_;
+  const auto& f = s.features()[feature];
+  Vec2 h;
+  m.feature = feature;
+  m.has_camera = true;
+  m.H_f.setZero();
+  bool ok;
+  if (f.param == FeatureParametrization::kInverseDepth) {
+    Mat26 J_y;
+    ok = project_inverse_depth(camera_, s.r(), s.q(), s.inverse_depth(feature), h, &m.H_c, &J_y);
+    m.H_f = J_y;
+  } else {
+    Mat23 J_y;
+    ok = project_xyz(camera_, s.r(), s.q(), s.point(feature), h, &m.H_c, &J_y);
+    m.H_f.leftCols<3>() = J_y;
+  }
+  if (!ok) return false;
+  m.residual = z - h;
+  m.R = options_.pixel_sigma * options_.pixel_sigma * Mat2::Identity();
+  if (h_out) *h_out = h;
+  return true;
+}
+
+bool MonoSlam::predicted_patch(const Track& t, int feature, const Vec2& uv_pred, cv::Mat& out) const {
+  if (!options_.warp_patches || t.source.empty()) return false;
+  // Plane through the feature, normal along its initialisation ray; map current-image pixel
+  // offsets to initial-image pixel offsets through it (local affine warp).
+  const State& s = *state_;
+  const Vec3 p = s.point(feature);
+  const Vec3 n = (p - t.r0).normalized();
+  const Mat3 R = rotation_bilinear(s.q());
+  const Mat3 R0t = t.q0.toRotationMatrix().transpose();
+  const Vec3 r = s.r();
+  auto to_init = [&](const Vec2& uv, Vec2& uv0) {
+    Vec3 ray;
+    if (!camera_.unproject(uv, ray)) return false;
+    const Vec3 d = R * ray;
+    const double den = n.dot(d);
+    if (std::abs(den) < 1e-9) return false;
+    const double lambda = n.dot(p - r) / den;
+    if (!(lambda > 0)) return false;
+    return camera_.project(R0t * (r + lambda * d - t.r0), uv0);
+  };
+  Vec2 c0, cu, cv;
+  constexpr double kStep = 2.0;
+  if (!to_init(uv_pred, c0) || !to_init(uv_pred + Vec2(kStep, 0), cu) || !to_init(uv_pred + Vec2(0, kStep), cv)) {
+    return false;
+  }
+  Mat2 A;
+  A.col(0) = (cu - c0) / kStep;
+  A.col(1) = (cv - c0) / kStep;
+  return vision::warp_patch(t.source, A, options_.patch_size, out);
+}
+
+void MonoSlam::search(const cv::Mat& gray, std::vector<Candidate>& cands, FrameStats& st) {
+  const State& s = *state_;
+  const int half = options_.patch_size / 2;
+  for (int i = 0; i < s.feature_count(); ++i) {
+    const FeatureId id = s.features()[i].id;
+    Track& t = tracks_.at(id);
+    Candidate c;
+    Vec2 h;
+    if (!linearise(i, Vec2::Zero(), c.m, &h)) continue;
+    if (!camera_.in_image(h, half + 1)) continue;
+    ++st.predicted;
+    ++t.predicted;
+    TrackedFeature tf;
+    tf.id = id;
+    tf.uv = h;
+    tf.predicted = true;
+    tf.param = s.features()[i].param;
+    const Mat2 S = StateHelper::innovation_covariance(s, c.m);
+    cv::Mat warped;
+    const cv::Mat& templ = predicted_patch(t, i, h, warped) ? warped : t.patch;
+    const vision::SearchResult r = vision::search_ellipse(gray, templ, h, S, options_.search_chi2,
+                                                          options_.ncc_threshold, options_.max_search_half_extent);
+    if (r.found) {
+      c.feature = i;
+      c.z = r.uv;
+      c.h = h;
+      c.m.residual = r.uv - h;
+      cands.push_back(c);
+      tf.matched = true;
+      tf.uv = r.uv;
+      ++st.matched;
+    }
+    tracked_.push_back(tf);
+  }
+}
+
+void MonoSlam::ransac_update(std::vector<Candidate>& cands, FrameStats& st) {
+  const int m = static_cast<int>(cands.size());
+  if (m == 0) return;
+  State& s = *state_;
+  // --- 1-point hypotheses ---------------------------------------------------------------
+  std::vector<int> order(m);
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng_);
+  int n_hyp = std::min(options_.ransac_max_hypotheses, m);
+  std::vector<char> best(m, 0), cur(m, 0);
+  int best_count = 0;
+  const double thr2 = options_.ransac_threshold_px * options_.ransac_threshold_px;
+  Eigen::VectorXd dx;
+  for (int k = 0; k < n_hyp && k < m; ++k) {
+    const Candidate& c = cands[order[k]];
+    if (!StateHelper::single_mean_correction(s, c.m, dx)) continue;
+    const Eigen::VectorXd x = StateHelper::corrected_mean(s, dx);
+    int count = 0;
+    for (int j = 0; j < m; ++j) {
+      Vec2 h;
+      cur[j] = predict_pixel(x, cands[j].feature, h) && (cands[j].z - h).squaredNorm() < thr2;
+      count += cur[j];
+    }
+    if (count > best_count) {
+      best_count = count;
+      best = cur;
+      const double eps = static_cast<double>(count) / m;
+      if (eps >= 1.0) {
+        n_hyp = 0;
+      } else {
+        const double nh = std::log(1.0 - options_.ransac_p) / std::log(1.0 - eps);
+        n_hyp = std::min(n_hyp, static_cast<int>(std::ceil(nh)));
+      }
+    }
+  }
+  // --- low-innovation inliers: EKF update ---------------------------------------------------
+  std::vector<FeatureMeasurement> zs;
+  for (int j = 0; j < m; ++j) {
+    if (best[j]) zs.push_back(cands[j].m);
+  }
+  if (!zs.empty() && StateHelper::update(s, zs)) {
+    for (int j = 0; j < m; ++j) cands[j].inlier = best[j];
+  } else {
+    std::fill(best.begin(), best.end(), 0);
+  }
+  // --- rescue of high-innovation inliers: re-predict, χ² gate, partial update --------------------
+  zs.clear();
+  std::vector<int> rescued;
+  for (int j = 0; j < m; ++j) {
+    if (cands[j].inlier) continue;
+    FeatureMeasurement fm;
+    if (!linearise(cands[j].feature, cands[j].z, fm)) continue;
+    const Mat2 S = StateHelper::innovation_covariance(s, fm);
+    Eigen::LLT<Mat2> llt(S);
+    if (llt.info() != Eigen::Success) continue;
+    if (fm.residual.dot(llt.solve(fm.residual)) < options_.rescue_chi2) {
+      zs.push_back(fm);
+      rescued.push_back(j);
+    }
+  }
+  if (!zs.empty() && StateHelper::update(s, zs)) {
+    for (int j : rescued) cands[j].inlier = true;
+    st.rescued = static_cast<int>(rescued.size());
+  }
+  for (const auto& c : cands) {
+    if (!c.inlier) continue;
+    ++st.inliers;
+    const FeatureId id = s.features()[c.feature].id;
+    ++tracks_.at(id).found;
+  }
+  // the feature indices in cands are still valid: no feature was added or removed yet
+  for (auto& tf : tracked_) {
+    for (const auto& c : cands) {
+      if (c.inlier && s.features()[c.feature].id == tf.id) tf.inlier = true;
+    }
+  }
+}
+
+void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
+  State& s = *state_;
+  // deletion
+  for (int i = s.feature_count() - 1; i >= 0; --i) {
+    const FeatureId id = s.features()[i].id;
+    const Track& t = tracks_.at(id);
+    const bool bad = t.predicted > options_.delete_min_predicted &&
+                     t.found < options_.delete_min_ratio * t.predicted;
+    bool ok = true;
+    if (s.features()[i].param == FeatureParametrization::kInverseDepth) ok = s.inverse_depth(i).allFinite();
+    if (bad || !ok) {
+      StateHelper::remove(s, i);
+      tracks_.erase(id);
+      records_[id].deleted_frame = frame_;
+      ++st.deleted;
+      ++counters_.features_deleted;
+    }
+  }
+  // inverse depth → XYZ
+  for (int i = 0; i < s.feature_count(); ++i) {
+    if (s.features()[i].param != FeatureParametrization::kInverseDepth) continue;
+    const double L = linearity_index(s.inverse_depth(i), s.sigma_rho(i), s.r());
+    if (L < options_.linearity_threshold && s.inverse_depth(i)(5) > 0) {
+      StateHelper::convert_to_xyz(s, i);
+      ++st.converted;
+      ++counters_.features_converted;
+    }
+  }
+  add_features(gray, st);
+}
+
+int MonoSlam::add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv) {
+  State& s = *state_;
+  Track t;
+  if (!vision::extract_patch(gray, uv, options_.patch_size, t.patch)) return -1;
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(t.patch, mean, stddev);
+  if (stddev[0] < 2.0) return -1;  // textureless: NCC undefined
+  vision::extract_patch(gray, uv, 2 * options_.patch_size + 1, t.source);
+  const FeatureId id = next_id_;
+  const int idx = StateHelper::add_inverse_depth(s, camera_, id, uv, options_.init_rho, options_.init_sigma_rho,
+                                                 options_.pixel_sigma);
+  if (idx < 0) return -1;
+  ++next_id_;
+  t.r0 = s.r();
+  t.q0 = s.q();
+  tracks_.emplace(id, std::move(t));
+  LandmarkRecord rec;
+  rec.id = id;
+  rec.birth_frame = frame_;
+  rec.birth_uv = uv;
+  rec.anchor_w = s.r();
+  const Vec6 y = s.inverse_depth(idx);
+  rec.ray_w = ray_direction(y(3), y(4));
+  records_.push_back(rec);
+  born_.push_back(id);
+  ++counters_.features_created;
+  return idx;
+}
+
+void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
+  const State& s = *state_;
+  // features currently in view (predicted from the updated state)
+  std::vector<Vec2> in_view;
+  for (int i = 0; i < s.feature_count(); ++i) {
+    Vec2 uv;
+    if (project_current(i, uv) && camera_.in_image(uv, options_.patch_size / 2 + 1)) in_view.push_back(uv);
+  }
+  const int need = std::min(options_.max_new_per_frame, options_.min_features_in_view - static_cast<int>(in_view.size()));
+  if (need <= 0) return;
+  vision::CornerOptions co;
+  co.max_corners = 2 * need;
+  co.quality_level = options_.corner_quality;
+  co.min_distance = options_.corner_min_distance;
+  co.border = std::max(options_.image_border, options_.patch_size + 1);
+  co.exclude_radius = options_.corner_min_distance;
+  const std::vector<Vec2> corners = vision::detect_corners(gray, in_view, co);
+  for (const auto& uv : corners) {
+    if (st.new_features >= need) break;
+    if (add_inverse_depth_feature(gray, uv) >= 0) ++st.new_features;
+  }
+}
+
+void MonoSlam::update_records() {
+  const State& s = *state_;
+  for (int i = 0; i < s.feature_count(); ++i) {
+    const auto& f = s.features()[i];
+    LandmarkRecord& rec = records_[f.id];
+    if (f.param == FeatureParametrization::kInverseDepth) {
+      const double rho = s.inverse_depth(i)(5);
+      rec.depth = 1.0 / rho;
+      rec.depth_sigma = s.sigma_rho(i) / (rho * rho);
+      rec.anchor_w = s.inverse_depth(i).head<3>();
+      rec.ray_w = ray_direction(s.inverse_depth(i)(3), s.inverse_depth(i)(4));
+    } else {
+      const Vec3 d = s.point(i) - rec.anchor_w;
+      rec.depth = rec.ray_w.dot(d);
+      rec.depth_sigma = std::sqrt(std::max(0.0, rec.ray_w.dot(s.point_covariance(i) * rec.ray_w)));
+    }
+    if (rec.converged_frame < 0 && rec.depth > 0 && rec.depth_sigma / rec.depth < options_.converged_sigma_ratio) {
+      rec.converged_frame = frame_;
+    }
+    const std::int64_t age = frame_ - rec.birth_frame;
+    if (age < kHistoryFrames && static_cast<std::int64_t>(rec.history.size()) == age) {
+      rec.history.emplace_back(rec.depth, rec.depth_sigma);
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+CoopStats MonoSlam::apply_cooperative(const LandmarkUpdate& update) {
+  CoopStats cs;
+  for (const auto& match : update.matches) {
+    if (match.status != MatchStatus::kInitialized) {
+      ++cs.not_initialized;
+      continue;
+    }
+    if (!state_) {
+      ++cs.ignored_deleted;
+      continue;
+    }
+    if (match.view_index < 0 || match.view_index >= static_cast<int>(update.views.size())) {
+      ++cs.rejected;
+      continue;
+    }
+    const SecondView& view = update.views[match.view_index];
+    if (!match.uv_second.allFinite() || !view.pose.T_w_c.is_finite() || !view.pose.cov.allFinite() ||
+        !geometry::is_valid_covariance(view.pose.cov) || !view.intrinsics.validate().empty()) {
+      ++cs.rejected;
+      continue;
+    }
+    const int idx = state_->find(match.feature_id);
+    if (idx < 0) {
+      ++cs.ignored_deleted;
+      continue;
+    }
+    const geometry::Camera cam2(view.intrinsics);
+    const geometry::SE3& T = view.pose.T_w_c;
+    const FeatureParametrization param = state_->features()[idx].param;
+    // R = σ² I + J_pose Σ J_poseᵀ, J_pose at the triangulated point when given, else the estimate
+    Vec3 p_lin = match.p_w.allFinite() && match.p_w.norm() > 0 ? match.p_w : state_->point(idx);
+    Vec2 uv_lin;
+    Mat26 J_pose;
+    if (!project_xyz_second(cam2, T, p_lin, uv_lin, nullptr, &J_pose)) {
+      p_lin = state_->point(idx);
+      if (!project_xyz_second(cam2, T, p_lin, uv_lin, nullptr, &J_pose)) {
+        ++cs.rejected;
+        continue;
+      }
+    }
+    const Mat2 R = options_.pixel_sigma * options_.pixel_sigma * Mat2::Identity() +
+                   J_pose * view.pose.cov * J_pose.transpose();
+    StateHelper::FeatureModel model = [&](const Eigen::VectorXd& y, Vec2& h,
+                                          Eigen::Matrix<double, 2, Eigen::Dynamic>& H) {
+      if (param == FeatureParametrization::kInverseDepth) {
+        Mat26 J;
+        if (!(y(5) > 0) || !project_inverse_depth_second(cam2, T, Vec6(y), h, &J)) return false;
+        H = J;
+      } else {
+        Mat23 J;
+        if (!project_xyz_second(cam2, T, Vec3(y), h, &J)) return false;
+        H = J;
+      }
+      return true;
+    };
+    const auto r = StateHelper::iterated_feature_update(*state_, idx, model, match.uv_second, R,
+                                                        options_.coop_iterations, options_.coop_gate_chi2);
+    if (r.applied) {
+      ++cs.applied;
+      LandmarkRecord& rec = records_[match.feature_id];
+      ++rec.coop_updates;
+      if (rec.coop_frame < 0) rec.coop_frame = frame_;
+    } else if (r.gated_out) {
+      ++cs.gated;
+    } else {
+      ++cs.rejected;
+    }
+  }
+  if (cs.applied > 0) update_records();
+  coop_since_frame_ += cs.applied;
+  counters_.coop.applied += cs.applied;
+  counters_.coop.ignored_deleted += cs.ignored_deleted;
+  counters_.coop.rejected += cs.rejected;
+  counters_.coop.gated += cs.gated;
+  counters_.coop.not_initialized += cs.not_initialized;
+  return cs;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+RobotKeyframe MonoSlam::make_keyframe(AgentId robot_id, KeyframeSeq seq, const vision::Brief& brief,
+                                      bool with_image) const {
+  RobotKeyframe kf;
+  kf.robot_id = robot_id;
+  kf.seq = seq;
+  kf.stamp = last_stamp_;
+  kf.intrinsics = camera_.intrinsics();
+  kf.pose = pose();
+  if (!state_ || last_gray_.empty()) return kf;
+  const cv::Mat smoothed = brief.smooth(last_gray_);
+  const State& s = *state_;
+  for (const auto& tf : tracked_) {
+    if (!tf.inlier) continue;
+    const int i = s.find(tf.id);
+    if (i < 0 || s.features()[i].param != FeatureParametrization::kInverseDepth) continue;
+    const Vec6 y = s.inverse_depth(i);
+    if (!(y(5) > 0) || s.sigma_rho(i) / y(5) <= options_.keyframe_sigma_ratio) continue;
+    KeyframeFeature f;
+    f.id = tf.id;
+    f.uv = tf.uv;
+    if (!brief.describe(smoothed, f.uv, 0.0, f.descriptor)) continue;
+    f.parametrization = FeatureParametrization::kInverseDepth;
+    f.inverse_depth = y;
+    f.inverse_depth_cov = s.inverse_depth_covariance(i);
+    f.p_w = s.point(i);
+    f.p_w_cov = s.point_covariance(i);
+    kf.features.push_back(f);
+  }
+  if (with_image) kf.image = last_gray_.clone();
+  return kf;
+}
+
+}  // namespace parallax::ekf

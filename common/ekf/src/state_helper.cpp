@@ -1,0 +1,248 @@
+#include "parallax/ekf/state_helper.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+namespace parallax::ekf {
+
+void StateHelper::normalize_quaternion(State& s) {
+  const Quat q = s.q();
+  const Eigen::Matrix4d J = normalization_jacobian(q);
+  s.x_.segment<4>(3).normalize();
+  const int n = s.dim();
+  Eigen::MatrixXd rows = J * s.P_.middleRows<4>(3);
+  s.P_.middleRows<4>(3) = rows;
+  s.P_.middleCols<4>(3) = rows.transpose();
+  s.P_.block<4, 4>(3, 3) = rows.middleCols<4>(3) * J.transpose();
+  (void)n;
+}
+
+void StateHelper::predict(State& s, double dt, double sigma_a, double sigma_alpha) {
+  Mat13 F;
+  Mat13x6 G;
+  const Vec13 xn = predict_camera(s.x_.head<13>(), dt, &F, &G);
+  s.x_.head<13>() = xn;
+  const int n = s.dim();
+  const int nf = n - kCameraStateSize;
+  const Mat13 Pcc = F * s.P_.topLeftCorner<13, 13>() * F.transpose() + process_noise(G, dt, sigma_a, sigma_alpha);
+  if (nf > 0) {
+    const Eigen::MatrixXd Pcf = F * s.P_.topRightCorner(13, nf);
+    s.P_.topRightCorner(13, nf) = Pcf;
+    s.P_.bottomLeftCorner(nf, 13) = Pcf.transpose();
+  }
+  s.P_.topLeftCorner<13, 13>() = 0.5 * (Pcc + Pcc.transpose());
+  normalize_quaternion(s);
+}
+
+namespace {
+bool finite(const FeatureMeasurement& z) {
+  return z.residual.allFinite() && z.H_c.allFinite() && z.H_f.allFinite() && z.R.allFinite();
+}
+}  // namespace
+
+Mat2 StateHelper::innovation_covariance(const State& s, const FeatureMeasurement& z) {
+  const auto& f = s.features_[z.feature];
+  const int k = f.size();
+  const auto Hf = z.H_f.leftCols(k);
+  Mat2 S = Hf * s.P_.block(f.offset, f.offset, k, k) * Hf.transpose() + z.R;
+  if (z.has_camera) {
+    const Eigen::Matrix<double, 2, Eigen::Dynamic> Pcf_Hf = z.H_c * s.P_.block(0, f.offset, 7, k);
+    const Mat2 cross = Pcf_Hf * Hf.transpose();
+    S += z.H_c * s.P_.topLeftCorner<7, 7>() * z.H_c.transpose() + cross + cross.transpose();
+  }
+  return 0.5 * (S + S.transpose());
+}
+
+bool StateHelper::single_mean_correction(const State& s, const FeatureMeasurement& z, Eigen::VectorXd& dx) {
+  if (!finite(z)) return false;
+  const auto& f = s.features_[z.feature];
+  const int k = f.size();
+  Eigen::Matrix<double, Eigen::Dynamic, 2> PHt = s.P_.middleCols(f.offset, k) * z.H_f.leftCols(k).transpose();
+  if (z.has_camera) PHt.noalias() += s.P_.leftCols<7>() * z.H_c.transpose();
+  const Mat2 S = innovation_covariance(s, z);
+  Eigen::LLT<Mat2> llt(S);
+  if (llt.info() != Eigen::Success) return false;
+  dx = PHt * llt.solve(z.residual);
+  return dx.allFinite();
+}
+
+Eigen::VectorXd StateHelper::corrected_mean(const State& s, const Eigen::VectorXd& dx) {
+  Eigen::VectorXd x = s.x_ + dx;
+  x.segment<4>(3).normalize();
+  return x;
+}
+
+bool StateHelper::update(State& s, const std::vector<FeatureMeasurement>& zs) {
+  const int m = static_cast<int>(zs.size());
+  if (m == 0) return true;
+  for (const auto& z : zs) {
+    if (z.feature < 0 || z.feature >= s.feature_count() || !finite(z)) return false;
+  }
+  const int n = s.dim();
+  const int rows = 2 * m;
+  Eigen::MatrixXd PHt(n, rows);
+  for (int j = 0; j < m; ++j) {
+    const auto& z = zs[j];
+    const auto& f = s.features_[z.feature];
+    const int k = f.size();
+    auto col = PHt.middleCols<2>(2 * j);
+    col.noalias() = s.P_.middleCols(f.offset, k) * z.H_f.leftCols(k).transpose();
+    if (z.has_camera) col.noalias() += s.P_.leftCols<7>() * z.H_c.transpose();
+  }
+  // S = H (P Hᵀ) + R, block row by block row.
+  Eigen::MatrixXd S(rows, rows);
+  Eigen::VectorXd nu(rows);
+  for (int j = 0; j < m; ++j) {
+    const auto& z = zs[j];
+    const auto& f = s.features_[z.feature];
+    const int k = f.size();
+    auto Srow = S.middleRows<2>(2 * j);
+    Srow.noalias() = z.H_f.leftCols(k) * PHt.middleRows(f.offset, k);
+    if (z.has_camera) Srow.noalias() += z.H_c * PHt.topRows<7>();
+    S.block<2, 2>(2 * j, 2 * j) += z.R;
+    nu.segment<2>(2 * j) = z.residual;
+  }
+  S = 0.5 * (S + S.transpose()).eval();
+  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  if (llt.info() != Eigen::Success) return false;
+  const Eigen::VectorXd dx = PHt * llt.solve(nu);
+  if (!dx.allFinite()) return false;
+  // M ᵀ = L⁻¹ (PHᵀ)ᵀ, P ← P − M Mᵀ on the lower triangle, then mirrored.
+  Eigen::MatrixXd Mt = PHt.transpose();
+  llt.matrixL().solveInPlace(Mt);
+  if (!Mt.allFinite()) return false;
+  s.x_ += dx;
+  s.P_.selfadjointView<Eigen::Lower>().rankUpdate(Mt.transpose(), -1.0);
+  s.P_.triangularView<Eigen::StrictlyUpper>() = s.P_.transpose();
+  normalize_quaternion(s);
+  return true;
+}
+
+int StateHelper::add_inverse_depth(State& s, const geometry::Camera& cam, FeatureId id, const Vec2& uv, double rho0,
+                                   double sigma_rho, double sigma_px) {
+  Vec6 y;
+  Mat6x7 J_x;
+  Eigen::Matrix<double, 6, 2> J_uv;
+  if (!init_inverse_depth(cam, s.r(), s.q(), uv, rho0, y, &J_x, &J_uv)) return -1;
+  if (!y.allFinite() || !J_x.allFinite() || !J_uv.allFinite()) return -1;
+  const int n = s.dim();
+  const Eigen::MatrixXd Pyx = J_x * s.P_.topRows<7>();  // 6 × n
+  Mat6 Pyy = Pyx.leftCols<7>() * J_x.transpose() + sigma_px * sigma_px * J_uv * J_uv.transpose();
+  Pyy(5, 5) += sigma_rho * sigma_rho;
+  s.x_.conservativeResize(n + 6);
+  s.x_.tail<6>() = y;
+  s.P_.conservativeResize(n + 6, n + 6);
+  s.P_.bottomLeftCorner(6, n) = Pyx;
+  s.P_.topRightCorner(n, 6) = Pyx.transpose();
+  s.P_.bottomRightCorner<6, 6>() = 0.5 * (Pyy + Pyy.transpose());
+  s.features_.push_back({id, FeatureParametrization::kInverseDepth, n});
+  return s.feature_count() - 1;
+}
+
+int StateHelper::add_xyz(State& s, FeatureId id, const Vec3& p_w, const Mat3& cov) {
+  if (!p_w.allFinite() || !cov.allFinite()) return -1;
+  const int n = s.dim();
+  s.x_.conservativeResize(n + 3);
+  s.x_.tail<3>() = p_w;
+  s.P_.conservativeResize(n + 3, n + 3);
+  s.P_.bottomRows<3>().setZero();
+  s.P_.rightCols<3>().setZero();
+  s.P_.bottomRightCorner<3, 3>() = 0.5 * (cov + cov.transpose());
+  s.features_.push_back({id, FeatureParametrization::kXyz, n});
+  return s.feature_count() - 1;
+}
+
+void StateHelper::remove_rows_cols(State& s, int offset, int count) {
+  const int n = s.dim();
+  const int tail = n - offset - count;
+  if (tail > 0) {
+    s.x_.segment(offset, tail) = s.x_.tail(tail).eval();
+    s.P_.middleRows(offset, tail) = s.P_.bottomRows(tail).eval();
+    s.P_.middleCols(offset, tail) = s.P_.rightCols(tail).eval();
+  }
+  s.x_.conservativeResize(n - count);
+  s.P_.conservativeResize(n - count, n - count);
+  for (auto& f : s.features_) {
+    if (f.offset > offset) f.offset -= count;
+  }
+}
+
+void StateHelper::remove(State& s, int feature) {
+  const FeatureBlock f = s.features_[feature];
+  s.features_.erase(s.features_.begin() + feature);
+  remove_rows_cols(s, f.offset, f.size());
+}
+
+void StateHelper::convert_to_xyz(State& s, int feature) {
+  FeatureBlock& f = s.features_[feature];
+  if (f.param != FeatureParametrization::kInverseDepth) return;
+  const int o = f.offset;
+  Mat36 J;
+  const Vec3 p = inverse_depth_to_xyz(s.x_.segment<6>(o), &J);
+  const Eigen::MatrixXd rows = J * s.P_.middleRows<6>(o);  // 3 × n
+  const Mat3 Ppp = rows.middleCols<6>(o) * J.transpose();
+  s.P_.middleRows<3>(o) = rows;
+  s.P_.middleCols<3>(o) = rows.transpose();
+  s.P_.block<3, 3>(o, o) = 0.5 * (Ppp + Ppp.transpose());
+  s.x_.segment<3>(o) = p;
+  f.param = FeatureParametrization::kXyz;
+  remove_rows_cols(s, o + 3, 3);
+}
+
+StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int feature, const FeatureModel& model,
+                                                                 const Vec2& z, const Mat2& R, int max_iterations,
+                                                                 double gate_chi2) {
+  IteratedResult res;
+  if (feature < 0 || feature >= s.feature_count() || !z.allFinite() || !R.allFinite()) return res;
+  const FeatureBlock f = s.features_[feature];
+  const int k = f.size();
+  const Eigen::VectorXd y_hat = s.x_.segment(f.offset, k);
+  const Eigen::MatrixXd Pyy = s.P_.block(f.offset, f.offset, k, k);
+  Eigen::VectorXd y_i = y_hat;
+  Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, k);
+  Eigen::VectorXd innov_lin(2);
+  Mat2 S;
+  Eigen::Matrix<double, Eigen::Dynamic, 2> Kf(k, 2);  // gain of the feature block
+  bool ok = false;
+  for (int it = 0; it < std::max(1, max_iterations); ++it) {
+    Vec2 h;
+    if (!model(y_i, h, H) || !h.allFinite() || !H.allFinite()) return res;
+    const Vec2 nu = z - h - H * (y_hat - y_i);
+    S = H * Pyy * H.transpose() + R;
+    S = 0.5 * (S + S.transpose()).eval();
+    Eigen::LLT<Mat2> llt(S);
+    if (llt.info() != Eigen::Success) return res;
+    Kf = Pyy * H.transpose() * llt.solve(Mat2::Identity());
+    const Eigen::VectorXd y_next = y_hat + Kf * nu;
+    if (!y_next.allFinite()) return res;
+    res.iterations = it + 1;
+    res.chi2 = nu.dot(llt.solve(nu));
+    innov_lin = nu;
+    const double step = (y_next - y_i).norm();
+    y_i = y_next;
+    ok = true;
+    if (step < 1e-10 * (1.0 + y_i.norm())) break;
+  }
+  if (!ok) return res;
+  if (!(res.chi2 <= gate_chi2)) {
+    res.gated_out = true;
+    return res;
+  }
+  // Full-state update with the final linearisation H (feature columns only).
+  const int n = s.dim();
+  const Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
+  Eigen::LLT<Mat2> llt(S);
+  const Eigen::VectorXd dx = PHt * llt.solve(Vec2(innov_lin));
+  Eigen::MatrixXd Mt = PHt.transpose();
+  llt.matrixL().solveInPlace(Mt);
+  if (!dx.allFinite() || !Mt.allFinite()) return res;
+  s.x_ += dx;
+  s.P_.selfadjointView<Eigen::Lower>().rankUpdate(Mt.transpose(), -1.0);
+  s.P_.triangularView<Eigen::StrictlyUpper>() = s.P_.transpose();
+  (void)n;
+  normalize_quaternion(s);
+  res.applied = true;
+  return res;
+}
+
+}  // namespace parallax::ekf

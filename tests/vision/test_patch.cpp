@@ -1,0 +1,97 @@
+// Patch extraction, warping and NCC search inside an innovation ellipse.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include <opencv2/imgproc.hpp>
+
+#include "parallax/vision/patch.hpp"
+
+namespace parallax::vision {
+namespace {
+
+cv::Mat random_texture(int w, int h, unsigned seed) {
+  cv::Mat img(h, w, CV_8UC1);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> d(0, 255);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) img.at<uchar>(v, u) = static_cast<uchar>(d(rng));
+  }
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.5);
+  return img;
+}
+
+TEST(Patch, NccIsOneForAffineIntensityChangeAndLowForOthers) {
+  const cv::Mat img = random_texture(200, 200, 3);
+  cv::Mat a, b, c;
+  ASSERT_TRUE(extract_patch(img, Vec2(100, 100), 11, a));
+  a.convertTo(b, CV_8UC1, 0.5, 40);  // gain and offset
+  EXPECT_NEAR(ncc(a, b), 1.0, 0.02);
+  ASSERT_TRUE(extract_patch(img, Vec2(150, 40), 11, c));
+  EXPECT_LT(ncc(a, c), 0.6);
+  const cv::Mat flat(11, 11, CV_8UC1, cv::Scalar(7));
+  EXPECT_EQ(ncc(a, flat), -1.0);
+  EXPECT_FALSE(extract_patch(img, Vec2(3, 100), 11, c));  // leaves the image
+}
+
+TEST(Patch, SearchFindsShiftedPatchInsideEllipseOnly) {
+  const cv::Mat img = random_texture(320, 240, 5);
+  cv::Mat templ;
+  const Vec2 truth(163, 118);
+  ASSERT_TRUE(extract_patch(img, truth, 11, templ));
+  const Mat2 S = Mat2::Identity() * 16.0;  // σ = 4 px
+  // predicted 5 px away: inside the 95 % ellipse (radius √(5.99·16) ≈ 9.8 px)
+  SearchResult r = search_ellipse(img, templ, truth + Vec2(3, -4), S, 5.99, 0.8);
+  ASSERT_TRUE(r.found);
+  EXPECT_NEAR((r.uv - truth).norm(), 0.0, 0.3);
+  EXPECT_GT(r.score, 0.99);
+  EXPECT_GT(r.candidates, 250);  // ≈ π·9.8² integer positions
+  EXPECT_LT(r.candidates, 350);
+  // predicted 15 px away: the true position is outside the ellipse
+  r = search_ellipse(img, templ, truth + Vec2(15, 0), S, 5.99, 0.8);
+  EXPECT_FALSE(r.found);
+}
+
+TEST(Patch, SubPixelShiftIsRecovered) {
+  const cv::Mat big = random_texture(640, 480, 9);
+  cv::Mat img;
+  // shift the whole image by (0.4, -0.3) px
+  const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, 0.4, 0, 1, -0.3);
+  cv::warpAffine(big, img, M, big.size(), cv::INTER_LINEAR);
+  cv::Mat templ;
+  ASSERT_TRUE(extract_patch(big, Vec2(300, 200), 11, templ));
+  const SearchResult r = search_ellipse(img, templ, Vec2(300, 200), Mat2::Identity() * 9.0, 5.99, 0.8);
+  ASSERT_TRUE(r.found);
+  EXPECT_NEAR(r.uv.x(), 300.4, 0.2);
+  EXPECT_NEAR(r.uv.y(), 199.7, 0.2);
+}
+
+TEST(Patch, WarpReproducesARotatedScaledView) {
+  const cv::Mat img = random_texture(200, 200, 11);
+  cv::Mat source;
+  ASSERT_TRUE(extract_patch(img, Vec2(100, 100), 23, source));
+  // identity warp = plain patch
+  cv::Mat w, plain;
+  ASSERT_TRUE(warp_patch(source, Mat2::Identity(), 11, w));
+  ASSERT_TRUE(extract_patch(img, Vec2(100, 100), 11, plain));
+  EXPECT_EQ(cv::norm(w, plain, cv::NORM_INF), 0.0);
+  // the image rotated by 30° and scaled by 1.25 about (100, 100): the warped source predicts it
+  const double a = 30.0 * CV_PI / 180.0, s = 1.25;
+  const cv::Mat M = cv::getRotationMatrix2D(cv::Point2f(100, 100), 30.0, s);
+  cv::Mat rotated;
+  cv::warpAffine(img, rotated, M, img.size(), cv::INTER_LINEAR);
+  cv::Mat observed;
+  ASSERT_TRUE(extract_patch(rotated, Vec2(100, 100), 11, observed));
+  // current offset d ↦ source offset A d, A = (s R)⁻¹ with OpenCV's rotation (counter-clockwise on screen)
+  Mat2 Rm;
+  Rm << std::cos(a), std::sin(a), -std::sin(a), std::cos(a);
+  const Mat2 A = (s * Rm).inverse();
+  ASSERT_TRUE(warp_patch(source, A, 11, w));
+  EXPECT_GT(ncc(w, observed), 0.95);
+  EXPECT_LT(ncc(plain, observed), 0.8);
+  // a warp that needs samples outside the source fails
+  EXPECT_FALSE(warp_patch(source, Mat2::Identity() * 3.0, 11, w));
+}
+
+}  // namespace
+}  // namespace parallax::vision
