@@ -1,0 +1,103 @@
+#include "parallax/config/coop_config.hpp"
+
+#include <cmath>
+
+#include "parallax/config/text_proto.hpp"
+#include "parallax/config/validate.hpp"
+#include "parallax/proto/coop.pb.h"
+
+namespace parallax::config {
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+coop::CoopOptions from_proto(const proto::CoopConfig& c, const std::string& file) {
+  coop::CoopOptions o;
+  if (!(c.min_parallax_deg() > 0.0 && c.min_parallax_deg() < 180.0)) {
+    field_error(file, "min_parallax_deg", "must be in (0, 180) (got " + fmt_value(c.min_parallax_deg()) + ")");
+  }
+  o.min_parallax_rad = c.min_parallax_deg() * kDeg;
+  switch (c.search_mode()) {
+    case proto::CoopConfig::POLYTOPE: o.search_mode = coop::SearchMode::kPolytope; break;
+    case proto::CoopConfig::COVARIANCE: o.search_mode = coop::SearchMode::kCovariance; break;
+    default: o.search_mode = coop::SearchMode::kFinal; break;
+  }
+  auto positive = [&](double v, const char* field) {
+    if (!(v > 0.0) || !std::isfinite(v)) field_error(file, field, "must be > 0 (got " + fmt_value(v) + ")");
+    return v;
+  };
+  o.k_sigma = positive(c.k_sigma(), "k_sigma");
+  o.epsilon_px = positive(c.epsilon_px(), "epsilon_px");
+  o.clip_to_parallax_region = c.clip_to_parallax_region();
+  const auto& b = c.brief();
+  if (b.patch_size() < 5 || b.patch_size() % 2 == 0) {
+    field_error(file, "brief.patch_size", "must be odd and >= 5 (got " + std::to_string(b.patch_size()) + ")");
+  }
+  o.brief.patch_size = b.patch_size();
+  if (!(b.smoothing_sigma() >= 0.0) || !std::isfinite(b.smoothing_sigma())) {
+    field_error(file, "brief.smoothing_sigma", "must be >= 0 (got " + fmt_value(b.smoothing_sigma()) + ")");
+  }
+  o.brief.smoothing_sigma = b.smoothing_sigma();
+  o.brief.seed = b.seed();
+  o.brief.pair_variance_factor = positive(b.pair_variance_factor(), "brief.pair_variance_factor");
+  if (c.max_cost() < 0 || c.max_cost() > 256) {
+    field_error(file, "max_cost", "must be in [0, 256] (got " + std::to_string(c.max_cost()) + ")");
+  }
+  o.max_cost = c.max_cost();
+  if (!(c.uniqueness_ratio() > 0.0 && c.uniqueness_ratio() <= 1.0)) {
+    field_error(file, "uniqueness_ratio", "must be in (0, 1] (got " + fmt_value(c.uniqueness_ratio()) + ")");
+  }
+  o.uniqueness_ratio = c.uniqueness_ratio();
+  if (c.uniqueness_radius_px() < 0) field_error(file, "uniqueness_radius_px", "must be >= 0");
+  o.uniqueness_radius_px = c.uniqueness_radius_px();
+  o.subpixel = c.subpixel();
+  o.pixel_sigma = positive(c.pixel_sigma(), "pixel_sigma");
+  o.include_robot_pose_covariance = c.include_robot_pose_covariance();
+  if (c.max_pixels_per_feature() < 1) field_error(file, "max_pixels_per_feature", "must be >= 1");
+  o.max_pixels_per_feature = c.max_pixels_per_feature();
+  if (auto err = o.validate(); !err.empty()) field_error(file, "coop", err);
+  return o;
+}
+
+}  // namespace
+
+coop::CoopOptions load_coop_config(const std::string& path) {
+  proto::CoopConfig c;
+  load_text_proto(path, c);
+  return from_proto(c, path);
+}
+
+coop::CoopOptions parse_coop_config(const std::string& text, const std::string& source_name) {
+  proto::CoopConfig c;
+  parse_text_proto(text, source_name, c);
+  return from_proto(c, source_name);
+}
+
+std::string coop_config_text(const coop::CoopOptions& o) {
+  proto::CoopConfig c;
+  c.set_min_parallax_deg(o.min_parallax_rad / kDeg);
+  switch (o.search_mode) {
+    case coop::SearchMode::kPolytope: c.set_search_mode(proto::CoopConfig::POLYTOPE); break;
+    case coop::SearchMode::kCovariance: c.set_search_mode(proto::CoopConfig::COVARIANCE); break;
+    case coop::SearchMode::kFinal: c.set_search_mode(proto::CoopConfig::FINAL); break;
+  }
+  c.set_k_sigma(o.k_sigma);
+  c.set_epsilon_px(o.epsilon_px);
+  c.set_clip_to_parallax_region(o.clip_to_parallax_region);
+  auto* b = c.mutable_brief();
+  b->set_patch_size(o.brief.patch_size);
+  b->set_smoothing_sigma(o.brief.smoothing_sigma);
+  b->set_seed(o.brief.seed);
+  b->set_pair_variance_factor(o.brief.pair_variance_factor);
+  c.set_max_cost(o.max_cost);
+  c.set_uniqueness_ratio(o.uniqueness_ratio);
+  c.set_uniqueness_radius_px(o.uniqueness_radius_px);
+  c.set_subpixel(o.subpixel);
+  c.set_pixel_sigma(o.pixel_sigma);
+  c.set_include_robot_pose_covariance(o.include_robot_pose_covariance);
+  c.set_max_pixels_per_feature(o.max_pixels_per_feature);
+  return to_text(c, true);
+}
+
+}  // namespace parallax::config

@@ -1,0 +1,118 @@
+#pragma once
+/// The cooperative initializer (seed 000): for one robot keyframe and one or more second views
+/// with known pose (human keyframes), give every robot feature exactly one MatchStatus and,
+/// for the matched ones, a triangulated point with covariance.
+///
+/// Per view: the common region (polytope.hpp) — empty ⇒ the view is skipped (objective 1).
+/// Views are ranked by view_score() (robot feature rays whose search interval meets the
+/// region, tie-broken by the region's volume) and tried in that order.
+/// Per feature and view:
+///   1. ray and k·σ depth interval (search_space.hpp); invalid data → kInvalidFeature;
+///   2. search interval for the mode (+ optional exact parallax clip) → kOutsideCommonRegion;
+///   3. projected, discretised segment in image 2 (pixels ≥ BRIEF radius from the edge)
+///      → kOutsideImage2 when no pixel is left;
+///   4. in-plane rotation predicted from the poses: at the hypothesised depth (the estimate,
+///      clamped into the interval) the points behind uv1 and uv1 + (2 px, 0) are projected
+///      into image 2; the angle of their difference steers the BRIEF pairs;
+///   5. Hamming cost of the steered BRIEF at every segment pixel against the feature's
+///      (unsteered) robot descriptor; best b1 and best b2 among pixels farther than
+///      uniqueness_radius_px (Chebyshev) from the best: b1 > max_cost → kNoMatch,
+///      b1 > uniqueness_ratio·b2 → kAmbiguous; optional sub-pixel refinement (parabola
+///      through the steered costs at ±1 px along u and v, bilinear samples);
+///   6. midpoint triangulation with covariance (triangulation.hpp): behind a camera →
+///      kBehindCamera, parallax < φ_min → kLowParallax, else kInitialized.
+/// With several views, a feature takes the first view (in rank order) that initializes it;
+/// otherwise the status from the view where it got furthest through the steps above.
+#include <array>
+#include <string>
+#include <vector>
+
+#include "parallax/coop/polytope.hpp"
+#include "parallax/coop/search_space.hpp"
+#include "parallax/coop/triangulation.hpp"
+#include "parallax/types/keyframe.hpp"
+#include "parallax/vision/brief.hpp"
+
+namespace parallax::coop {
+
+struct CoopOptions {
+  double min_parallax_rad = 5.0 * 3.14159265358979323846 / 180.0;  ///< φ_min
+  SearchMode search_mode = SearchMode::kFinal;
+  double k_sigma = 3.0;               ///< covariance interval ρ ± k·σ_ρ
+  double epsilon_px = 1.0;            ///< discretisation |M·x + N − y| < ε
+  bool clip_to_parallax_region = false;  ///< exact parallax ≥ φ_min clip of each ray
+  vision::BriefOptions brief;         ///< must match the robot's descriptors
+  int max_cost = 64;                  ///< accept Hamming ≤ max_cost (of 256 bits)
+  double uniqueness_ratio = 0.9;      ///< accept best ≤ ratio · second-best
+  int uniqueness_radius_px = 2;       ///< second-best is searched outside ±radius of the best
+  bool subpixel = true;
+  double pixel_sigma = 1.0;           ///< pixel noise for the triangulation covariance (px)
+  bool include_robot_pose_covariance = false;
+  int max_pixels_per_feature = 20000; ///< safety cap on one segment's pixels
+
+  /// Empty when valid; otherwise one sentence naming the offending field.
+  std::string validate() const;
+};
+
+/// What happened to one feature (for the view that decided its status).
+struct FeatureDiagnostics {
+  FeatureId id = 0;
+  MatchStatus status = MatchStatus::kInvalidFeature;
+  int view_index = -1;           ///< index into the views given to initialize()
+  bool has_interval = false;
+  RayInterval interval;          ///< depth interval along the feature ray
+  Vec3 p_near = Vec3::Zero(), p_far = Vec3::Zero();
+  bool has_segment = false;
+  Vec2 uv_near = Vec2::Zero(), uv_far = Vec2::Zero();  ///< segment end points in image 2
+  int pixels = 0;                ///< discretised pixels in image 2
+  int candidates = 0;            ///< descriptors computed
+  double angle_rad = 0.0;        ///< predicted in-plane rotation
+  int best_cost = -1, second_cost = -1;
+  Vec2 best_px = Vec2::Zero();
+};
+
+struct ViewDiagnostics {
+  int index = -1;
+  bool empty = true;
+  double d_max = 0.0;
+  double volume = 0.0;
+  double score = 0.0;
+  int features_in_region = 0;
+  std::vector<Vec3> vertices;
+  std::vector<std::pair<int, int>> edges;
+};
+
+struct CoopTimings {
+  double region_ms = 0, segments_ms = 0, smoothing_ms = 0, matching_ms = 0, triangulation_ms = 0, total_ms = 0;
+};
+
+struct CoopDiagnostics {
+  std::vector<ViewDiagnostics> views;
+  std::vector<int> view_order;              ///< ranked indices of non-empty views
+  std::vector<FeatureDiagnostics> features; ///< one per robot feature, same order
+  std::array<int, kMatchStatusCount> status_counts{};
+  long long total_pixels = 0;
+  long long total_candidates = 0;
+  CoopTimings timings;
+};
+
+/// Score of a candidate second view for a robot keyframe: the number of robot feature rays
+/// whose search interval (options.search_mode) meets the common region, plus
+/// volume/(volume + 1 m³) < 1 as a tie-break. 0 for an empty region.
+double view_score(const RobotKeyframe& robot, const geometry::CameraIntrinsics& second_intrinsics,
+                  const geometry::SE3& T_w_c2, const CoopOptions& options, int* features_in_region = nullptr);
+
+/// Fill each feature's descriptor from robot.image (CV_8UC1) with the unsteered BRIEF of
+/// `options`. Returns the indices of features whose patch leaves the image (their
+/// descriptor is left unchanged). Throws std::invalid_argument for an empty/non-gray image.
+std::vector<std::size_t> describe_features(RobotKeyframe& robot, const vision::BriefOptions& options);
+
+/// Run the initializer. Throws std::invalid_argument for invalid options, invalid
+/// intrinsics, or a human image that is not CV_8UC1 of the intrinsics' size (bad data of a
+/// single feature is a per-feature kInvalidFeature, never an exception).
+LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views, const CoopOptions& options,
+                          CoopDiagnostics* diagnostics = nullptr);
+LandmarkUpdate initialize(const RobotKeyframe& robot, const HumanKeyframe& view, const CoopOptions& options,
+                          CoopDiagnostics* diagnostics = nullptr);
+
+}  // namespace parallax::coop

@@ -1,0 +1,350 @@
+#include "parallax/coop/initializer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <optional>
+#include <stdexcept>
+
+namespace parallax::coop {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// How far a feature got through the pipeline (for choosing its status among several views).
+int progress(MatchStatus s) {
+  switch (s) {
+    case MatchStatus::kInvalidFeature: return 0;
+    case MatchStatus::kOutsideCommonRegion: return 1;
+    case MatchStatus::kOutsideImage2: return 2;
+    case MatchStatus::kNoMatch: return 3;
+    case MatchStatus::kAmbiguous: return 4;
+    case MatchStatus::kBehindCamera: return 5;
+    case MatchStatus::kLowParallax: return 6;
+    case MatchStatus::kInitialized: return 7;
+  }
+  return 0;
+}
+
+/// A second view ready for matching: camera, pose, smoothed image.
+struct PreparedView {
+  geometry::Camera camera;
+  PoseWithCovariance pose;
+  CommonRegion region;
+  cv::Mat smoothed;
+};
+
+/// Parabola vertex offset through (−1, cm), (0, c0), (1, cp); 0 when not a strict minimum.
+double parabola_offset(double cm, double c0, double cp) {
+  const double den = cm - 2 * c0 + cp;
+  if (!(den > 0)) return 0.0;
+  return std::clamp(0.5 * (cm - cp) / den, -0.5, 0.5);
+}
+
+struct Outcome {
+  MatchStatus status = MatchStatus::kInvalidFeature;
+  FeatureDiagnostics diag;
+  LandmarkMatch match;
+};
+
+class FeatureMatcher {
+ public:
+  FeatureMatcher(const RobotKeyframe& robot, const geometry::Camera& cam1, const CoopOptions& o, const vision::Brief& brief,
+                 CoopTimings& timings)
+      : robot_(robot), cam1_(cam1), o_(o), brief_(brief), timings_(timings),
+        T_c1_w_(robot.pose.T_w_c.inverse()), c1_(robot.pose.T_w_c.translation()) {}
+
+  Outcome run(const KeyframeFeature& f, const PreparedView& view) {
+    Outcome out;
+    out.diag.id = f.id;
+    out.match.feature_id = f.id;
+    auto finish = [&](MatchStatus s) {
+      out.status = s;
+      out.diag.status = s;
+      out.match.status = s;
+      return out;
+    };
+    if (!f.uv.allFinite() || !cam1_.in_image(f.uv)) return finish(MatchStatus::kInvalidFeature);
+    auto t0 = Clock::now();
+    const auto ray = feature_ray(f, c1_, o_.k_sigma);
+    if (!ray) return finish(MatchStatus::kInvalidFeature);
+    auto interval = search_interval(*ray, view.region.polytope, o_.search_mode);
+    if (interval && o_.clip_to_parallax_region) {
+      interval = parallax_interval(*ray, *interval, c1_, view.pose.T_w_c.translation(), o_.min_parallax_rad);
+    }
+    if (!interval || interval->empty()) {
+      timings_.segments_ms += ms_since(t0);
+      return finish(MatchStatus::kOutsideCommonRegion);
+    }
+    out.diag.has_interval = true;
+    out.diag.interval = *interval;
+    out.diag.p_near = ray->at(interval->t0);
+    out.diag.p_far = std::isfinite(interval->t1) ? ray->at(interval->t1) : Vec3::Constant(std::numeric_limits<double>::infinity());
+    const auto seg = project_segment(*ray, *interval, view.camera, view.pose.T_w_c, o_.epsilon_px, brief_.radius(),
+                                     static_cast<std::size_t>(o_.max_pixels_per_feature));
+    timings_.segments_ms += ms_since(t0);
+    if (!seg) return finish(MatchStatus::kOutsideImage2);
+    out.diag.has_segment = true;
+    out.diag.uv_near = seg->uv_near;
+    out.diag.uv_far = seg->uv_far;
+    out.diag.pixels = static_cast<int>(seg->pixels.size());
+    if (seg->pixels.empty()) return finish(MatchStatus::kOutsideImage2);
+
+    // In-plane rotation at the hypothesised depth.
+    t0 = Clock::now();
+    double t_h = ray->t_hat;
+    if (!(t_h >= interval->t0 && t_h <= interval->t1)) {
+      t_h = std::isfinite(interval->t1) ? 2.0 / (1.0 / std::max(interval->t0, 1e-12) + 1.0 / interval->t1)
+                                        : 2.0 * std::max(interval->t0, 1e-6);
+    }
+    const double angle = predicted_angle(f.uv, ray->at(t_h), view);
+    out.diag.angle_rad = angle;
+
+    // Steered BRIEF along the segment.
+    brief_.describe_many(view.smoothed, seg->pixels, angle, descs_, ok_);
+    int best = -1, best_i = -1;
+    costs_.assign(seg->pixels.size(), -1);
+    for (std::size_t i = 0; i < seg->pixels.size(); ++i) {
+      if (!ok_[i]) continue;
+      const int c = vision::Brief::distance(f.descriptor, descs_[i]);
+      costs_[i] = c;
+      ++out.diag.candidates;
+      if (best < 0 || c < best) {
+        best = c;
+        best_i = static_cast<int>(i);
+      }
+    }
+    if (best_i < 0) {
+      timings_.matching_ms += ms_since(t0);
+      return finish(MatchStatus::kOutsideImage2);
+    }
+    const Vec2 best_px = seg->pixels[best_i];
+    int second = -1;
+    for (std::size_t i = 0; i < seg->pixels.size(); ++i) {
+      if (costs_[i] < 0) continue;
+      const Vec2 d = (seg->pixels[i] - best_px).cwiseAbs();
+      if (std::max(d.x(), d.y()) <= o_.uniqueness_radius_px) continue;
+      if (second < 0 || costs_[i] < second) second = costs_[i];
+    }
+    out.diag.best_cost = best;
+    out.diag.second_cost = second;
+    out.diag.best_px = best_px;
+    out.match.cost = best;
+    out.match.uv_second = best_px;
+    if (best > o_.max_cost) {
+      timings_.matching_ms += ms_since(t0);
+      return finish(MatchStatus::kNoMatch);
+    }
+    if (second >= 0 && best > o_.uniqueness_ratio * second) {
+      timings_.matching_ms += ms_since(t0);
+      return finish(MatchStatus::kAmbiguous);
+    }
+    Vec2 uv2 = best_px;
+    if (o_.subpixel) uv2 = refine(f.descriptor, view.smoothed, best_px, angle, best);
+    out.match.uv_second = uv2;
+    timings_.matching_ms += ms_since(t0);
+
+    // Triangulation.
+    t0 = Clock::now();
+    TriangulationInput in;
+    in.uv1 = f.uv;
+    in.uv2 = uv2;
+    in.pose1 = robot_.pose;
+    in.pose2 = view.pose;
+    in.pixel_sigma = o_.pixel_sigma;
+    in.include_pose1_covariance = o_.include_robot_pose_covariance;
+    const Triangulation tri = triangulate(cam1_, view.camera, in);
+    timings_.triangulation_ms += ms_since(t0);
+    if (!tri.ok) return finish(MatchStatus::kLowParallax);  // parallel rays
+    out.match.p_w = tri.p_w;
+    out.match.p_w_cov = tri.cov;
+    out.match.parallax_rad = tri.parallax_rad;
+    if (tri.behind) return finish(MatchStatus::kBehindCamera);
+    if (tri.parallax_rad < o_.min_parallax_rad) return finish(MatchStatus::kLowParallax);
+    return finish(MatchStatus::kInitialized);
+  }
+
+ private:
+  double predicted_angle(const Vec2& uv1, const Vec3& P_w, const PreparedView& view) const {
+    const double z = (T_c1_w_ * P_w).z();
+    Vec3 r0, r1;
+    constexpr double kStep = 2.0;  // px along the image-1 x-axis
+    if (!(z > 0) || !cam1_.unproject(uv1, r0) || !cam1_.unproject(uv1 + Vec2(kStep, 0), r1)) return 0.0;
+    const geometry::SE3 T_c2_c1 = view.pose.T_w_c.inverse() * robot_.pose.T_w_c;
+    Vec2 a, b;
+    if (!view.camera.project(T_c2_c1 * Vec3(z * r0), a) || !view.camera.project(T_c2_c1 * Vec3(z * r1), b)) return 0.0;
+    const Vec2 d = b - a;
+    return d.squaredNorm() > 0 ? std::atan2(d.y(), d.x()) : 0.0;
+  }
+
+  Vec2 refine(const Descriptor& ref, const cv::Mat& smoothed, const Vec2& px, double angle, int c0) {
+    const std::vector<Vec2> around{px + Vec2(-1, 0), px + Vec2(1, 0), px + Vec2(0, -1), px + Vec2(0, 1)};
+    brief_.describe_many(smoothed, around, angle, rdescs_, rok_);
+    if (!std::all_of(rok_.begin(), rok_.end(), [](std::uint8_t v) { return v != 0; })) return px;
+    double c[4];
+    for (int i = 0; i < 4; ++i) c[i] = vision::Brief::distance(ref, rdescs_[i]);
+    return px + Vec2(parabola_offset(c[0], c0, c[1]), parabola_offset(c[2], c0, c[3]));
+  }
+
+  const RobotKeyframe& robot_;
+  const geometry::Camera& cam1_;
+  const CoopOptions& o_;
+  const vision::Brief& brief_;
+  CoopTimings& timings_;
+  geometry::SE3 T_c1_w_;
+  Vec3 c1_;
+  std::vector<Descriptor> descs_, rdescs_;
+  std::vector<std::uint8_t> ok_, rok_;
+  std::vector<int> costs_;
+};
+
+int count_in_region(const RobotKeyframe& robot, const Polytope& region, const CoopOptions& o) {
+  int n = 0;
+  const Vec3 c1 = robot.pose.T_w_c.translation();
+  for (const auto& f : robot.features) {
+    const auto ray = feature_ray(f, c1, o.k_sigma);
+    if (!ray) continue;
+    const auto in = search_interval(*ray, region, o.search_mode);
+    if (in && !in->empty()) ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
+std::string CoopOptions::validate() const {
+  if (!(min_parallax_rad > 0.0 && min_parallax_rad < 3.14159265358979323846)) return "min_parallax must be in (0, 180) degrees";
+  if (!(k_sigma > 0.0) || !std::isfinite(k_sigma)) return "k_sigma must be > 0";
+  if (!(epsilon_px > 0.0) || !std::isfinite(epsilon_px)) return "epsilon_px must be > 0";
+  if (brief.patch_size < 5 || brief.patch_size % 2 == 0) return "brief.patch_size must be odd and >= 5";
+  if (max_cost < 0 || max_cost > vision::Brief::kBits) return "max_cost must be in [0, 256]";
+  if (!(uniqueness_ratio > 0.0 && uniqueness_ratio <= 1.0)) return "uniqueness_ratio must be in (0, 1]";
+  if (uniqueness_radius_px < 0) return "uniqueness_radius_px must be >= 0";
+  if (!(pixel_sigma > 0.0) || !std::isfinite(pixel_sigma)) return "pixel_sigma must be > 0";
+  if (max_pixels_per_feature < 1) return "max_pixels_per_feature must be >= 1";
+  return {};
+}
+
+double view_score(const RobotKeyframe& robot, const geometry::CameraIntrinsics& second_intrinsics,
+                  const geometry::SE3& T_w_c2, const CoopOptions& options, int* features_in_region) {
+  if (features_in_region) *features_in_region = 0;
+  const geometry::Camera cam1(robot.intrinsics), cam2(second_intrinsics);
+  const CommonRegion region = common_region(cam1, robot.pose.T_w_c, cam2, T_w_c2, options.min_parallax_rad);
+  if (region.empty()) return 0.0;
+  const int n = count_in_region(robot, region.polytope, options);
+  if (features_in_region) *features_in_region = n;
+  return n + region.volume / (region.volume + 1.0);
+}
+
+std::vector<std::size_t> describe_features(RobotKeyframe& robot, const vision::BriefOptions& options) {
+  const vision::Brief brief(options);
+  const cv::Mat s = brief.smooth(robot.image);
+  std::vector<std::size_t> failed;
+  for (std::size_t i = 0; i < robot.features.size(); ++i) {
+    Descriptor d;
+    if (brief.describe(s, robot.features[i].uv, 0.0, d)) {
+      robot.features[i].descriptor = d;
+    } else {
+      failed.push_back(i);
+    }
+  }
+  return failed;
+}
+
+LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views, const CoopOptions& options,
+                          CoopDiagnostics* diagnostics) {
+  const auto t_total = Clock::now();
+  if (auto err = options.validate(); !err.empty()) throw std::invalid_argument("CoopOptions: " + err);
+  const geometry::Camera cam1(robot.intrinsics);
+  const vision::Brief brief(options.brief);
+  CoopDiagnostics local;
+  CoopDiagnostics& diag = diagnostics ? *diagnostics : local;
+  diag = CoopDiagnostics{};
+
+  LandmarkUpdate update;
+  update.robot_id = robot.robot_id;
+  update.keyframe_seq = robot.seq;
+  update.stamp = robot.stamp;
+  // Regions, scores and ranking.
+  auto t0 = Clock::now();
+  std::vector<PreparedView> prepared;
+  prepared.reserve(views.size());
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    const HumanKeyframe& h = views[v];
+    update.stamp = std::max(update.stamp, h.stamp);
+    update.views.push_back(SecondView{h.human_id, h.seq, h.stamp, h.intrinsics, h.pose});
+    PreparedView pv{geometry::Camera(h.intrinsics), h.pose, {}, {}};
+    if (h.image.empty() || h.image.type() != CV_8UC1 || h.image.cols != h.intrinsics.width ||
+        h.image.rows != h.intrinsics.height) {
+      throw std::invalid_argument("human keyframe " + std::to_string(v) + ": image must be CV_8UC1 of " +
+                                  std::to_string(h.intrinsics.width) + "x" + std::to_string(h.intrinsics.height));
+    }
+    pv.region = common_region(cam1, robot.pose.T_w_c, pv.camera, h.pose.T_w_c, options.min_parallax_rad);
+    ViewDiagnostics vd;
+    vd.index = static_cast<int>(v);
+    vd.empty = pv.region.empty();
+    vd.d_max = pv.region.d_max;
+    vd.volume = pv.region.volume;
+    vd.vertices = pv.region.vertices;
+    vd.edges = Polytope::edges(pv.region.polytope.planes(), pv.region.vertices);
+    if (!vd.empty) {
+      vd.features_in_region = count_in_region(robot, pv.region.polytope, options);
+      vd.score = vd.features_in_region + vd.volume / (vd.volume + 1.0);
+      diag.view_order.push_back(static_cast<int>(v));
+    }
+    diag.views.push_back(std::move(vd));
+    prepared.push_back(std::move(pv));
+  }
+  std::stable_sort(diag.view_order.begin(), diag.view_order.end(),
+                   [&](int a, int b) { return diag.views[a].score > diag.views[b].score; });
+  diag.timings.region_ms = ms_since(t0);
+
+  // Smooth each non-empty view's image once.
+  t0 = Clock::now();
+  for (int v : diag.view_order) prepared[v].smoothed = brief.smooth(views[v].image);
+  diag.timings.smoothing_ms = ms_since(t0);
+
+  FeatureMatcher matcher(robot, cam1, options, brief, diag.timings);
+  update.matches.reserve(robot.features.size());
+  diag.features.reserve(robot.features.size());
+  for (const auto& f : robot.features) {
+    std::optional<Outcome> chosen;
+    for (int v : diag.view_order) {
+      Outcome o = matcher.run(f, prepared[v]);
+      o.diag.view_index = v;
+      if (o.status == MatchStatus::kInitialized) o.match.view_index = v;
+      if (!chosen || progress(o.status) > progress(chosen->status)) chosen = std::move(o);
+      if (chosen->status == MatchStatus::kInitialized) break;
+    }
+    if (!chosen) {
+      // No view with a common region: the feature is outside every (empty) common region,
+      // unless its own data are invalid.
+      Outcome o;
+      o.diag.id = f.id;
+      o.match.feature_id = f.id;
+      const bool valid = f.uv.allFinite() && cam1.in_image(f.uv) && feature_ray(f, robot.pose.T_w_c.translation(), options.k_sigma);
+      o.status = valid ? MatchStatus::kOutsideCommonRegion : MatchStatus::kInvalidFeature;
+      o.diag.status = o.match.status = o.status;
+      chosen = std::move(o);
+    }
+    diag.status_counts[static_cast<int>(chosen->status)]++;
+    diag.total_pixels += chosen->diag.pixels;
+    diag.total_candidates += chosen->diag.candidates;
+    update.matches.push_back(chosen->match);
+    diag.features.push_back(chosen->diag);
+  }
+  diag.timings.total_ms = ms_since(t_total);
+  return update;
+}
+
+LandmarkUpdate initialize(const RobotKeyframe& robot, const HumanKeyframe& view, const CoopOptions& options,
+                          CoopDiagnostics* diagnostics) {
+  return initialize(robot, std::vector<HumanKeyframe>{view}, options, diagnostics);
+}
+
+}  // namespace parallax::coop

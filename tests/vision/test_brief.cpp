@@ -1,0 +1,150 @@
+// Steered BRIEF: determinism, pair distribution, rotation invariance, Hamming distance.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <random>
+
+#include <opencv2/imgproc.hpp>
+
+#include "parallax/vision/brief.hpp"
+
+using parallax::Descriptor;
+using parallax::Vec2;
+using parallax::vision::Brief;
+using parallax::vision::BriefOptions;
+
+namespace {
+
+/// A textured test image: random blobs of random grey levels, smoothed (so it has structure
+/// at several scales), fixed seed.
+cv::Mat textured(int w, int h, std::uint32_t seed) {
+  cv::Mat img(h, w, CV_8UC1, cv::Scalar(128));
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1), ur(2, 12), ug(0, 255);
+  for (int i = 0; i < 1500; ++i) cv::circle(img, {ux(rng), uy(rng)}, ur(rng), cv::Scalar(ug(rng)), cv::FILLED, cv::LINE_AA);
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.0);
+  return img;
+}
+
+}  // namespace
+
+TEST(Brief, PairsAreDeterministicClippedAndGaussian) {
+  BriefOptions o;
+  Brief a(o), b(o);
+  ASSERT_EQ(a.pairs().size(), 256u);
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  const float half = (o.patch_size - 1) / 2.0f;
+  for (std::size_t i = 0; i < a.pairs().size(); ++i) {
+    EXPECT_EQ(a.pairs()[i], b.pairs()[i]);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_LE(std::abs(a.pairs()[i][k]), half);
+      sum += a.pairs()[i][k];
+      sum2 += a.pairs()[i][k] * a.pairs()[i][k];
+      ++n;
+    }
+  }
+  const double mean = sum / n, var = sum2 / n - mean * mean;
+  const double expected_var = o.patch_size * o.patch_size / 25.0;  // 38.4 (clipping at ±15 is 2.4σ)
+  EXPECT_NEAR(mean, 0.0, 0.6);                       // 4σ of the mean of 1024 samples
+  EXPECT_NEAR(var, expected_var, 0.15 * expected_var);
+  o.seed = 7;
+  Brief c(o);
+  int differ = 0;
+  for (std::size_t i = 0; i < 256; ++i) differ += (c.pairs()[i] != a.pairs()[i]);
+  EXPECT_GT(differ, 200);
+}
+
+TEST(Brief, HammingDistanceCountsBits) {
+  Descriptor a{}, b{};
+  EXPECT_EQ(Brief::distance(a, b), 0);
+  b[0] = 0xFF;
+  b[31] = 0x01;
+  b[17] = 0x10;
+  EXPECT_EQ(Brief::distance(a, b), 10);
+  std::mt19937 rng(3);
+  for (int t = 0; t < 20; ++t) {
+    int expected = 0;
+    for (int i = 0; i < 32; ++i) {
+      a[i] = static_cast<std::uint8_t>(rng());
+      b[i] = static_cast<std::uint8_t>(rng());
+      expected += std::popcount(static_cast<unsigned>(a[i] ^ b[i]));
+    }
+    EXPECT_EQ(Brief::distance(a, b), expected);
+  }
+}
+
+TEST(Brief, RejectsPatchesLeavingTheImage) {
+  Brief brief;
+  const cv::Mat s = brief.smooth(textured(200, 150, 1));
+  Descriptor d;
+  const int r = brief.radius();
+  EXPECT_TRUE(brief.describe(s, Vec2(r, r), 0.3, d));
+  EXPECT_FALSE(brief.describe(s, Vec2(r - 1, 75), 0.0, d));
+  EXPECT_FALSE(brief.describe(s, Vec2(100, 150 - r), 0.0, d));
+  EXPECT_FALSE(brief.describe(s, Vec2(std::nan(""), 75), 0.0, d));
+  EXPECT_THROW(brief.smooth(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(brief.smooth(cv::Mat(10, 10, CV_8UC3)), std::invalid_argument);
+  EXPECT_THROW(Brief(BriefOptions{30, 2.0, 1u, 0.04}), std::invalid_argument);
+}
+
+// Describe an image and the same image rotated by a about a point: with the matching angle
+// the descriptors agree (few bits differ); unsteered they do not.
+TEST(Brief, SteeringMakesItRotationInvariant) {
+  Brief brief;
+  const cv::Mat img = textured(400, 400, 11);
+  const cv::Mat s1 = brief.smooth(img);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uc(150, 250);
+  double steered_sum = 0, unsteered_sum = 0, random_sum = 0;
+  int n = 0;
+  for (double deg : {15.0, 40.0, 90.0, 135.0, -60.0, 170.0}) {
+    const cv::Point2f centre(200, 200);
+    // getRotationMatrix2D rotates counter-clockwise on screen for positive angles; in our
+    // convention (x towards y, y down) that is a rotation by −angle.
+    const cv::Mat M = cv::getRotationMatrix2D(centre, deg, 1.0);
+    cv::Mat rotated;
+    cv::warpAffine(img, rotated, M, img.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT_101);
+    const cv::Mat s2 = brief.smooth(rotated);
+    const double a = -deg * M_PI / 180.0;
+    for (int k = 0; k < 10; ++k) {
+      const Vec2 p1(uc(rng), uc(rng));
+      const Vec2 p2(M.at<double>(0, 0) * p1.x() + M.at<double>(0, 1) * p1.y() + M.at<double>(0, 2),
+                    M.at<double>(1, 0) * p1.x() + M.at<double>(1, 1) * p1.y() + M.at<double>(1, 2));
+      Descriptor d1, d2, d2u, dr;
+      ASSERT_TRUE(brief.describe(s1, p1, 0.0, d1));
+      ASSERT_TRUE(brief.describe(s2, p2, a, d2));
+      ASSERT_TRUE(brief.describe(s2, p2, 0.0, d2u));
+      ASSERT_TRUE(brief.describe(s1, Vec2(uc(rng), uc(rng)), 0.0, dr));
+      steered_sum += Brief::distance(d1, d2);
+      unsteered_sum += Brief::distance(d1, d2u);
+      random_sum += Brief::distance(d1, dr);
+      ++n;
+    }
+  }
+  const double steered = steered_sum / n, unsteered = unsteered_sum / n, random = random_sum / n;
+  // Matching-angle descriptors: a few percent of the bits (interpolation of the warped image).
+  EXPECT_LT(steered, 20.0) << "unsteered " << unsteered << " random " << random;
+  EXPECT_GT(unsteered, 3 * steered);
+  EXPECT_GT(random, 80.0);
+}
+
+TEST(Brief, BatchEqualsSingle) {
+  Brief brief;
+  const cv::Mat s = brief.smooth(textured(300, 200, 2));
+  std::vector<Vec2> uvs{{50, 60}, {51, 60}, {120.25, 80.5}, {5, 5}, {200, 100}};
+  std::vector<Descriptor> out;
+  std::vector<std::uint8_t> ok;
+  brief.describe_many(s, uvs, 0.7, out, ok);
+  ASSERT_EQ(out.size(), uvs.size());
+  for (std::size_t i = 0; i < uvs.size(); ++i) {
+    Descriptor d;
+    const bool single = brief.describe(s, uvs[i], 0.7, d);
+    EXPECT_EQ(single, ok[i] != 0);
+    if (single) {
+      EXPECT_EQ(Brief::distance(d, out[i]), 0);
+    }
+  }
+  EXPECT_FALSE(ok[3]);
+}
