@@ -350,10 +350,11 @@ void Renderer::Impl::setup(const RayMap& rays, const geometry::SE3& T_w_c, const
       f.u0 = 0, f.v0 = 0, f.u1 = W - 1, f.v1 = H - 1;
     } else {
       if (umax < -0.5 || vmax < -0.5 || umin > W - 0.5 || vmin > H - 0.5) continue;
-      f.u0 = std::max(0, static_cast<int>(std::floor(umin)));
-      f.v0 = std::max(0, static_cast<int>(std::floor(vmin)));
-      f.u1 = std::min(W - 1, static_cast<int>(std::ceil(umax)));
-      f.v1 = std::min(H - 1, static_cast<int>(std::ceil(vmax)));
+      // Clamp in double before converting (projections near the near plane are huge).
+      f.u0 = static_cast<int>(std::clamp(std::floor(umin), 0.0, W - 1.0));
+      f.v0 = static_cast<int>(std::clamp(std::floor(vmin), 0.0, H - 1.0));
+      f.u1 = static_cast<int>(std::clamp(std::ceil(umax), 0.0, W - 1.0));
+      f.v1 = static_cast<int>(std::clamp(std::ceil(vmax), 0.0, H - 1.0));
     }
     out.push_back(f);
   }

@@ -51,7 +51,7 @@ void fill_wrapped(cv::Mat& img, const std::vector<cv::Point2d>& pts, int gray, i
 
 cv::Mat procedural_texture(std::uint64_t seed, int width, int height, double contrast) {
   Uniform rnd(seed * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL);
-  // One layer per octave, from a quarter of the texture down to 4 texels; each layer covers
+  // One layer per octave, from a quarter of the texture down to 8 texels; each layer covers
   // its area about once with random gray shapes on a mid-gray background. The texture is
   // the sum of the layers, so the coarse structure stays visible under the fine one and every
   // neighbourhood has corners at several scales and orientations.
@@ -90,8 +90,19 @@ cv::Mat procedural_texture(std::uint64_t seed, int width, int height, double con
       fill_wrapped(layer, pts, gray, line_type);
     }
     cv::add(acc, layer, acc, cv::noArray(), CV_32FC1);
-    if (size <= 4.0) break;
-    size = std::max(4.0, size / 2.0);
+    if (size <= 8.0) break;
+    size = std::max(8.0, size / 2.0);
+  }
+  // Finest scales: random gray cells of 4, 2 and 1 texels (axis-aligned; corners at every cell
+  // vertex), so a close-up view still has corners inside every small patch.
+  for (int cell : {4, 2, 1}) {
+    cv::Mat small(std::max(1, height / cell), std::max(1, width / cell), CV_8UC1);
+    for (int j = 0; j < small.rows; ++j) {
+      auto* row = small.ptr<std::uint8_t>(j);
+      for (int i = 0; i < small.cols; ++i) row[i] = static_cast<std::uint8_t>(std::lround(rnd.in(10.0, 245.0)));
+    }
+    cv::resize(small, layer, cv::Size(width, height), 0, 0, cv::INTER_NEAREST);
+    cv::add(acc, layer, acc, cv::noArray(), CV_32FC1);
   }
   // Normalise: mean 128, standard deviation 45·contrast (±2.7σ spans [6, 250]).
   cv::Scalar mean, stddev;

@@ -89,7 +89,8 @@ void apply_image_noise(cv::Mat& gray, const ImageNoise& noise, std::uint64_t see
 
 /// Procedural texture of width × height texels (powers of two), tileable (opposite edges
 /// match), deterministic in `seed`: random rotated rectangles, ellipses and triangles with
-/// random gray levels at octaves of size min(width, height)/4 down to 4 texels.
+/// random gray levels at octaves of size min(width, height)/4 down to 8 texels, plus layers of
+/// random gray cells of 4, 2 and 1 texels; layers summed and normalised (mean 128, σ 45·contrast).
 cv::Mat procedural_texture(std::uint64_t seed, int width, int height, double contrast = 1.0);
 
 /// One simulated frame of an agent.
