@@ -19,6 +19,15 @@ class SE3 {
   SE3(const Quat& q, const Vec3& t) : q_(q.normalized()), t_(t) {}
   SE3(const Mat3& R, const Vec3& t) : q_(Quat(R).normalized()), t_(t) {}
 
+  /// q is stored as given, bit for bit (no renormalisation): for a q that is already unit,
+  /// e.g. the DDS converters, so that a pose survives a wire round trip exactly.
+  static SE3 from_unit_quaternion(const Quat& q, const Vec3& t) {
+    SE3 T;
+    T.q_ = q;
+    T.t_ = t;
+    return T;
+  }
+
   static SE3 exp(const Vec6& xi);
   Vec6 log() const;
 

@@ -112,6 +112,7 @@ struct AgentStatus {
   AgentRole role = AgentRole::kRobot;
   std::string state;  ///< "starting", "running", "finished", "failed"
   TimestampNs stamp = 0;
+  std::int64_t seq = 0;  ///< status sequence number, increasing per agent
   std::int64_t frames = 0;
   std::int64_t features = 0;
   std::int64_t keyframes_sent = 0;
