@@ -9,7 +9,8 @@ idlc_generate(TARGET parallax_idl_gen FILES ${_parallax_idl})
 find_program(_parallax_idlc idlc REQUIRED)
 set(_check_dir ${CMAKE_CURRENT_BINARY_DIR}/idlc_check)
 set(_check_script ${CMAKE_CURRENT_BINARY_DIR}/idlc_check.cmake)
-file(WRITE ${_check_script} [=[
+# file(CONFIGURE) rewrites the script only when its text changes (no rebuild per configure).
+file(CONFIGURE OUTPUT ${_check_script} @ONLY CONTENT [=[
 # Usage: cmake -DIDLC=<idlc> -DIDL=<file> -DOUT=<dir> -DSTAMP=<file> -P idlc_check.cmake
 file(MAKE_DIRECTORY ${OUT})
 execute_process(COMMAND ${IDLC} -o ${OUT} ${IDL}

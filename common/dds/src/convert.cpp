@@ -1,0 +1,545 @@
+#include "parallax/dds/convert.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "parallax/geometry/se3.hpp"
+
+namespace parallax::dds {
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// Shared helpers
+// ---------------------------------------------------------------------------------------
+
+/// Internal: thrown by the validators, caught by from_msg and turned into a rejection.
+struct Rejected {
+  std::string reason;
+};
+[[noreturn]] void reject(std::string reason) { throw Rejected{std::move(reason)}; }
+
+template <class Seq>
+auto* alloc_seq(Seq& seq, std::size_t n) {
+  using Elem = std::remove_pointer_t<decltype(seq._buffer)>;
+  if (n > std::numeric_limits<uint32_t>::max()) throw std::invalid_argument("sequence too long for DDS");
+  seq._maximum = seq._length = static_cast<uint32_t>(n);
+  seq._release = true;
+  seq._buffer = n ? static_cast<Elem*>(dds_alloc(n * sizeof(Elem))) : nullptr;
+  if (n && !seq._buffer) throw std::bad_alloc();
+  if (n) std::memset(static_cast<void*>(seq._buffer), 0, n * sizeof(Elem));
+  return seq._buffer;
+}
+
+template <class Seq>
+void check_seq(const Seq& seq, const char* field) {
+  if (seq._length > seq._maximum)
+    reject(std::string(field) + ": length " + std::to_string(seq._length) + " exceeds maximum " +
+           std::to_string(seq._maximum));
+  if (seq._length > 0 && seq._buffer == nullptr)
+    reject(std::string(field) + ": length " + std::to_string(seq._length) + " but no buffer");
+}
+
+void check_finite(const double* a, int n, const std::string& field) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(a[i])) reject(field + "[" + std::to_string(i) + "] is not finite (" + std::to_string(a[i]) + ")");
+}
+
+void check_finite(double v, const std::string& field) {
+  if (!std::isfinite(v)) reject(field + " is not finite (" + std::to_string(v) + ")");
+}
+
+template <int N>
+void put(const Eigen::Matrix<double, N, N>& m, double* a) {
+  for (int r = 0; r < N; ++r)
+    for (int c = 0; c < N; ++c) a[r * N + c] = m(r, c);
+}
+template <int N>
+Eigen::Matrix<double, N, N> get_mat(const double* a) {
+  Eigen::Matrix<double, N, N> m;
+  for (int r = 0; r < N; ++r)
+    for (int c = 0; c < N; ++c) m(r, c) = a[r * N + c];
+  return m;
+}
+template <int N>
+void put_vec(const Eigen::Matrix<double, N, 1>& v, double* a) {
+  for (int i = 0; i < N; ++i) a[i] = v[i];
+}
+template <int N>
+Eigen::Matrix<double, N, 1> get_vec(const double* a) {
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = 0; i < N; ++i) v[i] = a[i];
+  return v;
+}
+
+/// Finite, symmetric, non-negative diagonal, |P_ij| ≤ sqrt(P_ii P_jj): necessary PSD
+/// conditions, allocation-free.
+template <int N>
+void check_covariance_cheap(const double* a, const std::string& field) {
+  check_finite(a, N * N, field);
+  const auto P = get_mat<N>(a);
+  const double scale = std::max(1.0, P.cwiseAbs().maxCoeff());
+  constexpr double tol = 1e-9;
+  for (int r = 0; r < N; ++r) {
+    if (P(r, r) < -tol * scale) reject(field + ": negative variance at (" + std::to_string(r) + "," + std::to_string(r) + ")");
+    for (int c = r + 1; c < N; ++c) {
+      if (std::abs(P(r, c) - P(c, r)) > tol * scale)
+        reject(field + ": not symmetric at (" + std::to_string(r) + "," + std::to_string(c) + ")");
+      if (std::abs(P(r, c)) > std::sqrt(std::max(0.0, P(r, r)) * std::max(0.0, P(c, c))) * (1 + 1e-9) + tol * scale)
+        reject(field + ": not positive semi-definite (|P(" + std::to_string(r) + "," + std::to_string(c) +
+               ")| > sqrt(P_ii P_jj))");
+    }
+  }
+}
+
+// ---- intrinsics ----
+parallax_DistortionModel to_wire(geometry::DistortionModel m) {
+  switch (m) {
+    case geometry::DistortionModel::kNone: return parallax_DISTORTION_NONE;
+    case geometry::DistortionModel::kRadTan: return parallax_DISTORTION_RADTAN;
+    case geometry::DistortionModel::kCiveraRadial: return parallax_DISTORTION_CIVERA_RADIAL;
+  }
+  throw std::invalid_argument("unknown distortion model");
+}
+
+void put_intrinsics(const geometry::CameraIntrinsics& k, parallax_CameraIntrinsics& m) {
+  m.width = k.width;
+  m.height = k.height;
+  m.fx = k.fx;
+  m.fy = k.fy;
+  m.cx = k.cx;
+  m.cy = k.cy;
+  m.model = to_wire(k.model);
+  for (int i = 0; i < 5; ++i) m.distortion[i] = k.distortion[static_cast<std::size_t>(i)];
+}
+
+geometry::CameraIntrinsics get_intrinsics(const parallax_CameraIntrinsics& m, const std::string& field) {
+  geometry::CameraIntrinsics k;
+  switch (m.model) {
+    case parallax_DISTORTION_NONE: k.model = geometry::DistortionModel::kNone; break;
+    case parallax_DISTORTION_RADTAN: k.model = geometry::DistortionModel::kRadTan; break;
+    case parallax_DISTORTION_CIVERA_RADIAL: k.model = geometry::DistortionModel::kCiveraRadial; break;
+    default: reject(field + ".model: invalid distortion model " + std::to_string(static_cast<int>(m.model)));
+  }
+  k.width = m.width;
+  k.height = m.height;
+  k.fx = m.fx;
+  k.fy = m.fy;
+  k.cx = m.cx;
+  k.cy = m.cy;
+  for (int i = 0; i < 5; ++i) k.distortion[static_cast<std::size_t>(i)] = m.distortion[i];
+  if (const std::string err = k.validate(); !err.empty()) reject(field + ": " + err);
+  return k;
+}
+
+// ---- pose ----
+void put_pose(const PoseWithCovariance& p, parallax_PoseWithCovariance& m) {
+  put_vec<3>(p.T_w_c.translation(), m.position);
+  const Quat& q = p.T_w_c.quaternion();
+  m.orientation[0] = q.w();
+  m.orientation[1] = q.x();
+  m.orientation[2] = q.y();
+  m.orientation[3] = q.z();
+  put<6>(p.cov, m.cov);
+}
+
+PoseWithCovariance get_pose(const parallax_PoseWithCovariance& m, const std::string& field) {
+  check_finite(m.position, 3, field + ".position");
+  check_finite(m.orientation, 4, field + ".orientation");
+  check_finite(m.cov, 36, field + ".cov");
+  const Quat q(m.orientation[0], m.orientation[1], m.orientation[2], m.orientation[3]);
+  if (std::abs(q.norm() - 1.0) > kUnitQuaternionTol)
+    reject(field + ".orientation: not a unit quaternion (|q| = " + std::to_string(q.norm()) + ")");
+  PoseWithCovariance p;
+  p.T_w_c = geometry::SE3::from_unit_quaternion(q, get_vec<3>(m.position));  // |q| checked above
+  p.cov = get_mat<6>(m.cov);
+  if (!geometry::is_valid_covariance(p.cov))
+    reject(field + ".cov: not a symmetric positive semi-definite 6x6 matrix");
+  return p;
+}
+
+// ---- images ----
+void put_image(const cv::Mat& img, const ImageOptions& opt, parallax_Image& m) {
+  if (img.empty()) {
+    m.width = m.height = 0;
+    m.encoding = parallax_ENCODING_RAW;
+    alloc_seq(m.data, 0);
+    return;
+  }
+  if (img.type() != CV_8UC1) throw std::invalid_argument("image must be CV_8UC1, got type " + std::to_string(img.type()));
+  m.width = img.cols;
+  m.height = img.rows;
+  switch (opt.encoding) {
+    case ImageEncoding::kRaw: {
+      m.encoding = parallax_ENCODING_RAW;
+      auto* dst = alloc_seq(m.data, img.total());
+      const auto row = static_cast<std::size_t>(img.cols);
+      for (int r = 0; r < img.rows; ++r) std::memcpy(dst + static_cast<std::size_t>(r) * row, img.ptr(r), row);
+      return;
+    }
+    case ImageEncoding::kPng:
+    case ImageEncoding::kJpeg: {
+      const bool png = opt.encoding == ImageEncoding::kPng;
+      m.encoding = png ? parallax_ENCODING_PNG : parallax_ENCODING_JPEG;
+      std::vector<uchar> buf;
+      const std::vector<int> params = png ? std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, opt.png_compression}
+                                          : std::vector<int>{cv::IMWRITE_JPEG_QUALITY, opt.jpeg_quality};
+      if (!cv::imencode(png ? ".png" : ".jpg", img, buf, params))
+        throw std::invalid_argument(std::string("cv::imencode failed for ") + (png ? "PNG" : "JPEG"));
+      auto* dst = alloc_seq(m.data, buf.size());
+      if (!buf.empty()) std::memcpy(dst, buf.data(), buf.size());
+      return;
+    }
+  }
+  throw std::invalid_argument("unknown image encoding");
+}
+
+/// `required_w/h`: the size the image must have (the camera's), or -1 to only check it.
+cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, const std::string& field) {
+  check_seq(m.data, (field + ".data").c_str());
+  if (m.width == 0 && m.height == 0 && m.data._length == 0) {
+    if (required) reject(field + ": missing (0x0, no data)");
+    return {};
+  }
+  if (m.width != cam_w || m.height != cam_h)
+    reject(field + ": size " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+           " differs from the camera's " + std::to_string(cam_w) + "x" + std::to_string(cam_h));
+  const std::size_t expected = static_cast<std::size_t>(m.width) * static_cast<std::size_t>(m.height);
+  switch (m.encoding) {
+    case parallax_ENCODING_RAW: {
+      if (m.data._length != expected)
+        reject(field + ".data: " + std::to_string(m.data._length) + " bytes for a RAW " + std::to_string(m.width) +
+               "x" + std::to_string(m.height) + " image (expected " + std::to_string(expected) + ")");
+      cv::Mat img(m.height, m.width, CV_8UC1);
+      std::memcpy(img.data, m.data._buffer, expected);
+      return img;
+    }
+    case parallax_ENCODING_PNG:
+    case parallax_ENCODING_JPEG: {
+      const char* name = m.encoding == parallax_ENCODING_PNG ? "PNG" : "JPEG";
+      if (m.data._length == 0) reject(field + ".data: empty " + std::string(name));
+      cv::Mat img;
+      try {
+        const cv::Mat buf(1, static_cast<int>(m.data._length), CV_8UC1, const_cast<uint8_t*>(m.data._buffer));
+        img = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
+      } catch (const cv::Exception& e) {
+        reject(field + ".data: " + name + " does not decode (" + e.what() + ")");
+      }
+      if (img.empty()) reject(field + ".data: " + name + " does not decode");
+      if (img.type() != CV_8UC1)
+        reject(field + ".data: " + name + " decodes to type " + std::to_string(img.type()) + ", not 8-bit single channel");
+      if (img.cols != m.width || img.rows != m.height)
+        reject(field + ".data: " + name + " decodes to " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+               ", header says " + std::to_string(m.width) + "x" + std::to_string(m.height));
+      return img;
+    }
+    default: reject(field + ".encoding: invalid image encoding " + std::to_string(static_cast<int>(m.encoding)));
+  }
+}
+
+// ---- features ----
+void put_feature(const KeyframeFeature& f, parallax_KeyframeFeature& m) {
+  m.id = f.id;
+  put_vec<2>(f.uv, m.uv);
+  std::memcpy(m.descriptor, f.descriptor.data(), sizeof(m.descriptor));
+  switch (f.parametrization) {
+    case FeatureParametrization::kInverseDepth:
+      m.state._d = parallax_PARAM_INVERSE_DEPTH;
+      put_vec<6>(f.inverse_depth, m.state._u.inverse_depth.y);
+      put<6>(f.inverse_depth_cov, m.state._u.inverse_depth.cov);
+      return;
+    case FeatureParametrization::kXyz:
+      m.state._d = parallax_PARAM_XYZ;
+      put_vec<3>(f.p_w, m.state._u.point.p_w);
+      put<3>(f.p_w_cov, m.state._u.point.cov);
+      return;
+  }
+  throw std::invalid_argument("unknown feature parametrization");
+}
+
+KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const std::string& field) {
+  KeyframeFeature f;
+  f.id = m.id;
+  check_finite(m.uv, 2, field + ".uv");
+  f.uv = get_vec<2>(m.uv);
+  std::memcpy(f.descriptor.data(), m.descriptor, sizeof(m.descriptor));
+  switch (m.state._d) {
+    case parallax_PARAM_INVERSE_DEPTH:
+      f.parametrization = FeatureParametrization::kInverseDepth;
+      check_finite(m.state._u.inverse_depth.y, 6, field + ".inverse_depth");
+      check_covariance_cheap<6>(m.state._u.inverse_depth.cov, field + ".inverse_depth_cov");
+      f.inverse_depth = get_vec<6>(m.state._u.inverse_depth.y);
+      f.inverse_depth_cov = get_mat<6>(m.state._u.inverse_depth.cov);
+      break;
+    case parallax_PARAM_XYZ:
+      f.parametrization = FeatureParametrization::kXyz;
+      check_finite(m.state._u.point.p_w, 3, field + ".p_w");
+      check_covariance_cheap<3>(m.state._u.point.cov, field + ".p_w_cov");
+      f.p_w = get_vec<3>(m.state._u.point.p_w);
+      f.p_w_cov = get_mat<3>(m.state._u.point.cov);
+      break;
+    default:
+      reject(field + ".state: invalid parametrization " + std::to_string(static_cast<int>(m.state._d)));
+  }
+  return f;
+}
+
+// ---- landmark update ----
+void put_view(const SecondView& v, parallax_SecondView& m) {
+  m.agent_id = v.agent_id;
+  m.seq = v.seq;
+  m.stamp_ns = v.stamp;
+  put_intrinsics(v.intrinsics, m.intrinsics);
+  put_pose(v.pose, m.pose);
+}
+
+SecondView get_view(const parallax_SecondView& m, const std::string& field) {
+  SecondView v;
+  v.agent_id = m.agent_id;
+  v.seq = m.seq;
+  v.stamp = m.stamp_ns;
+  v.intrinsics = get_intrinsics(m.intrinsics, field + ".intrinsics");
+  v.pose = get_pose(m.pose, field + ".pose");
+  return v;
+}
+
+parallax_MatchStatus to_wire(MatchStatus s) {
+  switch (s) {
+    case MatchStatus::kInitialized: return parallax_MATCH_INITIALIZED;
+    case MatchStatus::kOutsideCommonRegion: return parallax_MATCH_OUTSIDE_COMMON_REGION;
+    case MatchStatus::kOutsideImage2: return parallax_MATCH_OUTSIDE_IMAGE2;
+    case MatchStatus::kNoMatch: return parallax_MATCH_NO_MATCH;
+    case MatchStatus::kAmbiguous: return parallax_MATCH_AMBIGUOUS;
+    case MatchStatus::kLowParallax: return parallax_MATCH_LOW_PARALLAX;
+    case MatchStatus::kBehindCamera: return parallax_MATCH_BEHIND_CAMERA;
+    case MatchStatus::kInvalidFeature: return parallax_MATCH_INVALID_FEATURE;
+  }
+  throw std::invalid_argument("unknown match status");
+}
+
+void put_match(const LandmarkMatch& a, parallax_LandmarkMatch& m) {
+  m.feature_id = a.feature_id;
+  m.status = to_wire(a.status);
+  m.view_index = a.view_index;
+  put_vec<2>(a.uv_second, m.uv_second);
+  put_vec<3>(a.p_w, m.p_w);
+  put<3>(a.p_w_cov, m.p_w_cov);
+  m.cost = a.cost;
+  m.parallax_rad = a.parallax_rad;
+}
+
+LandmarkMatch get_match(const parallax_LandmarkMatch& m, std::size_t n_views, const std::string& field) {
+  LandmarkMatch a;
+  a.feature_id = m.feature_id;
+  // Wire enum values equal the domain's (static_asserts below).
+  if (static_cast<int>(m.status) < 0 || static_cast<int>(m.status) >= kMatchStatusCount)
+    reject(field + ".status: invalid match status " + std::to_string(static_cast<int>(m.status)));
+  a.status = static_cast<MatchStatus>(m.status);
+  if (m.view_index < -1 || m.view_index >= static_cast<std::int64_t>(n_views))
+    reject(field + ".view_index: " + std::to_string(m.view_index) + " outside [-1, " + std::to_string(n_views) + ")");
+  if (a.status == MatchStatus::kInitialized && m.view_index < 0)
+    reject(field + ": initialized without a second view (view_index -1)");
+  a.view_index = m.view_index;
+  check_finite(m.uv_second, 2, field + ".uv_second");
+  check_finite(m.p_w, 3, field + ".p_w");
+  check_covariance_cheap<3>(m.p_w_cov, field + ".p_w_cov");
+  check_finite(m.cost, field + ".cost");
+  check_finite(m.parallax_rad, field + ".parallax_rad");
+  a.uv_second = get_vec<2>(m.uv_second);
+  a.p_w = get_vec<3>(m.p_w);
+  a.p_w_cov = get_mat<3>(m.p_w_cov);
+  a.cost = m.cost;
+  a.parallax_rad = m.parallax_rad;
+  return a;
+}
+
+static_assert(static_cast<int>(parallax_MATCH_INITIALIZED) == static_cast<int>(MatchStatus::kInitialized));
+static_assert(static_cast<int>(parallax_MATCH_OUTSIDE_COMMON_REGION) == static_cast<int>(MatchStatus::kOutsideCommonRegion));
+static_assert(static_cast<int>(parallax_MATCH_OUTSIDE_IMAGE2) == static_cast<int>(MatchStatus::kOutsideImage2));
+static_assert(static_cast<int>(parallax_MATCH_NO_MATCH) == static_cast<int>(MatchStatus::kNoMatch));
+static_assert(static_cast<int>(parallax_MATCH_AMBIGUOUS) == static_cast<int>(MatchStatus::kAmbiguous));
+static_assert(static_cast<int>(parallax_MATCH_LOW_PARALLAX) == static_cast<int>(MatchStatus::kLowParallax));
+static_assert(static_cast<int>(parallax_MATCH_BEHIND_CAMERA) == static_cast<int>(MatchStatus::kBehindCamera));
+static_assert(static_cast<int>(parallax_MATCH_INVALID_FEATURE) == static_cast<int>(MatchStatus::kInvalidFeature));
+static_assert(kMatchStatusCount == 8);
+
+template <class Fn>
+auto decode(Fn&& fn) -> Decoded<decltype(fn())> {
+  using T = decltype(fn());
+  try {
+    return Decoded<T>::accept(fn());
+  } catch (const Rejected& r) {
+    return Decoded<T>::reject(r.reason);
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// RobotKeyframe
+// ---------------------------------------------------------------------------------------
+Owned<parallax_RobotKeyframe> to_msg(const RobotKeyframe& kf, const ImageOptions& image) {
+  Owned<parallax_RobotKeyframe> out;
+  auto& m = *out;
+  m.robot_id = kf.robot_id;
+  m.seq = kf.seq;
+  m.stamp_ns = kf.stamp;
+  put_intrinsics(kf.intrinsics, m.intrinsics);
+  put_pose(kf.pose, m.pose);
+  auto* f = alloc_seq(m.features, kf.features.size());
+  for (std::size_t i = 0; i < kf.features.size(); ++i) put_feature(kf.features[i], f[i]);
+  put_image(kf.image, image, m.image);
+  return out;
+}
+
+Decoded<RobotKeyframe> from_msg(const parallax_RobotKeyframe& m) {
+  return decode([&] {
+    RobotKeyframe kf;
+    kf.robot_id = m.robot_id;
+    kf.seq = m.seq;
+    kf.stamp = m.stamp_ns;
+    kf.intrinsics = get_intrinsics(m.intrinsics, "intrinsics");
+    kf.pose = get_pose(m.pose, "pose");
+    check_seq(m.features, "features");
+    kf.features.reserve(m.features._length);
+    std::set<FeatureId> ids;
+    for (uint32_t i = 0; i < m.features._length; ++i) {
+      const std::string field = "features[" + std::to_string(i) + "]";
+      kf.features.push_back(get_feature(m.features._buffer[i], field));
+      if (!ids.insert(kf.features.back().id).second)
+        reject(field + ".id: " + std::to_string(kf.features.back().id) + " duplicated");
+    }
+    kf.image = get_image(m.image, false, kf.intrinsics.width, kf.intrinsics.height, "image");
+    return kf;
+  });
+}
+
+// ---------------------------------------------------------------------------------------
+// HumanKeyframe
+// ---------------------------------------------------------------------------------------
+Owned<parallax_HumanKeyframe> to_msg(const HumanKeyframe& kf, const ImageOptions& image) {
+  Owned<parallax_HumanKeyframe> out;
+  auto& m = *out;
+  m.human_id = kf.human_id;
+  m.seq = kf.seq;
+  m.stamp_ns = kf.stamp;
+  put_intrinsics(kf.intrinsics, m.intrinsics);
+  put_pose(kf.pose, m.pose);
+  put_image(kf.image, image, m.image);
+  return out;
+}
+
+Decoded<HumanKeyframe> from_msg(const parallax_HumanKeyframe& m) {
+  return decode([&] {
+    HumanKeyframe kf;
+    kf.human_id = m.human_id;
+    kf.seq = m.seq;
+    kf.stamp = m.stamp_ns;
+    kf.intrinsics = get_intrinsics(m.intrinsics, "intrinsics");
+    kf.pose = get_pose(m.pose, "pose");
+    kf.image = get_image(m.image, true, kf.intrinsics.width, kf.intrinsics.height, "image");
+    return kf;
+  });
+}
+
+// ---------------------------------------------------------------------------------------
+// LandmarkUpdate
+// ---------------------------------------------------------------------------------------
+Owned<parallax_LandmarkUpdate> to_msg(const LandmarkUpdate& u) {
+  Owned<parallax_LandmarkUpdate> out;
+  auto& m = *out;
+  m.robot_id = u.robot_id;
+  m.keyframe_seq = u.keyframe_seq;
+  m.stamp_ns = u.stamp;
+  auto* v = alloc_seq(m.views, u.views.size());
+  for (std::size_t i = 0; i < u.views.size(); ++i) put_view(u.views[i], v[i]);
+  auto* a = alloc_seq(m.matches, u.matches.size());
+  for (std::size_t i = 0; i < u.matches.size(); ++i) put_match(u.matches[i], a[i]);
+  return out;
+}
+
+Decoded<LandmarkUpdate> from_msg(const parallax_LandmarkUpdate& m) {
+  return decode([&] {
+    LandmarkUpdate u;
+    u.robot_id = m.robot_id;
+    u.keyframe_seq = m.keyframe_seq;
+    u.stamp = m.stamp_ns;
+    check_seq(m.views, "views");
+    check_seq(m.matches, "matches");
+    u.views.reserve(m.views._length);
+    for (uint32_t i = 0; i < m.views._length; ++i)
+      u.views.push_back(get_view(m.views._buffer[i], "views[" + std::to_string(i) + "]"));
+    u.matches.reserve(m.matches._length);
+    std::set<FeatureId> ids;
+    for (uint32_t i = 0; i < m.matches._length; ++i) {
+      const std::string field = "matches[" + std::to_string(i) + "]";
+      u.matches.push_back(get_match(m.matches._buffer[i], u.views.size(), field));
+      if (!ids.insert(u.matches.back().feature_id).second)
+        reject(field + ".feature_id: " + std::to_string(u.matches.back().feature_id) + " duplicated");
+    }
+    return u;
+  });
+}
+
+// ---------------------------------------------------------------------------------------
+// AgentStatus
+// ---------------------------------------------------------------------------------------
+Owned<parallax_AgentStatus> to_msg(const AgentStatus& s) {
+  Owned<parallax_AgentStatus> out;
+  auto& m = *out;
+  m.agent_id = s.agent_id;
+  switch (s.role) {
+    case AgentRole::kRobot: m.role = parallax_ROLE_ROBOT; break;
+    case AgentRole::kHuman: m.role = parallax_ROLE_HUMAN; break;
+    case AgentRole::kInitializer: m.role = parallax_ROLE_INITIALIZER; break;
+    default: throw std::invalid_argument("AgentStatus.role: unknown role");
+  }
+  m.seq = s.seq;
+  m.stamp_ns = s.stamp;
+  if (s.state.size() > static_cast<std::size_t>(parallax_STATE_CHARS))
+    throw std::invalid_argument("AgentStatus.state: '" + s.state + "' longer than " +
+                                std::to_string(parallax_STATE_CHARS) + " characters");
+  std::memset(m.state, 0, sizeof(m.state));
+  std::memcpy(m.state, s.state.data(), s.state.size());
+  m.frames = s.frames;
+  m.features = s.features;
+  m.keyframes_sent = s.keyframes_sent;
+  m.updates_applied = s.updates_applied;
+  m.messages_rejected = s.messages_rejected;
+  m.bytes_sent = s.bytes_sent;
+  return out;
+}
+
+Decoded<AgentStatus> from_msg(const parallax_AgentStatus& m) {
+  return decode([&] {
+    AgentStatus s;
+    s.agent_id = m.agent_id;
+    switch (m.role) {
+      case parallax_ROLE_ROBOT: s.role = AgentRole::kRobot; break;
+      case parallax_ROLE_HUMAN: s.role = AgentRole::kHuman; break;
+      case parallax_ROLE_INITIALIZER: s.role = AgentRole::kInitializer; break;
+      default: reject("role: invalid agent role " + std::to_string(static_cast<int>(m.role)));
+    }
+    s.seq = m.seq;
+    s.stamp = m.stamp_ns;
+    const void* nul = std::memchr(m.state, '\0', sizeof(m.state));
+    if (!nul) reject("state: not NUL-terminated within " + std::to_string(sizeof(m.state)) + " bytes");
+    s.state.assign(m.state, static_cast<const char*>(nul));
+    s.frames = m.frames;
+    s.features = m.features;
+    s.keyframes_sent = m.keyframes_sent;
+    s.updates_applied = m.updates_applied;
+    s.messages_rejected = m.messages_rejected;
+    s.bytes_sent = m.bytes_sent;
+    return s;
+  });
+}
+
+}  // namespace parallax::dds

@@ -1,0 +1,406 @@
+// Converters wire <-> domain: bit-exact round trips and every malformed case rejected with
+// a reason naming the field.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "parallax/dds/convert.hpp"
+#include "sample_data.hpp"
+
+namespace parallax::dds {
+namespace {
+
+using ::testing::HasSubstr;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+template <class A, class B>
+bool same(const A& a, const B& b) {
+  return (a.array() == b.array()).all();
+}
+
+void expect_same_intrinsics(const geometry::CameraIntrinsics& a, const geometry::CameraIntrinsics& b) {
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  EXPECT_EQ(a.fx, b.fx);
+  EXPECT_EQ(a.fy, b.fy);
+  EXPECT_EQ(a.cx, b.cx);
+  EXPECT_EQ(a.cy, b.cy);
+  EXPECT_EQ(a.model, b.model);
+  EXPECT_EQ(a.distortion, b.distortion);
+}
+
+void expect_same_pose(const PoseWithCovariance& a, const PoseWithCovariance& b) {
+  EXPECT_TRUE(same(a.T_w_c.quaternion().coeffs(), b.T_w_c.quaternion().coeffs()))
+      << a.T_w_c.quaternion().coeffs().transpose() << " vs " << b.T_w_c.quaternion().coeffs().transpose();
+  EXPECT_TRUE(same(a.T_w_c.translation(), b.T_w_c.translation()));
+  EXPECT_TRUE(same(a.cov, b.cov));
+}
+
+bool same_image(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  return a.empty() || cv::countNonZero(a != b) == 0;
+}
+
+TEST(Convert, RobotKeyframeRoundTripIsBitExact) {
+  auto kf = test::make_robot_keyframe(1, 200);
+  kf.image = test::make_image(2);
+  const auto msg = to_msg(kf);
+  EXPECT_EQ(msg->features._length, 200u);
+  const auto back = from_msg(*msg);
+  ASSERT_TRUE(back.ok()) << back.reason();
+  const RobotKeyframe& r = back.value();
+  EXPECT_EQ(r.robot_id, kf.robot_id);
+  EXPECT_EQ(r.seq, kf.seq);
+  EXPECT_EQ(r.stamp, kf.stamp);
+  expect_same_intrinsics(r.intrinsics, kf.intrinsics);
+  expect_same_pose(r.pose, kf.pose);
+  ASSERT_EQ(r.features.size(), kf.features.size());
+  int n_xyz = 0;
+  for (std::size_t i = 0; i < kf.features.size(); ++i) {
+    const auto& a = kf.features[i];
+    const auto& b = r.features[i];
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_TRUE(same(a.uv, b.uv));
+    EXPECT_EQ(a.descriptor, b.descriptor);
+    ASSERT_EQ(a.parametrization, b.parametrization);
+    if (a.parametrization == FeatureParametrization::kInverseDepth) {
+      EXPECT_TRUE(same(a.inverse_depth, b.inverse_depth));
+      EXPECT_TRUE(same(a.inverse_depth_cov, b.inverse_depth_cov));
+    } else {
+      ++n_xyz;
+      EXPECT_TRUE(same(a.p_w, b.p_w));
+      EXPECT_TRUE(same(a.p_w_cov, b.p_w_cov));
+    }
+  }
+  EXPECT_EQ(n_xyz, 40);  // both union branches exercised
+  EXPECT_TRUE(same_image(r.image, kf.image));
+}
+
+TEST(Convert, RobotKeyframeWithoutImage) {
+  const auto kf = test::make_robot_keyframe(3, 10);
+  const auto msg = to_msg(kf);
+  EXPECT_EQ(msg->image.data._length, 0u);
+  const auto back = from_msg(*msg);
+  ASSERT_TRUE(back.ok()) << back.reason();
+  EXPECT_TRUE(back.value().image.empty());
+}
+
+TEST(Convert, HumanKeyframeRawAndPngAreBitExact) {
+  const auto kf = test::make_human_keyframe(4);
+  for (const auto enc : {ImageEncoding::kRaw, ImageEncoding::kPng}) {
+    const auto msg = to_msg(kf, ImageOptions{enc});
+    if (enc == ImageEncoding::kRaw) {
+      EXPECT_EQ(msg->image.data._length, 640u * 480u);
+    } else {
+      EXPECT_LT(msg->image.data._length, 640u * 480u);
+    }
+    const auto back = from_msg(*msg);
+    ASSERT_TRUE(back.ok()) << back.reason();
+    const HumanKeyframe& r = back.value();
+    EXPECT_EQ(r.human_id, kf.human_id);
+    EXPECT_EQ(r.seq, kf.seq);
+    EXPECT_EQ(r.stamp, kf.stamp);
+    expect_same_intrinsics(r.intrinsics, kf.intrinsics);
+    expect_same_pose(r.pose, kf.pose);
+    EXPECT_TRUE(same_image(r.image, kf.image)) << "encoding " << static_cast<int>(enc);
+  }
+}
+
+TEST(Convert, HumanKeyframeJpegIsCloseAndSmaller) {
+  const auto kf = test::make_human_keyframe(5);
+  const auto msg = to_msg(kf, ImageOptions{ImageEncoding::kJpeg, 95});
+  EXPECT_LT(msg->image.data._length, 640u * 480u / 2);
+  const auto back = from_msg(*msg);
+  ASSERT_TRUE(back.ok()) << back.reason();
+  cv::Mat diff;
+  cv::absdiff(back.value().image, kf.image, diff);
+  EXPECT_LT(cv::mean(diff)[0], 4.0);  // lossy, but the same picture (noise amplitude is 15)
+}
+
+TEST(Convert, LandmarkUpdateRoundTripIsBitExact) {
+  const auto up = test::make_landmark_update(6, 100);
+  const auto msg = to_msg(up);
+  const auto back = from_msg(*msg);
+  ASSERT_TRUE(back.ok()) << back.reason();
+  const LandmarkUpdate& r = back.value();
+  EXPECT_EQ(r.robot_id, up.robot_id);
+  EXPECT_EQ(r.keyframe_seq, up.keyframe_seq);
+  EXPECT_EQ(r.stamp, up.stamp);
+  ASSERT_EQ(r.views.size(), up.views.size());
+  for (std::size_t i = 0; i < up.views.size(); ++i) {
+    EXPECT_EQ(r.views[i].agent_id, up.views[i].agent_id);
+    EXPECT_EQ(r.views[i].seq, up.views[i].seq);
+    EXPECT_EQ(r.views[i].stamp, up.views[i].stamp);
+    expect_same_intrinsics(r.views[i].intrinsics, up.views[i].intrinsics);
+    expect_same_pose(r.views[i].pose, up.views[i].pose);
+  }
+  ASSERT_EQ(r.matches.size(), up.matches.size());
+  for (std::size_t i = 0; i < up.matches.size(); ++i) {
+    const auto& a = up.matches[i];
+    const auto& b = r.matches[i];
+    EXPECT_EQ(a.feature_id, b.feature_id);
+    EXPECT_EQ(a.status, b.status);
+    EXPECT_EQ(a.view_index, b.view_index);
+    EXPECT_TRUE(same(a.uv_second, b.uv_second));
+    EXPECT_TRUE(same(a.p_w, b.p_w));
+    EXPECT_TRUE(same(a.p_w_cov, b.p_w_cov));
+    EXPECT_EQ(a.cost, b.cost);
+    EXPECT_EQ(a.parallax_rad, b.parallax_rad);
+  }
+}
+
+TEST(Convert, AgentStatusRoundTrip) {
+  const auto s = test::make_status();
+  const auto back = from_msg(*to_msg(s));
+  ASSERT_TRUE(back.ok()) << back.reason();
+  const AgentStatus& r = back.value();
+  EXPECT_EQ(r.agent_id, s.agent_id);
+  EXPECT_EQ(r.role, s.role);
+  EXPECT_EQ(r.state, s.state);
+  EXPECT_EQ(r.stamp, s.stamp);
+  EXPECT_EQ(r.seq, s.seq);
+  EXPECT_EQ(r.frames, s.frames);
+  EXPECT_EQ(r.features, s.features);
+  EXPECT_EQ(r.keyframes_sent, s.keyframes_sent);
+  EXPECT_EQ(r.updates_applied, s.updates_applied);
+  EXPECT_EQ(r.messages_rejected, s.messages_rejected);
+  EXPECT_EQ(r.bytes_sent, s.bytes_sent);
+}
+
+TEST(Convert, ToMsgRefusesWhatCannotGoOnTheWire) {
+  auto kf = test::make_human_keyframe(7);
+  kf.image = cv::Mat(480, 640, CV_8UC3, cv::Scalar(1, 2, 3));
+  EXPECT_THROW(to_msg(kf), std::invalid_argument);
+  auto s = test::make_status();
+  s.state = std::string(40, 'x');
+  EXPECT_THROW(to_msg(s), std::invalid_argument);
+}
+
+// ---- malformed samples -----------------------------------------------------------------
+
+template <class Msg>
+std::string rejection(const Msg& m) {
+  const auto d = from_msg(m);
+  EXPECT_FALSE(d.ok());
+  return d.reason();
+}
+
+class MalformedRobotKeyframe : public ::testing::Test {
+ protected:
+  Owned<parallax_RobotKeyframe> msg = to_msg(test::make_robot_keyframe(8, 10));
+};
+
+TEST_F(MalformedRobotKeyframe, SequenceLengthExceedsMaximum) {
+  msg->features._length = msg->features._maximum + 1;
+  EXPECT_THAT(rejection(*msg), HasSubstr("features: length 11 exceeds maximum 10"));
+  msg->features._length = msg->features._maximum;
+}
+
+TEST_F(MalformedRobotKeyframe, SequenceWithoutBuffer) {
+  auto* buf = msg->features._buffer;
+  msg->features._buffer = nullptr;
+  EXPECT_THAT(rejection(*msg), HasSubstr("features: length 10 but no buffer"));
+  msg->features._buffer = buf;
+}
+
+TEST_F(MalformedRobotKeyframe, NaNInPosePosition) {
+  msg->pose.position[1] = kNaN;
+  EXPECT_THAT(rejection(*msg), HasSubstr("pose.position[1] is not finite"));
+}
+
+TEST_F(MalformedRobotKeyframe, InfInPoseCovariance) {
+  msg->pose.cov[7] = kInf;
+  EXPECT_THAT(rejection(*msg), HasSubstr("pose.cov[7] is not finite"));
+}
+
+TEST_F(MalformedRobotKeyframe, NonUnitQuaternion) {
+  msg->pose.orientation[0] *= 1.01;
+  EXPECT_THAT(rejection(*msg), HasSubstr("pose.orientation: not a unit quaternion"));
+}
+
+TEST_F(MalformedRobotKeyframe, AsymmetricPoseCovariance) {
+  msg->pose.cov[1] += 1.0;
+  EXPECT_THAT(rejection(*msg), HasSubstr("pose.cov: not a symmetric positive semi-definite"));
+}
+
+TEST_F(MalformedRobotKeyframe, IndefinitePoseCovariance) {
+  for (int i = 0; i < 36; ++i) msg->pose.cov[i] = 0.0;
+  msg->pose.cov[0] = 1.0;
+  msg->pose.cov[7] = -1.0;
+  EXPECT_THAT(rejection(*msg), HasSubstr("pose.cov: not a symmetric positive semi-definite"));
+}
+
+TEST_F(MalformedRobotKeyframe, NaNInFeatureState) {
+  msg->features._buffer[3].state._u.inverse_depth.y[5] = kNaN;
+  EXPECT_THAT(rejection(*msg), HasSubstr("features[3].inverse_depth[5] is not finite"));
+}
+
+TEST_F(MalformedRobotKeyframe, NaNInPointOfXyzFeature) {
+  ASSERT_EQ(msg->features._buffer[4].state._d, parallax_PARAM_XYZ);
+  msg->features._buffer[4].state._u.point.p_w[2] = kNaN;
+  EXPECT_THAT(rejection(*msg), HasSubstr("features[4].p_w[2] is not finite"));
+}
+
+TEST_F(MalformedRobotKeyframe, FeatureCovarianceNotPsd) {
+  auto& c = msg->features._buffer[0].state._u.inverse_depth.cov;
+  c[1] = c[6] = 10.0 * std::sqrt(c[0] * c[7]) + 1.0;
+  EXPECT_THAT(rejection(*msg), HasSubstr("features[0].inverse_depth_cov: not positive semi-definite"));
+}
+
+TEST_F(MalformedRobotKeyframe, NaNInPixel) {
+  msg->features._buffer[2].uv[0] = kNaN;
+  EXPECT_THAT(rejection(*msg), HasSubstr("features[2].uv[0] is not finite"));
+}
+
+TEST_F(MalformedRobotKeyframe, InvalidIntrinsics) {
+  msg->intrinsics.fx = -1.0;
+  const std::string r = rejection(*msg);
+  EXPECT_THAT(r, HasSubstr("intrinsics: "));
+  geometry::CameraIntrinsics k;
+  k.fx = -1.0;
+  EXPECT_THAT(r, HasSubstr(k.validate()));
+}
+
+TEST_F(MalformedRobotKeyframe, InvalidDistortionModel) {
+  msg->intrinsics.model = static_cast<parallax_DistortionModel>(7);
+  EXPECT_THAT(rejection(*msg), HasSubstr("intrinsics.model: invalid distortion model 7"));
+}
+
+TEST_F(MalformedRobotKeyframe, InvalidParametrization) {
+  msg->features._buffer[2].state._d = static_cast<parallax_FeatureParametrization>(5);
+  EXPECT_THAT(rejection(*msg), HasSubstr("features[2].state: invalid parametrization 5"));
+}
+
+TEST_F(MalformedRobotKeyframe, DuplicatedFeatureId) {
+  msg->features._buffer[6].id = msg->features._buffer[1].id;
+  EXPECT_THAT(rejection(*msg), HasSubstr("features[6].id: 1007 duplicated"));
+}
+
+TEST_F(MalformedRobotKeyframe, ImageOfWrongSize) {
+  auto kf = test::make_robot_keyframe(8, 3);
+  kf.image = test::make_image(1, 320, 240);
+  const auto m = to_msg(kf);
+  EXPECT_THAT(rejection(*m), HasSubstr("image: size 320x240 differs from the camera's 640x480"));
+}
+
+class MalformedHumanKeyframe : public ::testing::Test {
+ protected:
+  HumanKeyframe kf = test::make_human_keyframe(9);
+};
+
+TEST_F(MalformedHumanKeyframe, RawBytesDisagreeWithSize) {
+  auto msg = to_msg(kf);
+  msg->image.data._length = 1000;
+  EXPECT_THAT(rejection(*msg), HasSubstr("image.data: 1000 bytes for a RAW 640x480 image (expected 307200)"));
+  msg->image.data._length = msg->image.data._maximum;
+}
+
+TEST_F(MalformedHumanKeyframe, ImageSizeDisagreesWithIntrinsics) {
+  auto msg = to_msg(kf);
+  msg->intrinsics.width = 800;
+  msg->intrinsics.cx = 399.5;
+  EXPECT_THAT(rejection(*msg), HasSubstr("image: size 640x480 differs from the camera's 800x480"));
+}
+
+TEST_F(MalformedHumanKeyframe, MissingImage) {
+  kf.image = cv::Mat();
+  EXPECT_THAT(rejection(*to_msg(kf)), HasSubstr("image: missing"));
+}
+
+TEST_F(MalformedHumanKeyframe, PngThatDoesNotDecode) {
+  auto msg = to_msg(kf, ImageOptions{ImageEncoding::kPng});
+  for (uint32_t i = 0; i < msg->image.data._length; ++i) msg->image.data._buffer[i] = static_cast<uint8_t>(i * 31);
+  EXPECT_THAT(rejection(*msg), HasSubstr("image.data: PNG does not decode"));
+}
+
+TEST_F(MalformedHumanKeyframe, JpegThatDoesNotDecode) {
+  auto msg = to_msg(kf, ImageOptions{ImageEncoding::kJpeg});
+  for (uint32_t i = 0; i < msg->image.data._length; ++i) msg->image.data._buffer[i] = static_cast<uint8_t>(i * 17);
+  EXPECT_THAT(rejection(*msg), HasSubstr("image.data: JPEG does not decode"));
+}
+
+TEST_F(MalformedHumanKeyframe, PngOfAnotherSize) {
+  auto msg = to_msg(kf, ImageOptions{ImageEncoding::kPng});
+  std::vector<uchar> small;
+  ASSERT_TRUE(cv::imencode(".png", test::make_image(1, 320, 240), small));
+  ASSERT_LE(small.size(), msg->image.data._maximum);
+  std::memcpy(msg->image.data._buffer, small.data(), small.size());
+  msg->image.data._length = static_cast<uint32_t>(small.size());
+  EXPECT_THAT(rejection(*msg), HasSubstr("PNG decodes to 320x240, header says 640x480"));
+  msg->image.data._length = msg->image.data._maximum;
+}
+
+TEST_F(MalformedHumanKeyframe, ColourPng) {
+  auto msg = to_msg(kf, ImageOptions{ImageEncoding::kPng});
+  std::vector<uchar> colour;
+  ASSERT_TRUE(cv::imencode(".png", cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0)), colour));
+  ASSERT_LE(colour.size(), msg->image.data._maximum);
+  std::memcpy(msg->image.data._buffer, colour.data(), colour.size());
+  msg->image.data._length = static_cast<uint32_t>(colour.size());
+  EXPECT_THAT(rejection(*msg), HasSubstr("not 8-bit single channel"));
+  msg->image.data._length = msg->image.data._maximum;
+}
+
+TEST_F(MalformedHumanKeyframe, InvalidEncoding) {
+  auto msg = to_msg(kf);
+  msg->image.encoding = static_cast<parallax_ImageEncoding>(9);
+  EXPECT_THAT(rejection(*msg), HasSubstr("image.encoding: invalid image encoding 9"));
+}
+
+class MalformedLandmarkUpdate : public ::testing::Test {
+ protected:
+  Owned<parallax_LandmarkUpdate> msg = to_msg(test::make_landmark_update(10, 16));
+};
+
+TEST_F(MalformedLandmarkUpdate, ViewIndexOutOfRange) {
+  msg->matches._buffer[3].view_index = 5;
+  EXPECT_THAT(rejection(*msg), HasSubstr("matches[3].view_index: 5 outside [-1, 2)"));
+}
+
+TEST_F(MalformedLandmarkUpdate, InitializedWithoutView) {
+  ASSERT_EQ(msg->matches._buffer[0].status, parallax_MATCH_INITIALIZED);
+  msg->matches._buffer[0].view_index = -1;
+  EXPECT_THAT(rejection(*msg), HasSubstr("matches[0]: initialized without a second view"));
+}
+
+TEST_F(MalformedLandmarkUpdate, NaNInTriangulatedPoint) {
+  msg->matches._buffer[8].p_w[2] = kNaN;
+  EXPECT_THAT(rejection(*msg), HasSubstr("matches[8].p_w[2] is not finite"));
+}
+
+TEST_F(MalformedLandmarkUpdate, NaNInViewPose) {
+  msg->views._buffer[1].pose.position[0] = kNaN;
+  EXPECT_THAT(rejection(*msg), HasSubstr("views[1].pose.position[0] is not finite"));
+}
+
+TEST_F(MalformedLandmarkUpdate, InvalidStatus) {
+  msg->matches._buffer[2].status = static_cast<parallax_MatchStatus>(8);
+  EXPECT_THAT(rejection(*msg), HasSubstr("matches[2].status: invalid match status 8"));
+}
+
+TEST_F(MalformedLandmarkUpdate, MatchesLengthExceedsMaximum) {
+  msg->matches._length = 17;
+  EXPECT_THAT(rejection(*msg), HasSubstr("matches: length 17 exceeds maximum 16"));
+  msg->matches._length = 16;
+}
+
+TEST(MalformedAgentStatus, StateNotTerminated) {
+  auto msg = to_msg(test::make_status());
+  std::memset(msg->state, 'a', sizeof(msg->state));
+  EXPECT_THAT(rejection(*msg), HasSubstr("state: not NUL-terminated within 32 bytes"));
+}
+
+TEST(MalformedAgentStatus, InvalidRole) {
+  auto msg = to_msg(test::make_status());
+  msg->role = static_cast<parallax_AgentRole>(3);
+  EXPECT_THAT(rejection(*msg), HasSubstr("role: invalid agent role 3"));
+}
+
+}  // namespace
+}  // namespace parallax::dds
