@@ -337,6 +337,11 @@ TEST(Renderer, MissingTextureFileNamesTheFile) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/poster.png"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("poster"), std::string::npos) << e.what();
   }
+  const std::string check = check_texture_files(w);
+  EXPECT_EQ(check, "world.walls[0] ('poster').texture.image_path: cannot read image file "
+                   "'/nonexistent/dir/poster.png' (missing, unreadable or not an image)");
+  w.walls[0].texture.image_path = std::string(PARALLAX_SOURCE_DIR) + "/CMakeLists.txt";  // exists, not an image
+  EXPECT_NE(check_texture_files(w).find("CMakeLists.txt"), std::string::npos);
 }
 
 TEST(Renderer, ImageNoiseHasTheRequestedSigmaAndIsSeeded) {

@@ -95,6 +95,7 @@ std::string check_cameras_outside_boxes(const Scenario& s, double margin) {
 
 std::string validate_scenario(const Scenario& s) {
   if (auto e = validate_world(s.world, "world"); !e.empty()) return e;
+  if (auto e = check_texture_files(s.world, "world"); !e.empty()) return e;
   if (s.agents.empty()) return "agents: a scenario needs at least one camera (robot or human)";
   std::set<std::string> names;
   std::set<AgentId> ids;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "parallax/sim/scenario.hpp"  // mix_seed
 
 namespace parallax::sim {
@@ -230,6 +232,32 @@ std::string validate_world(const World& world, const std::string& field) {
   for (std::size_t i = 0; i < world.polygons.size(); ++i)
     if (auto e = world.polygons[i].validate(); !e.empty())
       return field + ".polygons[" + std::to_string(i) + "]: " + e;
+  return "";
+}
+
+std::string check_texture_files(const World& world, const std::string& field) {
+  auto check = [](const TextureSpec& t, const std::string& f) -> std::string {
+    if (t.kind != TextureKind::kImageFile) return "";
+    if (!cv::haveImageReader(t.image_path))
+      return f + ".texture.image_path: cannot read image file '" + t.image_path +
+             "' (missing, unreadable or not an image)";
+    return "";
+  };
+  if (world.room)
+    if (auto e = check(world.room->texture, field + ".room"); !e.empty()) return e;
+  for (std::size_t i = 0; i < world.boxes.size(); ++i)
+    if (auto e = check(world.boxes[i].texture, field + ".boxes[" + std::to_string(i) + "] ('" + world.boxes[i].name + "')");
+        !e.empty())
+      return e;
+  for (std::size_t i = 0; i < world.walls.size(); ++i)
+    if (auto e = check(world.walls[i].texture, field + ".walls[" + std::to_string(i) + "] ('" + world.walls[i].name + "')");
+        !e.empty())
+      return e;
+  for (std::size_t i = 0; i < world.polygons.size(); ++i)
+    if (auto e = check(world.polygons[i].texture,
+                       field + ".polygons[" + std::to_string(i) + "] ('" + world.polygons[i].name + "')");
+        !e.empty())
+      return e;
   return "";
 }
 

@@ -68,8 +68,8 @@ std::string check_cameras_outside_boxes(const Scenario& scenario, double margin 
 std::string check_world_not_empty(const Scenario& scenario);
 /// Every semantic check (world, intrinsics, trajectories, rates, counts, noise ≥ 0, unique
 /// agent names/ids, roles robot/human, cameras outside boxes); the first error as one
-/// sentence naming the field ("agents[0] ('robot').intrinsics.fx: ..."). Does not load
-/// textures (the Renderer reports a missing image file).
+/// sentence naming the field ("agents[0] ('robot').intrinsics: fx ..."). Checks that texture
+/// image files are readable (check_texture_files) without decoding them.
 std::string validate_scenario(const Scenario& scenario);
 
 /// Ground-truth pose of frame i of an agent.

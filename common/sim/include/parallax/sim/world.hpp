@@ -142,6 +142,11 @@ std::string check_world_not_empty(const World& world, const std::string& field =
 /// naming the field, e.g. "world.boxes[2].size: every extent must be > 0 (got 0.5 0 0.5)".
 std::string validate_world(const World& world, const std::string& field = "world");
 
+/// "" when every kImageFile texture names a readable image file (cv::haveImageReader: the file
+/// exists and its signature is a known format); otherwise e.g.
+/// "world.walls[1] ('poster').texture.image_path: cannot read image file 'x.png'".
+std::string check_texture_files(const World& world, const std::string& field = "world");
+
 // ---- Convenience builders (tests, default scenarios) --------------------------------------
 
 /// Room spanning [−sx/2, sx/2] × [−sy/2, sy/2] × [0, sz], procedural texture from `seed`.
