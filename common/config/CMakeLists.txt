@@ -6,6 +6,11 @@ set(_config_links parallax::base parallax::geometry parallax::types parallax::pr
 if(TARGET parallax_sim)
   list(APPEND _config_links parallax::sim)
 endif()
+# coop_config.cpp maps CoopConfig onto parallax::coop::CoopOptions; coop is added after config
+# (library order), so it is linked by name (resolved at generate time).
+if(EXISTS ${PARALLAX_SOURCE_DIR}/common/coop/CMakeLists.txt)
+  list(APPEND _config_links parallax::coop)
+endif()
 parallax_library(config
   SOURCES ${_config_sources}
   PUBLIC_LINKS ${_config_links} protobuf::libprotobuf)

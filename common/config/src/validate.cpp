@@ -1,12 +1,11 @@
 #include "parallax/config/validate.hpp"
 
-#include <cstdio>
-#include <cstdlib>
+#include <charconv>
 
 namespace parallax::config {
 
 void field_error(const std::string& file, const std::string& field, const std::string& problem) {
-  throw ConfigError(file, field + " " + problem);
+  throw ConfigError(file, field + ": " + problem);
 }
 
 std::string path_index(const std::string& prefix, int i) { return prefix + "[" + std::to_string(i) + "]"; }
@@ -23,14 +22,8 @@ std::filesystem::path resolve_relative(const std::string& file, const std::strin
 
 std::string fmt_value(double v) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  // Prefer the shortest representation that round-trips.
-  for (int prec = 1; prec <= 17; ++prec) {
-    char b[64];
-    std::snprintf(b, sizeof b, "%.*g", prec, v);
-    if (std::strtod(b, nullptr) == v) return b;
-  }
-  return buf;
+  const auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
+  return ec == std::errc() ? std::string(buf, p) : std::to_string(v);
 }
 
 }  // namespace parallax::config

@@ -88,6 +88,7 @@ TumDatasetSource::TumDatasetSource(const fs::path& dir, const Options& options) 
   rgb_ = read_file_list(dir_ / "rgb.txt");
   if (fs::exists(dir_ / "groundtruth.txt", ec)) groundtruth_ = Trajectory::load(dir_ / "groundtruth.txt");
   if (options_.load_depth && fs::exists(dir_ / "depth.txt", ec)) depth_ = read_file_list(dir_ / "depth.txt");
+  if (camera_.known_pose) known_pose_.emplace(*camera_.known_pose);
 }
 
 std::optional<Frame> TumDatasetSource::next() {
@@ -126,6 +127,7 @@ std::optional<Frame> TumDatasetSource::next() {
     }
   }
   if (!groundtruth_.empty()) f.T_w_c = groundtruth_.lookup(e.stamp, options_.groundtruth_lookup);
+  if (known_pose_) f.known_pose = known_pose_->at(e.stamp);
   return f;
 }
 
@@ -136,8 +138,11 @@ std::string TumDatasetSource::describe() const {
 
 // ---- writer ---------------------------------------------------------------------------------
 
-TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec& camera, const Options& options)
-    : dir_(dir), options_(options), width_(camera.intrinsics.width), height_(camera.intrinsics.height) {
+TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec& camera_in, const Options& options)
+    : dir_(dir), options_(options), width_(camera_in.intrinsics.width), height_(camera_in.intrinsics.height) {
+  config::CameraSpec camera = camera_in;
+  const bool write_known = camera.known_pose && camera.known_pose->source == config::KnownPoseSpec::Source::kGroundtruth;
+  if (write_known && camera.known_pose->groundtruth.is_relative()) camera.known_pose->groundtruth = dir_ / camera.known_pose->groundtruth;
   std::error_code ec;
   fs::create_directories(dir_ / "rgb", ec);
   if (ec) throw std::runtime_error((dir_ / "rgb").string() + ": cannot create folder: " + ec.message());
@@ -153,6 +158,13 @@ TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec
   };
   open(rgb_, "rgb.txt", "# gray images (Parallax, TUM RGB-D convention)\n# timestamp filename\n");
   open(gt_, "groundtruth.txt", "# ground truth T_w_c (Parallax, TUM RGB-D convention)\n# timestamp tx ty tz qx qy qz qw\n");
+  if (write_known) {
+    const fs::path kp = camera.known_pose->groundtruth;
+    known_.open(kp, std::ios::trunc);
+    if (!known_) throw std::runtime_error(kp.string() + ": cannot open for writing");
+    known_ << "# pose reported by the camera's own sensors, T_w_c (Parallax, TUM convention)\n"
+              "# timestamp tx ty tz qx qy qz qw\n";
+  }
   if (options_.write_depth) {
     open(depth_, "depth.txt",
          options_.depth_format == DepthFormat::kPng16
@@ -189,7 +201,8 @@ void TumDatasetWriter::write(const Frame& frame) {
     depth_ << stamp << ' ' << depth_name << '\n';
   }
   if (frame.T_w_c) gt_ << format_pose_line({frame.stamp, *frame.T_w_c}) << '\n';
-  if (!rgb_ || !gt_ || (options_.write_depth && !depth_)) throw std::runtime_error(dir_.string() + ": write error in list files");
+  if (known_.is_open() && frame.known_pose) known_ << format_pose_line({frame.stamp, frame.known_pose->T_w_c}) << '\n';
+  if (!rgb_ || !gt_ || (options_.write_depth && !depth_) || (known_.is_open() && !known_)) throw std::runtime_error(dir_.string() + ": write error in list files");
   last_stamp_ = frame.stamp;
   ++count_;
 }
@@ -197,7 +210,7 @@ void TumDatasetWriter::write(const Frame& frame) {
 void TumDatasetWriter::close() {
   if (closed_) return;
   closed_ = true;
-  for (std::ofstream* f : {&rgb_, &gt_, &depth_}) {
+  for (std::ofstream* f : {&rgb_, &gt_, &depth_, &known_}) {
     if (f->is_open()) {
       f->close();
       if (f->fail()) throw std::runtime_error(dir_.string() + ": error closing list files");

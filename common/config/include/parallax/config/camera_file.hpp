@@ -29,7 +29,7 @@ struct CameraSpec {
 };
 
 /// Load and validate a camera file. Throws ConfigError naming the file and the field
-/// (e.g. "camera.pbtxt: intrinsics.fx must be > 0 (got 0)", or a non-unit quaternion at
+/// (e.g. "camera.pbtxt: intrinsics.fx: must be > 0 (got 0)", or a non-unit quaternion at
 /// "known_pose.fixed.rotation"). A groundtruth path is resolved against the file's folder
 /// and must exist.
 CameraSpec load_camera_file(const std::string& path);

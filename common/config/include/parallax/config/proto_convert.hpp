@@ -1,6 +1,6 @@
 #pragma once
 /// proto ↔ domain converters for the generic messages (idl/common.proto, idl/camera.proto),
-/// with semantic validation. Every check throws ConfigError("<file>: <field> <problem>");
+/// with semantic validation. Every check throws ConfigError("<file>: <field>: <problem>");
 /// `field` is the path of the message in its file (e.g. "robots[0].camera").
 /// For use by config's own converters (scenario, EKF, coop configs); other libraries use the
 /// protobuf-free headers (camera_file.hpp, scenario.hpp).

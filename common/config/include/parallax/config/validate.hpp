@@ -1,6 +1,6 @@
 #pragma once
 /// Helpers for semantic validation of configuration files: every message is one sentence
-/// naming the file and the field path ("<file>: robots[0].camera.fx must be > 0 (got -3)").
+/// naming the file and the field path ("<file>: agents[0] ('robot-1').intrinsics.fx: must be > 0 (got -3)").
 #include <filesystem>
 #include <string>
 
@@ -8,7 +8,7 @@
 
 namespace parallax::config {
 
-/// ConfigError "<file>: <field> <problem>".
+/// ConfigError "<file>: <field>: <problem>" (the style of the sim validators).
 [[noreturn]] void field_error(const std::string& file, const std::string& field, const std::string& problem);
 
 /// "<prefix>[<i>]" / "<prefix>.<name>" builders for field paths.

@@ -14,6 +14,7 @@
 
 #include "parallax/config/camera_file.hpp"
 #include "parallax/geometry/se3.hpp"
+#include "parallax/types/keyframe.hpp"
 
 namespace parallax::dataset {
 
@@ -23,6 +24,9 @@ struct Frame {
   cv::Mat gray;   ///< CV_8UC1, width × height of the camera
   cv::Mat depth;  ///< CV_32FC1, z-depth in metres (0 = unknown); empty when not available
   std::optional<geometry::SE3> T_w_c;  ///< ground-truth pose, when known
+  /// For a camera with known pose (camera file `known_pose`; a simulated human): the pose its
+  /// own sensors report, with covariance — what a human node publishes. Not ground truth.
+  std::optional<PoseWithCovariance> known_pose;
 };
 
 class FrameSource {

@@ -6,17 +6,21 @@
 ///                            cv::COLOR_BGR2GRAY, Y = 0.299 R + 0.587 G + 0.114 B)
 ///     DIR/groundtruth.txt    `timestamp tx ty tz qx qy qz qw` (T_w_c), optional
 ///     DIR/camera.pbtxt       camera file (idl/camera.proto); required unless given explicitly
+///     DIR/<known pose file>  for a camera with known pose whose camera file names a TUM
+///                            trajectory (e.g. reported_pose.txt of a simulated human)
 ///     DIR/depth.txt          `timestamp path`, optional
 ///     DIR/depth/<stamp>.png  16-bit PNG, depth in units of 1/5000 m (TUM scale), 0 = no depth
 ///                            or DIR/depth/<stamp>.tiff: 32-bit float TIFF, metres (exact)
 ///
 /// Depth images are associated with an rgb stamp by nearest stamp within 0.02 s; ground
-/// truth is looked up with Trajectory::lookup (interpolated, see tum.hpp).
+/// truth is looked up with Trajectory::lookup (interpolated, see tum.hpp); Frame::known_pose
+/// comes from the camera file's known_pose (KnownPoseLookup).
 #include <filesystem>
 #include <fstream>
 #include <memory>
 
 #include "parallax/dataset/frame_source.hpp"
+#include "parallax/dataset/known_pose.hpp"
 #include "parallax/dataset/tum.hpp"
 
 namespace parallax::dataset {
@@ -58,13 +62,16 @@ class TumDatasetSource : public FrameSource {
   std::vector<ListEntry> rgb_;
   std::vector<ListEntry> depth_;
   Trajectory groundtruth_;
+  std::optional<KnownPoseLookup> known_pose_;
   std::size_t pos_ = 0;
 };
 
 /// Writes a camera's frames as a TUM dataset folder (created if needed; existing list files
 /// are overwritten). Images are written as `rgb/<stamp>.png`, depth (when enabled and present
 /// in the frame) as `depth/<stamp>.png|.tiff`; groundtruth.txt gets a line for every frame
-/// with T_w_c. close() (or the destructor) finishes the list files.
+/// with T_w_c. If the camera's known_pose is a groundtruth file (a relative path is relative
+/// to DIR), Frame::known_pose of every frame is written to it. close() (or the destructor)
+/// finishes the list files.
 class TumDatasetWriter {
  public:
   struct Options {
@@ -91,6 +98,7 @@ class TumDatasetWriter {
   std::ofstream rgb_;
   std::ofstream depth_;
   std::ofstream gt_;
+  std::ofstream known_;
   std::int64_t count_ = 0;
   TimestampNs last_stamp_ = 0;
   bool closed_ = false;
