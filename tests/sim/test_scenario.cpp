@@ -149,3 +149,53 @@ TEST(Scenario, EmptyWorldAndBadFieldsAreNamed) {
 
 }  // namespace
 }  // namespace parallax::sim
+
+namespace parallax::sim {
+namespace {
+
+TEST(World, PolygonValidationNamesTheProblem) {
+  Polygon p;
+  p.name = "tile";
+  p.vertices_w = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
+  EXPECT_EQ(p.validate(), "");
+  Polygon q = p;
+  q.vertices_w[2].z() = 0.01;
+  EXPECT_EQ(q.validate(), "polygon 'tile'.vertices: the vertices are not coplanar");
+  q = p;
+  q.vertices_w = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.2, 0.2, 0), Vec3(0, 1, 0)};
+  EXPECT_EQ(q.validate(), "polygon 'tile'.vertices: the polygon is not convex");
+  q = p;
+  q.tex_u_w = Vec3(0, 0, 1);
+  EXPECT_NE(q.validate().find("tex_u_w/tex_v_w"), std::string::npos);
+  World w;
+  w.polygons.push_back(q);
+  EXPECT_NE(validate_world(w).find("world.polygons[0]: polygon 'tile'"), std::string::npos) << validate_world(w);
+}
+
+TEST(World, BuildersProduceValidFacesAndMarkerGeometry) {
+  const Room room = make_room(6, 4, 3, 1);
+  const auto rp = room_polygons(room);
+  ASSERT_EQ(rp.size(), 6u);
+  for (const auto& p : rp) EXPECT_EQ(p.validate(), "") << p.name;
+  const Box box = make_box("b", 1, 2, 0.4, 0.6, 0.8, 0.3, 2);
+  const auto bp = box_polygons(box);
+  ASSERT_EQ(bp.size(), 5u);  // no bottom
+  double area = 0;
+  for (const auto& p : bp) {
+    EXPECT_EQ(p.validate(), "") << p.name;
+    area += (p.vertices_w[1] - p.vertices_w[0]).cross(p.vertices_w[3] - p.vertices_w[0]).norm();
+  }
+  EXPECT_NEAR(area, 2 * (0.4 * 0.8 + 0.6 * 0.8) + 0.4 * 0.6, 1e-12);
+  EXPECT_TRUE(inside_box(box, Vec3(1, 2, 0.4)));
+  EXPECT_FALSE(inside_box(box, Vec3(1, 2, 0.81)));
+  World w;
+  make_marker_wall(w, "mw", 0, 0, 0.0, 2, 2, 4, 0.5, 3);
+  ASSERT_EQ(w.markers.size(), 1u);
+  const auto corners = marker_corners_w(w.markers[0]);
+  EXPECT_NEAR((corners[1] - corners[0]).norm(), 0.5 * 6 / 8, 1e-12);
+  // The marker sits 1 mm in front of the wall (front normal +x at yaw 0).
+  EXPECT_NEAR(corners[0].x() - w.walls[0].centre_w.x(), 0.001, 1e-12);
+}
+
+}  // namespace
+}  // namespace parallax::sim

@@ -406,7 +406,7 @@ void Renderer::Impl::zbuffer(const RayMap& rays, const std::vector<FramePoly>& f
         const std::size_t row = static_cast<std::size_t>(v) * W;
         for (int u = f.u0; u <= f.u1; ++u) {
           const double x = rays.x[row + u], y = rays.y[row + u];
-          bool in = x == x;  // NaN: no ray
+          bool in = !std::isnan(x);  // NaN: the pixel has no ray
           for (int k = 0; k < f.n_edges && in; ++k)
             in = f.edge[k][0] * x + f.edge[k][1] * y + f.edge[k][2] >= -kEps;
           if (!in) continue;

@@ -76,6 +76,7 @@ std::string TextureSpec::validate() const {
 std::string Polygon::validate() const {
   const std::string f = "polygon '" + name + "'";
   if (vertices_w.size() < 3) return f + ".vertices: a polygon needs at least 3 vertices";
+  if (vertices_w.size() > 24) return f + ".vertices: at most 24 vertices (got " + std::to_string(vertices_w.size()) + ")";
   for (const auto& v : vertices_w)
     if (!v.allFinite()) return f + ".vertices: non-finite vertex";
   // Plane from Newell's method.

@@ -53,7 +53,7 @@ struct TextureSpec {
 /// One convex planar polygon, vertices in order around its boundary (either orientation).
 struct Polygon {
   std::string name;
-  std::vector<Vec3> vertices_w;     ///< ≥ 3, coplanar (within 1e-6 m), convex
+  std::vector<Vec3> vertices_w;     ///< 3..24, coplanar (within 1e-6 m), convex
   Vec3 tex_origin_w = Vec3::Zero();  ///< texture coordinate (0, 0)
   Vec3 tex_u_w = Vec3::UnitX();      ///< unit, in the plane: direction of increasing s (columns)
   Vec3 tex_v_w = Vec3::UnitY();      ///< unit, in the plane, ⟂ tex_u_w: increasing t (rows)
