@@ -6,9 +6,10 @@
       export PARALLAX_DDS_INTERFACE=eth0          # the interface facing the other machines
       export CYCLONEDDS_URI=file://$PWD/deploy/cyclonedds/lan.xml
       parallax-robot --domain 7 ...              # or parallax run ...
-  Cyclone expands ${VAR} in configuration files; if PARALLAX_DDS_INTERFACE is unset the
-  interface is auto-determined (Cyclone picks the first multicast-capable, non-loopback
-  interface), which is right on single-homed machines only.
+  Cyclone expands ${VAR} in configuration files; PARALLAX_DDS_INTERFACE unset is an error
+  (Cyclone refuses to start, Parallax exits 2 naming this file). To let Cyclone pick the
+  interface itself (first multicast-capable, non-loopback one: right on single-homed
+  machines only), delete the <Interfaces> block below.
 
   Discovery: SPDP multicast (default 239.255.0.1) where the network allows it. On networks
   without multicast (many Wi-Fi access points, cloud VMs), set AllowMulticast to false and
@@ -26,8 +27,7 @@
   <Domain Id="any">
     <General>
       <Interfaces>
-        <NetworkInterface autodetermine="${PARALLAX_DDS_INTERFACE:+false}${PARALLAX_DDS_INTERFACE:-true}"
-                          name="${PARALLAX_DDS_INTERFACE:-}"/>
+        <NetworkInterface name="${PARALLAX_DDS_INTERFACE:?set PARALLAX_DDS_INTERFACE to the interface facing the other machines}"/>
       </Interfaces>
       <AllowMulticast>default</AllowMulticast>
       <MaxMessageSize>14720B</MaxMessageSize>

@@ -1,9 +1,14 @@
 #include "parallax/dds/convert.hpp"
 
+// GCC 12 reports a false -Wrestrict inside std::string operator+ at -O3 (GCC PR 105651).
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <set>
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,6 +31,26 @@ struct Rejected {
 };
 [[noreturn]] void reject(std::string reason) { throw Rejected{std::move(reason)}; }
 
+/// Path of a field ("features[3].inverse_depth"), built on the stack and formatted only
+/// when a sample is rejected (validation of 200 features must not allocate per field).
+struct Where {
+  const Where* parent = nullptr;
+  const char* name = nullptr;  ///< member name, or nullptr for an index step
+  long index = -1;
+  Where child(const char* n) const { return {this, n, -1}; }
+  Where at(long i) const { return {this, nullptr, i}; }
+  std::string str() const {
+    std::string s = parent ? parent->str() : std::string();
+    if (name) {
+      if (!s.empty()) s += '.';
+      s += name;
+    }
+    if (index >= 0) s += "[" + std::to_string(index) + "]";
+    return s;
+  }
+};
+Where root(const char* name) { return {nullptr, name, -1}; }
+
 template <class Seq>
 auto* alloc_seq(Seq& seq, std::size_t n) {
   using Elem = std::remove_pointer_t<decltype(seq._buffer)>;
@@ -39,21 +64,21 @@ auto* alloc_seq(Seq& seq, std::size_t n) {
 }
 
 template <class Seq>
-void check_seq(const Seq& seq, const char* field) {
+void check_seq(const Seq& seq, const Where& field) {
   if (seq._length > seq._maximum)
-    reject(std::string(field) + ": length " + std::to_string(seq._length) + " exceeds maximum " +
+    reject(field.str() + ": length " + std::to_string(seq._length) + " exceeds maximum " +
            std::to_string(seq._maximum));
   if (seq._length > 0 && seq._buffer == nullptr)
-    reject(std::string(field) + ": length " + std::to_string(seq._length) + " but no buffer");
+    reject(field.str() + ": length " + std::to_string(seq._length) + " but no buffer");
 }
 
-void check_finite(const double* a, int n, const std::string& field) {
+void check_finite(const double* a, int n, const Where& field) {
   for (int i = 0; i < n; ++i)
-    if (!std::isfinite(a[i])) reject(field + "[" + std::to_string(i) + "] is not finite (" + std::to_string(a[i]) + ")");
+    if (!std::isfinite(a[i])) reject(field.str() + "[" + std::to_string(i) + "] is not finite (" + std::to_string(a[i]) + ")");
 }
 
-void check_finite(double v, const std::string& field) {
-  if (!std::isfinite(v)) reject(field + " is not finite (" + std::to_string(v) + ")");
+void check_finite(double v, const Where& field) {
+  if (!std::isfinite(v)) reject(field.str() + " is not finite (" + std::to_string(v) + ")");
 }
 
 template <int N>
@@ -82,18 +107,18 @@ Eigen::Matrix<double, N, 1> get_vec(const double* a) {
 /// Finite, symmetric, non-negative diagonal, |P_ij| ≤ sqrt(P_ii P_jj): necessary PSD
 /// conditions, allocation-free.
 template <int N>
-void check_covariance_cheap(const double* a, const std::string& field) {
+void check_covariance_cheap(const double* a, const Where& field) {
   check_finite(a, N * N, field);
   const auto P = get_mat<N>(a);
   const double scale = std::max(1.0, P.cwiseAbs().maxCoeff());
   constexpr double tol = 1e-9;
   for (int r = 0; r < N; ++r) {
-    if (P(r, r) < -tol * scale) reject(field + ": negative variance at (" + std::to_string(r) + "," + std::to_string(r) + ")");
+    if (P(r, r) < -tol * scale) reject(field.str() + ": negative variance at (" + std::to_string(r) + "," + std::to_string(r) + ")");
     for (int c = r + 1; c < N; ++c) {
       if (std::abs(P(r, c) - P(c, r)) > tol * scale)
-        reject(field + ": not symmetric at (" + std::to_string(r) + "," + std::to_string(c) + ")");
+        reject(field.str() + ": not symmetric at (" + std::to_string(r) + "," + std::to_string(c) + ")");
       if (std::abs(P(r, c)) > std::sqrt(std::max(0.0, P(r, r)) * std::max(0.0, P(c, c))) * (1 + 1e-9) + tol * scale)
-        reject(field + ": not positive semi-definite (|P(" + std::to_string(r) + "," + std::to_string(c) +
+        reject(field.str() + ": not positive semi-definite (|P(" + std::to_string(r) + "," + std::to_string(c) +
                ")| > sqrt(P_ii P_jj))");
     }
   }
@@ -120,13 +145,13 @@ void put_intrinsics(const geometry::CameraIntrinsics& k, parallax_CameraIntrinsi
   for (int i = 0; i < 5; ++i) m.distortion[i] = k.distortion[static_cast<std::size_t>(i)];
 }
 
-geometry::CameraIntrinsics get_intrinsics(const parallax_CameraIntrinsics& m, const std::string& field) {
+geometry::CameraIntrinsics get_intrinsics(const parallax_CameraIntrinsics& m, const Where& field) {
   geometry::CameraIntrinsics k;
   switch (m.model) {
     case parallax_DISTORTION_NONE: k.model = geometry::DistortionModel::kNone; break;
     case parallax_DISTORTION_RADTAN: k.model = geometry::DistortionModel::kRadTan; break;
     case parallax_DISTORTION_CIVERA_RADIAL: k.model = geometry::DistortionModel::kCiveraRadial; break;
-    default: reject(field + ".model: invalid distortion model " + std::to_string(static_cast<int>(m.model)));
+    default: reject(field.str() + ".model: invalid distortion model " + std::to_string(static_cast<int>(m.model)));
   }
   k.width = m.width;
   k.height = m.height;
@@ -135,7 +160,7 @@ geometry::CameraIntrinsics get_intrinsics(const parallax_CameraIntrinsics& m, co
   k.cx = m.cx;
   k.cy = m.cy;
   for (int i = 0; i < 5; ++i) k.distortion[static_cast<std::size_t>(i)] = m.distortion[i];
-  if (const std::string err = k.validate(); !err.empty()) reject(field + ": " + err);
+  if (const std::string err = k.validate(); !err.empty()) reject(field.str() + ": " + err);
   return k;
 }
 
@@ -150,18 +175,18 @@ void put_pose(const PoseWithCovariance& p, parallax_PoseWithCovariance& m) {
   put<6>(p.cov, m.cov);
 }
 
-PoseWithCovariance get_pose(const parallax_PoseWithCovariance& m, const std::string& field) {
-  check_finite(m.position, 3, field + ".position");
-  check_finite(m.orientation, 4, field + ".orientation");
-  check_finite(m.cov, 36, field + ".cov");
+PoseWithCovariance get_pose(const parallax_PoseWithCovariance& m, const Where& field) {
+  check_finite(m.position, 3, field.child("position"));
+  check_finite(m.orientation, 4, field.child("orientation"));
+  check_finite(m.cov, 36, field.child("cov"));
   const Quat q(m.orientation[0], m.orientation[1], m.orientation[2], m.orientation[3]);
   if (std::abs(q.norm() - 1.0) > kUnitQuaternionTol)
-    reject(field + ".orientation: not a unit quaternion (|q| = " + std::to_string(q.norm()) + ")");
+    reject(field.str() + ".orientation: not a unit quaternion (|q| = " + std::to_string(q.norm()) + ")");
   PoseWithCovariance p;
   p.T_w_c = geometry::SE3::from_unit_quaternion(q, get_vec<3>(m.position));  // |q| checked above
   p.cov = get_mat<6>(m.cov);
   if (!geometry::is_valid_covariance(p.cov))
-    reject(field + ".cov: not a symmetric positive semi-definite 6x6 matrix");
+    reject(field.str() + ".cov: not a symmetric positive semi-definite 6x6 matrix");
   return p;
 }
 
@@ -202,20 +227,20 @@ void put_image(const cv::Mat& img, const ImageOptions& opt, parallax_Image& m) {
 }
 
 /// `required_w/h`: the size the image must have (the camera's), or -1 to only check it.
-cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, const std::string& field) {
-  check_seq(m.data, (field + ".data").c_str());
+cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, const Where& field) {
+  check_seq(m.data, field.child("data"));
   if (m.width == 0 && m.height == 0 && m.data._length == 0) {
-    if (required) reject(field + ": missing (0x0, no data)");
+    if (required) reject(field.str() + ": missing (0x0, no data)");
     return {};
   }
   if (m.width != cam_w || m.height != cam_h)
-    reject(field + ": size " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+    reject(field.str() + ": size " + std::to_string(m.width) + "x" + std::to_string(m.height) +
            " differs from the camera's " + std::to_string(cam_w) + "x" + std::to_string(cam_h));
   const std::size_t expected = static_cast<std::size_t>(m.width) * static_cast<std::size_t>(m.height);
   switch (m.encoding) {
     case parallax_ENCODING_RAW: {
       if (m.data._length != expected)
-        reject(field + ".data: " + std::to_string(m.data._length) + " bytes for a RAW " + std::to_string(m.width) +
+        reject(field.str() + ".data: " + std::to_string(m.data._length) + " bytes for a RAW " + std::to_string(m.width) +
                "x" + std::to_string(m.height) + " image (expected " + std::to_string(expected) + ")");
       cv::Mat img(m.height, m.width, CV_8UC1);
       std::memcpy(img.data, m.data._buffer, expected);
@@ -224,23 +249,23 @@ cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, 
     case parallax_ENCODING_PNG:
     case parallax_ENCODING_JPEG: {
       const char* name = m.encoding == parallax_ENCODING_PNG ? "PNG" : "JPEG";
-      if (m.data._length == 0) reject(field + ".data: empty " + std::string(name));
+      if (m.data._length == 0) reject(field.str() + ".data: empty " + std::string(name));
       cv::Mat img;
       try {
         const cv::Mat buf(1, static_cast<int>(m.data._length), CV_8UC1, const_cast<uint8_t*>(m.data._buffer));
         img = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
       } catch (const cv::Exception& e) {
-        reject(field + ".data: " + name + " does not decode (" + e.what() + ")");
+        reject(field.str() + ".data: " + name + " does not decode (" + e.what() + ")");
       }
-      if (img.empty()) reject(field + ".data: " + name + " does not decode");
+      if (img.empty()) reject(field.str() + ".data: " + name + " does not decode");
       if (img.type() != CV_8UC1)
-        reject(field + ".data: " + name + " decodes to type " + std::to_string(img.type()) + ", not 8-bit single channel");
+        reject(field.str() + ".data: " + name + " decodes to type " + std::to_string(img.type()) + ", not 8-bit single channel");
       if (img.cols != m.width || img.rows != m.height)
-        reject(field + ".data: " + name + " decodes to " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+        reject(field.str() + ".data: " + name + " decodes to " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                ", header says " + std::to_string(m.width) + "x" + std::to_string(m.height));
       return img;
     }
-    default: reject(field + ".encoding: invalid image encoding " + std::to_string(static_cast<int>(m.encoding)));
+    default: reject(field.str() + ".encoding: invalid image encoding " + std::to_string(static_cast<int>(m.encoding)));
   }
 }
 
@@ -264,29 +289,29 @@ void put_feature(const KeyframeFeature& f, parallax_KeyframeFeature& m) {
   throw std::invalid_argument("unknown feature parametrization");
 }
 
-KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const std::string& field) {
+KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const Where& field) {
   KeyframeFeature f;
   f.id = m.id;
-  check_finite(m.uv, 2, field + ".uv");
+  check_finite(m.uv, 2, field.child("uv"));
   f.uv = get_vec<2>(m.uv);
   std::memcpy(f.descriptor.data(), m.descriptor, sizeof(m.descriptor));
   switch (m.state._d) {
     case parallax_PARAM_INVERSE_DEPTH:
       f.parametrization = FeatureParametrization::kInverseDepth;
-      check_finite(m.state._u.inverse_depth.y, 6, field + ".inverse_depth");
-      check_covariance_cheap<6>(m.state._u.inverse_depth.cov, field + ".inverse_depth_cov");
+      check_finite(m.state._u.inverse_depth.y, 6, field.child("inverse_depth"));
+      check_covariance_cheap<6>(m.state._u.inverse_depth.cov, field.child("inverse_depth_cov"));
       f.inverse_depth = get_vec<6>(m.state._u.inverse_depth.y);
       f.inverse_depth_cov = get_mat<6>(m.state._u.inverse_depth.cov);
       break;
     case parallax_PARAM_XYZ:
       f.parametrization = FeatureParametrization::kXyz;
-      check_finite(m.state._u.point.p_w, 3, field + ".p_w");
-      check_covariance_cheap<3>(m.state._u.point.cov, field + ".p_w_cov");
+      check_finite(m.state._u.point.p_w, 3, field.child("p_w"));
+      check_covariance_cheap<3>(m.state._u.point.cov, field.child("p_w_cov"));
       f.p_w = get_vec<3>(m.state._u.point.p_w);
       f.p_w_cov = get_mat<3>(m.state._u.point.cov);
       break;
     default:
-      reject(field + ".state: invalid parametrization " + std::to_string(static_cast<int>(m.state._d)));
+      reject(field.str() + ".state: invalid parametrization " + std::to_string(static_cast<int>(m.state._d)));
   }
   return f;
 }
@@ -300,13 +325,13 @@ void put_view(const SecondView& v, parallax_SecondView& m) {
   put_pose(v.pose, m.pose);
 }
 
-SecondView get_view(const parallax_SecondView& m, const std::string& field) {
+SecondView get_view(const parallax_SecondView& m, const Where& field) {
   SecondView v;
   v.agent_id = m.agent_id;
   v.seq = m.seq;
   v.stamp = m.stamp_ns;
-  v.intrinsics = get_intrinsics(m.intrinsics, field + ".intrinsics");
-  v.pose = get_pose(m.pose, field + ".pose");
+  v.intrinsics = get_intrinsics(m.intrinsics, field.child("intrinsics"));
+  v.pose = get_pose(m.pose, field.child("pose"));
   return v;
 }
 
@@ -335,23 +360,23 @@ void put_match(const LandmarkMatch& a, parallax_LandmarkMatch& m) {
   m.parallax_rad = a.parallax_rad;
 }
 
-LandmarkMatch get_match(const parallax_LandmarkMatch& m, std::size_t n_views, const std::string& field) {
+LandmarkMatch get_match(const parallax_LandmarkMatch& m, std::size_t n_views, const Where& field) {
   LandmarkMatch a;
   a.feature_id = m.feature_id;
   // Wire enum values equal the domain's (static_asserts below).
   if (static_cast<int>(m.status) < 0 || static_cast<int>(m.status) >= kMatchStatusCount)
-    reject(field + ".status: invalid match status " + std::to_string(static_cast<int>(m.status)));
+    reject(field.str() + ".status: invalid match status " + std::to_string(static_cast<int>(m.status)));
   a.status = static_cast<MatchStatus>(m.status);
   if (m.view_index < -1 || m.view_index >= static_cast<std::int64_t>(n_views))
-    reject(field + ".view_index: " + std::to_string(m.view_index) + " outside [-1, " + std::to_string(n_views) + ")");
+    reject(field.str() + ".view_index: " + std::to_string(m.view_index) + " outside [-1, " + std::to_string(n_views) + ")");
   if (a.status == MatchStatus::kInitialized && m.view_index < 0)
-    reject(field + ": initialized without a second view (view_index -1)");
+    reject(field.str() + ": initialized without a second view (view_index -1)");
   a.view_index = m.view_index;
-  check_finite(m.uv_second, 2, field + ".uv_second");
-  check_finite(m.p_w, 3, field + ".p_w");
-  check_covariance_cheap<3>(m.p_w_cov, field + ".p_w_cov");
-  check_finite(m.cost, field + ".cost");
-  check_finite(m.parallax_rad, field + ".parallax_rad");
+  check_finite(m.uv_second, 2, field.child("uv_second"));
+  check_finite(m.p_w, 3, field.child("p_w"));
+  check_covariance_cheap<3>(m.p_w_cov, field.child("p_w_cov"));
+  check_finite(m.cost, field.child("cost"));
+  check_finite(m.parallax_rad, field.child("parallax_rad"));
   a.uv_second = get_vec<2>(m.uv_second);
   a.p_w = get_vec<3>(m.p_w);
   a.p_w_cov = get_mat<3>(m.p_w_cov);
@@ -369,6 +394,29 @@ static_assert(static_cast<int>(parallax_MATCH_LOW_PARALLAX) == static_cast<int>(
 static_assert(static_cast<int>(parallax_MATCH_BEHIND_CAMERA) == static_cast<int>(MatchStatus::kBehindCamera));
 static_assert(static_cast<int>(parallax_MATCH_INVALID_FEATURE) == static_cast<int>(MatchStatus::kInvalidFeature));
 static_assert(kMatchStatusCount == 8);
+
+/// Rejects the first element whose id repeats an earlier one (sort a copy: no set).
+template <class Elem, class Id>
+void check_unique_ids(const std::vector<Elem>& v, Id id, const char* seq, const char* member) {
+  std::vector<FeatureId> ids;
+  ids.reserve(v.size());
+  for (const auto& e : v) ids.push_back(id(e));
+  std::sort(ids.begin(), ids.end());
+  const auto dup = std::adjacent_find(ids.begin(), ids.end());
+  if (dup == ids.end()) return;
+  std::size_t first = v.size(), second = v.size();
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (id(v[i]) != *dup) continue;
+    if (first == v.size()) {
+      first = i;
+    } else {
+      second = i;
+      break;
+    }
+  }
+  reject(std::string(seq) + "[" + std::to_string(second) + "]." + member + ": " + std::to_string(*dup) +
+         " duplicated (first at [" + std::to_string(first) + "])");
+}
 
 template <class Fn>
 auto decode(Fn&& fn) -> Decoded<decltype(fn())> {
@@ -405,18 +453,14 @@ Decoded<RobotKeyframe> from_msg(const parallax_RobotKeyframe& m) {
     kf.robot_id = m.robot_id;
     kf.seq = m.seq;
     kf.stamp = m.stamp_ns;
-    kf.intrinsics = get_intrinsics(m.intrinsics, "intrinsics");
-    kf.pose = get_pose(m.pose, "pose");
-    check_seq(m.features, "features");
+    kf.intrinsics = get_intrinsics(m.intrinsics, root("intrinsics"));
+    kf.pose = get_pose(m.pose, root("pose"));
+    check_seq(m.features, root("features"));
     kf.features.reserve(m.features._length);
-    std::set<FeatureId> ids;
-    for (uint32_t i = 0; i < m.features._length; ++i) {
-      const std::string field = "features[" + std::to_string(i) + "]";
-      kf.features.push_back(get_feature(m.features._buffer[i], field));
-      if (!ids.insert(kf.features.back().id).second)
-        reject(field + ".id: " + std::to_string(kf.features.back().id) + " duplicated");
-    }
-    kf.image = get_image(m.image, false, kf.intrinsics.width, kf.intrinsics.height, "image");
+    const Where features = root("features");
+    for (uint32_t i = 0; i < m.features._length; ++i) kf.features.push_back(get_feature(m.features._buffer[i], features.at(i)));
+    check_unique_ids(kf.features, [](const KeyframeFeature& f) { return f.id; }, "features", "id");
+    kf.image = get_image(m.image, false, kf.intrinsics.width, kf.intrinsics.height, root("image"));
     return kf;
   });
 }
@@ -442,9 +486,9 @@ Decoded<HumanKeyframe> from_msg(const parallax_HumanKeyframe& m) {
     kf.human_id = m.human_id;
     kf.seq = m.seq;
     kf.stamp = m.stamp_ns;
-    kf.intrinsics = get_intrinsics(m.intrinsics, "intrinsics");
-    kf.pose = get_pose(m.pose, "pose");
-    kf.image = get_image(m.image, true, kf.intrinsics.width, kf.intrinsics.height, "image");
+    kf.intrinsics = get_intrinsics(m.intrinsics, root("intrinsics"));
+    kf.pose = get_pose(m.pose, root("pose"));
+    kf.image = get_image(m.image, true, kf.intrinsics.width, kf.intrinsics.height, root("image"));
     return kf;
   });
 }
@@ -471,19 +515,16 @@ Decoded<LandmarkUpdate> from_msg(const parallax_LandmarkUpdate& m) {
     u.robot_id = m.robot_id;
     u.keyframe_seq = m.keyframe_seq;
     u.stamp = m.stamp_ns;
-    check_seq(m.views, "views");
-    check_seq(m.matches, "matches");
+    check_seq(m.views, root("views"));
+    check_seq(m.matches, root("matches"));
     u.views.reserve(m.views._length);
-    for (uint32_t i = 0; i < m.views._length; ++i)
-      u.views.push_back(get_view(m.views._buffer[i], "views[" + std::to_string(i) + "]"));
+    const Where views = root("views");
+    for (uint32_t i = 0; i < m.views._length; ++i) u.views.push_back(get_view(m.views._buffer[i], views.at(i)));
     u.matches.reserve(m.matches._length);
-    std::set<FeatureId> ids;
-    for (uint32_t i = 0; i < m.matches._length; ++i) {
-      const std::string field = "matches[" + std::to_string(i) + "]";
-      u.matches.push_back(get_match(m.matches._buffer[i], u.views.size(), field));
-      if (!ids.insert(u.matches.back().feature_id).second)
-        reject(field + ".feature_id: " + std::to_string(u.matches.back().feature_id) + " duplicated");
-    }
+    const Where matches = root("matches");
+    for (uint32_t i = 0; i < m.matches._length; ++i)
+      u.matches.push_back(get_match(m.matches._buffer[i], u.views.size(), matches.at(i)));
+    check_unique_ids(u.matches, [](const LandmarkMatch& a) { return a.feature_id; }, "matches", "feature_id");
     return u;
   });
 }

@@ -266,10 +266,8 @@ void WaitSet::detach(const Entity& condition) {
 }
 
 std::vector<dds_attach_t> WaitSet::wait(Duration timeout) {
-  std::vector<dds_attach_t> xs(64);
-  const auto n = check(dds_waitset_wait(handle(), xs.data(), xs.size(), to_dds(timeout)), "dds_waitset_wait");
-  xs.resize(std::min<std::size_t>(static_cast<std::size_t>(n), xs.size()));
-  return xs;
+  const auto n = check(dds_waitset_wait(handle(), buf_.data(), buf_.size(), to_dds(timeout)), "dds_waitset_wait");
+  return {buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(static_cast<std::size_t>(n), buf_.size()))};
 }
 
 // ---------------------------------------------------------------------------------------

@@ -258,6 +258,21 @@ class Reader {
   /// Same, leaving the samples in the cache (marked read).
   std::vector<Sample<T>> read(std::size_t max = 64) { return fetch(max, false); }
 
+  /// Hot path without allocation: takes up to buf.size() samples into the caller's samples,
+  /// whose sequence buffers Cyclone reuses when large enough (as its own loans do). Returns
+  /// the number taken: buf[0..n) are valid, the rest keep their old contents.
+  std::size_t take_into(std::vector<Sample<T>>& buf) {
+    std::lock_guard lock(mu_);
+    ptrs_.resize(buf.size());
+    infos_.resize(buf.size());
+    for (std::size_t i = 0; i < buf.size(); ++i) ptrs_[i] = buf[i].data.get();
+    const auto n = static_cast<std::size_t>(check(
+        dds_take(entity_.handle(), ptrs_.data(), infos_.data(), buf.size(), static_cast<uint32_t>(buf.size())),
+        "dds_take(" + topic_ + ")"));
+    for (std::size_t i = 0; i < n; ++i) buf[i].info = to_sample_info(infos_[i]);
+    return n;
+  }
+
   ReaderStatus status() const {
     std::lock_guard lock(state_->mu);
     return state_->reader;
@@ -269,23 +284,32 @@ class Reader {
   const std::string& topic_name() const { return topic_; }
 
  private:
+  // Cyclone deserializes into the buffers it is given; a pool of zeroed samples is kept so
+  // that a take of max samples does not create and free max samples each time (only the n
+  // samples handed out are replaced by fresh ones: moving an Owned<T> zeroes the source).
   std::vector<Sample<T>> fetch(std::size_t max, bool take) {
-    std::vector<Sample<T>> out(max);
-    std::vector<void*> ptrs(max);
-    std::vector<dds_sample_info_t> infos(max);
-    for (std::size_t i = 0; i < max; ++i) ptrs[i] = out[i].data.get();
+    std::lock_guard lock(mu_);
+    if (pool_.size() < max) pool_.resize(max);
+    ptrs_.resize(max);
+    infos_.resize(max);
+    for (std::size_t i = 0; i < max; ++i) ptrs_[i] = pool_[i].get();
     const auto n = static_cast<std::size_t>(
-        check(take ? dds_take(entity_.handle(), ptrs.data(), infos.data(), max, static_cast<uint32_t>(max))
-                   : dds_read(entity_.handle(), ptrs.data(), infos.data(), max, static_cast<uint32_t>(max)),
+        check(take ? dds_take(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max))
+                   : dds_read(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max)),
               (take ? "dds_take(" : "dds_read(") + topic_ + ")"));
-    out.resize(n);
-    for (std::size_t i = 0; i < n; ++i) out[i].info = to_sample_info(infos[i]);
+    std::vector<Sample<T>> out;
+    out.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) out.push_back(Sample<T>{std::move(pool_[i]), to_sample_info(infos_[i])});
     return out;
   }
 
   std::unique_ptr<detail::EndpointState> state_;
   Entity entity_;
   std::string topic_;
+  std::mutex mu_;  // take/read may be called from several threads
+  std::vector<Owned<T>> pool_;
+  std::vector<void*> ptrs_;
+  std::vector<dds_sample_info_t> infos_;
 };
 
 /// Triggered while the reader holds samples in the given states (default: any).
@@ -313,6 +337,9 @@ class WaitSet : public Entity {
   /// Blocks until at least one attached condition triggers or the timeout passes; returns
   /// the tokens of the triggered conditions (empty on timeout).
   std::vector<dds_attach_t> wait(Duration timeout);
+
+ private:
+  std::vector<dds_attach_t> buf_ = std::vector<dds_attach_t>(64);
 };
 
 /// Clean shutdown on SIGINT/SIGTERM: the handler (async-signal-safe) writes to a pipe; a
