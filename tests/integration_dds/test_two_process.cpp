@@ -8,6 +8,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -88,7 +89,9 @@ struct Fixture {
         ts(p, kAgentStatusTopic + suffix),
         rr(p, tr, Qos::reliable_keep_all(16, 1, 16, 30s)),
         rh(p, th, Qos::reliable_keep_all(16, 1, 16, 30s)),
-        rs(p, ts, agent_status_qos()) {}
+        rs(p, ts, agent_status_qos(), [this](const StatusEvent& e) {
+          if (e.kind == StatusKind::kLivelinessChanged && e.change < 0) lost_writer = e.handle;
+        }) {}
   std::vector<std::string> argv(int robots, int features, int humans, bool hold) const {
     std::vector<std::string> a = {PARALLAX_DDS_TEST_PUBLISHER, "--domain", std::to_string(domain), "--suffix", suffix,
                                   "--robots", std::to_string(robots), "--features", std::to_string(features),
@@ -104,17 +107,19 @@ struct Fixture {
   Topic<parallax_RobotKeyframe> tr;
   Topic<parallax_HumanKeyframe> th;
   Topic<parallax_AgentStatus> ts;
+  std::atomic<dds_instance_handle_t> lost_writer{0};  // set by rs's liveliness callback
   Reader<parallax_RobotKeyframe> rr;
   Reader<parallax_HumanKeyframe> rh;
   Reader<parallax_AgentStatus> rs;
 };
 
-std::optional<AgentStatus> take_n_status(Fixture& f) {
+std::optional<AgentStatus> take_n_status(Fixture& f, dds_instance_handle_t* writer = nullptr) {
   const auto end = Clock::now() + 5s;
   while (Clock::now() < end) {
     for (auto& s : f.rs.take()) {
       if (!s.info.valid_data) continue;
       auto d = from_msg(*s.data);
+      if (writer) *writer = s.info.publication_handle;
       if (d.ok()) return d.value();
     }
     std::this_thread::sleep_for(10ms);
@@ -185,7 +190,8 @@ TEST(TwoProcess, KilledPublisherIsNoticedWithinTheLease) {
   ASSERT_TRUE(f.set);
   Child child(f.argv(1, 10, 0, true));
   ASSERT_GT(child.pid(), 0);
-  ASSERT_TRUE(take_n_status(f).has_value());
+  dds_instance_handle_t writer = 0;
+  ASSERT_TRUE(take_n_status(f, &writer).has_value());
   ASSERT_EQ(f.rs.status().alive_writers, 1);
   child.kill(SIGKILL);  // no clean-up: only the lease can tell
   ASSERT_EQ(child.wait(10s), 128 + SIGKILL);
@@ -194,16 +200,9 @@ TEST(TwoProcess, KilledPublisherIsNoticedWithinTheLease) {
   const auto dt = Clock::now() - t0;
   EXPECT_EQ(f.rs.status().alive_writers, 0);
   EXPECT_EQ(f.rs.status().not_alive_writers, 1);
-  // Its status instance is reported as having no live writer (what the initializer uses
-  // to drop a vanished agent's history).
-  bool no_writers = false;
-  const auto end = Clock::now() + 2s;
-  while (!no_writers && Clock::now() < end) {
-    for (auto& s : f.rs.take())
-      if (s.info.instance_state == InstanceState::kNoWriters) no_writers = true;
-    std::this_thread::sleep_for(10ms);
-  }
-  EXPECT_TRUE(no_writers);
+  // The liveliness event names the writer that vanished (the publication handle seen in
+  // the SampleInfo of its samples): how the initializer knows which agent to drop.
+  EXPECT_EQ(f.lost_writer.load(), writer);
   std::printf("killed publisher noticed after %.2f s (lease %.1f s)\n", std::chrono::duration<double>(dt).count(),
               std::chrono::duration<double>(kAgentLease).count());
   EXPECT_LT(dt, kAgentLease + 1s);
