@@ -5,12 +5,16 @@
 #include <gtest/gtest.h>
 
 #include <signal.h>
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <set>
 #include <string>
@@ -183,6 +187,53 @@ TEST(TwoProcess, EveryKeyframeArrivesIntact) {
   ASSERT_TRUE(st.has_value());
   EXPECT_EQ(st->keyframes_sent, kRobots + kHumans);
   EXPECT_GT(st->bytes_sent, kHumans * 640LL * 480LL);
+}
+
+/// Runs the publisher with CYCLONEDDS_URI=uri, its stderr to `err`; returns the exit code.
+int run_publisher_with_config(const std::string& uri, const std::string& err) {
+  const std::string saved = std::getenv("CYCLONEDDS_URI") ? std::getenv("CYCLONEDDS_URI") : "";
+  setenv("CYCLONEDDS_URI", uri.c_str(), 1);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const std::string dom = std::to_string(test::isolated_domain_id());
+  std::vector<std::string> args = {PARALLAX_DDS_TEST_PUBLISHER, "--domain", dom, "--suffix", "_cfg"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  setenv("CYCLONEDDS_URI", saved.c_str(), 1);
+  if (rc != 0) return -1;
+  int st = 0;
+  for (int i = 0; i < 1000 && ::waitpid(pid, &st, WNOHANG) == 0; ++i) std::this_thread::sleep_for(10ms);
+  if (::waitpid(pid, &st, WNOHANG) == 0) {  // still running after 10 s
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &st, 0);
+    return -2;
+  }
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+TEST(TwoProcess, BadDdsConfigurationExitsTwoNamingTheFile) {
+  const std::string out = std::string(PARALLAX_TEST_OUTPUT_DIR) + "/bad_config" + test::isolated_suffix();
+  // Missing file.
+  EXPECT_EQ(run_publisher_with_config("file:///nonexistent/cyclone.xml", out + ".err"), 2);
+  EXPECT_NE(slurp(out + ".err").find("/nonexistent/cyclone.xml"), std::string::npos) << slurp(out + ".err");
+  // Invalid content (unknown element): Cyclone refuses it.
+  {
+    std::ofstream f(out + ".xml");
+    f << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+         "<AllowMulticast>false</AllowMulticast><MaxMessageSizeTypo>1</MaxMessageSizeTypo></General></Domain></CycloneDDS>\n";
+  }
+  EXPECT_EQ(run_publisher_with_config("file://" + out + ".xml", out + ".err"), 2);
+  EXPECT_NE(slurp(out + ".err").find(out + ".xml"), std::string::npos) << slurp(out + ".err");
 }
 
 TEST(TwoProcess, KilledPublisherIsNoticedWithinTheLease) {
