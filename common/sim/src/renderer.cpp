@@ -30,8 +30,15 @@ int next_pow2(double v, int lo, int hi) {
   return p;
 }
 
+struct Level {  ///< raw view of one pyramid level for the per-pixel loop
+  const std::uint8_t* data;
+  std::size_t step;
+  int wmask, hmask;  ///< side − 1 (sides are powers of two)
+};
+
 struct Texture {
   std::vector<cv::Mat> levels;  ///< level k: 2^-k of level 0 (power-of-two sides)
+  std::vector<Level> views;     ///< views[k] of levels[k]
   double texels_per_m_s = 0.0;  ///< level 0
   double texels_per_m_t = 0.0;
 };
@@ -54,6 +61,7 @@ void build_levels(Texture& t, const cv::Mat& level0) {
                cv::INTER_AREA);
     t.levels.push_back(half);
   }
+  for (const cv::Mat& m : t.levels) t.views.push_back({m.data, m.step[0], m.cols - 1, m.rows - 1});
 }
 
 Texture make_texture(const Polygon& p) {
@@ -180,7 +188,7 @@ void shade_run(const RayMap& rays, const FramePoly& f, bool mipmap, int v, int u
       // level = round(log2(footprint)) = floor(log2(2·footprint²) / 2)
       if (fp2 > 0.5f) level = std::min(float_exponent(2.0f * fp2) / 2, n_levels - 1);
     }
-    const cv::Mat& img = f.tex->levels[static_cast<std::size_t>(level)];
+    const Level& img = f.tex->views[static_cast<std::size_t>(level)];
     if (level > 0) {
       const float sc = kLevelScale[level];
       s = (s + 0.5f) * sc - 0.5f;
@@ -188,11 +196,10 @@ void shade_run(const RayMap& rays, const FramePoly& f, bool mipmap, int v, int u
     }
     const float fs = std::floor(s), ft = std::floor(t);
     const float ax = s - fs, ay = t - ft;
-    const int wm = img.cols - 1, hm = img.rows - 1;
-    const int x0 = static_cast<int>(fs) & wm, y0 = static_cast<int>(ft) & hm;
-    const int x1 = (x0 + 1) & wm, y1 = (y0 + 1) & hm;
-    const std::uint8_t* r0 = img.data + static_cast<std::size_t>(y0) * img.step[0];
-    const std::uint8_t* r1 = img.data + static_cast<std::size_t>(y1) * img.step[0];
+    const int x0 = static_cast<int>(fs) & img.wmask, y0 = static_cast<int>(ft) & img.hmask;
+    const int x1 = (x0 + 1) & img.wmask, y1 = (y0 + 1) & img.hmask;
+    const std::uint8_t* r0 = img.data + static_cast<std::size_t>(y0) * img.step;
+    const std::uint8_t* r1 = img.data + static_cast<std::size_t>(y1) * img.step;
     const float top = r0[x0] + ax * (r0[x1] - r0[x0]);
     const float bot = r1[x0] + ax * (r1[x1] - r1[x0]);
     const float val = top + ay * (bot - top);
