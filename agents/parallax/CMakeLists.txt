@@ -1,6 +1,14 @@
 # The `parallax` CLI. Each subcommand lives in cmd_<name>.cpp and registers itself.
+# The launcher's machinery (process group, progress display, launch plan) is a library so
+# that tests/launcher can test it directly.
+add_library(parallax_launcher STATIC process_group.cpp progress.cpp launch.cpp evaluate.cpp)
+target_include_directories(parallax_launcher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(parallax_launcher PUBLIC parallax::config parallax::base nlohmann_json::nlohmann_json
+                      PRIVATE parallax::report)
+parallax_target_defaults(parallax_launcher)
+
 file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-set(_links CLI11::CLI11 parallax::base)
+set(_links CLI11::CLI11 parallax::base parallax_launcher)
 foreach(lib geometry types sim config dataset vision ekf coop eval dds report proto)
   if(TARGET parallax_${lib})
     list(APPEND _links parallax::${lib})

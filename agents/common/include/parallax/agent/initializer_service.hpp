@@ -1,0 +1,66 @@
+#pragma once
+/// The cooperative initializer service, without transport: it keeps a bounded history of
+/// human keyframes per human and answers each robot keyframe with one LandmarkUpdate.
+///
+/// For a robot keyframe at time t, the candidate second views are the human keyframes in the
+/// history with stamp in [t − time_window, t] (all of them when time_window_s ≤ 0). Each
+/// candidate is scored with coop::view_score() (robot feature rays whose search interval
+/// meets the common region); the best max_views with a non-empty common region are given to
+/// coop::initialize(). No candidate with a common region: every feature is answered
+/// kOutsideCommonRegion (the seed's objective 1: no matching is computed at all).
+///
+/// Idempotent: a human keyframe (human_id, seq) already held is ignored; the node drops
+/// duplicated robot keyframes before they get here.
+#include <deque>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "parallax/coop/initializer.hpp"
+#include "parallax/types/keyframe.hpp"
+
+namespace parallax::initializer {
+
+struct ServiceOptions {
+  coop::CoopOptions coop;
+  int history_per_human = 16;  ///< human keyframes kept per human (oldest dropped)
+  int max_views = 2;           ///< second views tried per robot keyframe
+  double time_window_s = 0.0;  ///< ≤ 0: any held human keyframe is a candidate
+};
+
+struct ServiceCounters {
+  long long robot_keyframes = 0;
+  long long human_keyframes = 0;
+  long long human_duplicates = 0;
+  long long updates = 0;
+  long long no_candidate = 0;  ///< robot keyframes without any human view with a common region
+  std::array<long long, kMatchStatusCount> status{};
+};
+
+class InitializerService {
+ public:
+  /// Throws std::invalid_argument when options are invalid (message names the field).
+  explicit InitializerService(ServiceOptions options);
+
+  /// Adds a human keyframe; false if (human_id, seq) is already held.
+  bool add_human_keyframe(HumanKeyframe kf);
+  /// Forgets a human (its process vanished).
+  void drop_human(AgentId human_id);
+  /// Latest stamp held for a human, if any.
+  std::optional<TimestampNs> latest_stamp(AgentId human_id) const;
+  std::vector<AgentId> humans() const;
+  std::size_t history_size(AgentId human_id) const;
+
+  /// One landmark update for the robot keyframe (exactly one match per feature).
+  LandmarkUpdate process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics = nullptr);
+
+  const ServiceCounters& counters() const { return counters_; }
+  const ServiceOptions& options() const { return options_; }
+
+ private:
+  ServiceOptions options_;
+  std::map<AgentId, std::deque<HumanKeyframe>> history_;
+  ServiceCounters counters_;
+};
+
+}  // namespace parallax::initializer

@@ -1,0 +1,45 @@
+#pragma once
+/// Where an agent's frames come from: the synthetic world of a scenario file (the default),
+/// or a TUM-convention dataset on disk. Resolves the agent by role and id.
+///
+/// Robots from a scenario start at their true initial pose in the shared world frame (a
+/// docking station; cooperation needs robots and humans in one frame), and when the scenario
+/// names a known target (a marker), its corners seen in the first frame fix the metric scale
+/// (MonoSLAM's starting target). Without a target the scale is unobservable for a solo robot.
+/// Robots from a dataset start at the first ground-truth pose when there is one, else at the
+/// origin; they have no known target.
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "parallax/agent/agent_config.hpp"
+#include "parallax/agent/cli.hpp"
+#include "parallax/dataset/frame_source.hpp"
+#include "parallax/ekf/mono_slam.hpp"
+
+namespace parallax::agent {
+
+struct RobotSource {
+  std::string name;
+  std::unique_ptr<dataset::FrameSource> source;
+  geometry::SE3 T_w_c0;
+  std::vector<ekf::KnownPoint> known_points;
+  ekf::EkfOptions ekf;  ///< the agent config's, overridden by the scenario's per-robot file
+};
+
+struct HumanSource {
+  std::string name;
+  std::unique_ptr<dataset::FrameSource> source;
+  std::function<std::optional<PoseWithCovariance>(const dataset::Frame&)> pose;
+  double keyframe_period_s = 0.5;
+};
+
+/// Throws ConfigError when the scenario has no robot with args.id (listing the robots).
+RobotSource open_robot_source(const CommonArgs& args, const AgentConfig& cfg);
+/// Throws ConfigError when the scenario has no human with args.id, or the dataset's camera
+/// file has no known pose.
+HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg);
+
+}  // namespace parallax::agent

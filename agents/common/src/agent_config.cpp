@@ -1,0 +1,79 @@
+#include "parallax/agent/agent_config.hpp"
+
+#include <filesystem>
+
+#include "parallax/base/errors.hpp"
+#include "parallax/config/coop_config.hpp"
+#include "parallax/config/ekf_config.hpp"
+#include "parallax/config/text_proto.hpp"
+#include "parallax/proto/agent.pb.h"
+
+namespace parallax::agent {
+
+namespace {
+void require(bool ok, const std::string& file, const std::string& field, const std::string& what) {
+  if (!ok) throw ConfigError(file, field + ": " + what);
+}
+}  // namespace
+
+AgentConfig load_agent_config(const std::string& path) {
+  AgentConfig cfg;
+  if (path.empty()) return cfg;
+  proto::AgentConfig p;
+  config::load_text_proto(path, p);
+
+  const auto& r = p.robot();
+  require(r.keyframe_every_frames() >= 1, path, "robot.keyframe_every_frames", "must be ≥ 1");
+  require(r.min_keyframe_features() >= 1, path, "robot.min_keyframe_features", "must be ≥ 1");
+  require(r.deterministic_lag_frames() >= 0, path, "robot.deterministic_lag_frames", "must be ≥ 0");
+  require(r.update_wait_s() > 0, path, "robot.update_wait_s", "must be > 0");
+  require(r.initializer_wait_s() >= 0, path, "robot.initializer_wait_s", "must be ≥ 0");
+  cfg.robot.keyframe_every_frames = r.keyframe_every_frames();
+  cfg.robot.min_keyframe_features = r.min_keyframe_features();
+  cfg.robot.keyframe_image = r.keyframe_image();
+  cfg.robot.deterministic_lag_frames = r.deterministic_lag_frames();
+  cfg.robot.update_wait_s = r.update_wait_s();
+  cfg.robot.initializer_wait_s = r.initializer_wait_s();
+
+  const auto& h = p.human();
+  if (h.has_keyframe_period_s()) {
+    require(h.keyframe_period_s() > 0, path, "human.keyframe_period_s", "must be > 0");
+    cfg.human.keyframe_period_s = h.keyframe_period_s();
+    cfg.human.keyframe_period_set = true;
+  }
+  require(h.jpeg_quality() >= 0 && h.jpeg_quality() <= 100, path, "human.jpeg_quality", "must be in [0, 100]");
+  require(h.png_compression() >= 0 && h.png_compression() <= 9, path, "human.png_compression", "must be in [0, 9]");
+  cfg.human.image.encoding = h.encoding() == proto::HumanAgentConfig::PNG    ? ImageEncoding::kPng
+                             : h.encoding() == proto::HumanAgentConfig::JPEG ? ImageEncoding::kJpeg
+                                                                             : ImageEncoding::kRaw;
+  cfg.human.image.jpeg_quality = h.jpeg_quality();
+  cfg.human.image.png_compression = h.png_compression();
+
+  const auto& i = p.initializer();
+  require(i.history_per_human() >= 1, path, "initializer.history_per_human", "must be ≥ 1");
+  require(i.max_views() >= 1, path, "initializer.max_views", "must be ≥ 1");
+  require(i.time_window_s() >= 0, path, "initializer.time_window_s", "must be ≥ 0");
+  require(i.deterministic_wait_s() > 0, path, "initializer.deterministic_wait_s", "must be > 0");
+  cfg.initializer.history_per_human = i.history_per_human();
+  cfg.initializer.max_views = i.max_views();
+  cfg.initializer.time_window_s = i.time_window_s();
+  cfg.initializer_deterministic_wait_s = i.deterministic_wait_s();
+
+  const auto dir = std::filesystem::path(path).parent_path();
+  auto resolve = [&](const std::string& rel, const std::string& field) {
+    const auto full = std::filesystem::path(rel).is_absolute() ? std::filesystem::path(rel) : dir / rel;
+    require(std::filesystem::exists(full), path, field, "file '" + full.string() + "' does not exist");
+    return full.string();
+  };
+  if (r.has_ekf_config()) {
+    cfg.robot.ekf_config = resolve(r.ekf_config(), "robot.ekf_config");
+    cfg.robot.ekf = config::load_ekf_config(cfg.robot.ekf_config);
+  }
+  if (p.has_coop_config()) {
+    cfg.coop_config = resolve(p.coop_config(), "coop_config");
+    cfg.initializer.coop = config::load_coop_config(cfg.coop_config);
+  }
+  return cfg;
+}
+
+}  // namespace parallax::agent

@@ -1,0 +1,98 @@
+#include "parallax/agent/initializer_service.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace parallax::initializer {
+
+InitializerService::InitializerService(ServiceOptions options) : options_(std::move(options)) {
+  if (auto err = options_.coop.validate(); !err.empty()) throw std::invalid_argument("coop." + err);
+  if (options_.history_per_human < 1) throw std::invalid_argument("history_per_human must be ≥ 1");
+  if (options_.max_views < 1) throw std::invalid_argument("max_views must be ≥ 1");
+}
+
+bool InitializerService::add_human_keyframe(HumanKeyframe kf) {
+  auto& h = history_[kf.human_id];
+  for (const auto& held : h) {
+    if (held.seq == kf.seq) {
+      ++counters_.human_duplicates;
+      return false;
+    }
+  }
+  // Keep the history sorted by seq (out-of-order arrival is harmless).
+  auto pos = std::upper_bound(h.begin(), h.end(), kf.seq, [](KeyframeSeq s, const HumanKeyframe& x) { return s < x.seq; });
+  h.insert(pos, std::move(kf));
+  while (static_cast<int>(h.size()) > options_.history_per_human) h.pop_front();
+  ++counters_.human_keyframes;
+  return true;
+}
+
+void InitializerService::drop_human(AgentId human_id) { history_.erase(human_id); }
+
+std::optional<TimestampNs> InitializerService::latest_stamp(AgentId human_id) const {
+  auto it = history_.find(human_id);
+  if (it == history_.end() || it->second.empty()) return std::nullopt;
+  TimestampNs latest = it->second.front().stamp;
+  for (const auto& kf : it->second) latest = std::max(latest, kf.stamp);
+  return latest;
+}
+
+std::vector<AgentId> InitializerService::humans() const {
+  std::vector<AgentId> ids;
+  for (const auto& [id, h] : history_) ids.push_back(id);
+  return ids;
+}
+
+std::size_t InitializerService::history_size(AgentId human_id) const {
+  auto it = history_.find(human_id);
+  return it == history_.end() ? 0 : it->second.size();
+}
+
+LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics) {
+  ++counters_.robot_keyframes;
+  struct Candidate {
+    const HumanKeyframe* kf;
+    double score;
+  };
+  std::vector<Candidate> candidates;
+  const TimestampNs window = from_seconds(options_.time_window_s);
+  for (const auto& [id, h] : history_) {
+    for (const auto& hk : h) {
+      if (options_.time_window_s > 0 && (hk.stamp > kf.stamp || hk.stamp < kf.stamp - window)) continue;
+      const double s = coop::view_score(kf, hk.intrinsics, hk.pose.T_w_c, options_.coop);
+      if (s > 0) candidates.push_back({&hk, s});
+    }
+  }
+  // Best score first; ties by newest stamp, then human id (deterministic order).
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.score != b.score) return a.score > b.score;
+    if (a.kf->stamp != b.kf->stamp) return a.kf->stamp > b.kf->stamp;
+    return a.kf->human_id < b.kf->human_id;
+  });
+  if (static_cast<int>(candidates.size()) > options_.max_views) candidates.resize(options_.max_views);
+
+  LandmarkUpdate update;
+  if (candidates.empty()) {
+    ++counters_.no_candidate;
+    update.robot_id = kf.robot_id;
+    update.keyframe_seq = kf.seq;
+    for (const auto& f : kf.features) {
+      LandmarkMatch m;
+      m.feature_id = f.id;
+      m.status = MatchStatus::kOutsideCommonRegion;
+      update.matches.push_back(m);
+    }
+    if (diagnostics) *diagnostics = coop::CoopDiagnostics{};
+  } else {
+    std::vector<HumanKeyframe> views;
+    views.reserve(candidates.size());
+    for (const auto& c : candidates) views.push_back(*c.kf);
+    update = coop::initialize(kf, views, options_.coop, diagnostics);
+  }
+  update.stamp = now_ns;
+  for (const auto& m : update.matches) ++counters_.status[static_cast<int>(m.status)];
+  ++counters_.updates;
+  return update;
+}
+
+}  // namespace parallax::initializer

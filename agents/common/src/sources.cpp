@@ -1,0 +1,95 @@
+#include "parallax/agent/sources.hpp"
+
+#include "parallax/base/errors.hpp"
+#include "parallax/base/log.hpp"
+#include "parallax/config/ekf_config.hpp"
+#include "parallax/config/scenario.hpp"
+#include "parallax/dataset/known_pose.hpp"
+#include "parallax/dataset/synthetic_source.hpp"
+#include "parallax/dataset/tum_dataset.hpp"
+#include "parallax/sim/scenario.hpp"
+
+namespace parallax::agent {
+
+namespace {
+
+int find_agent(const config::ScenarioFile& s, AgentRole role, int id, const std::string& path) {
+  std::string known;
+  for (std::size_t i = 0; i < s.scenario.agents.size(); ++i) {
+    const auto& a = s.scenario.agents[i];
+    if (a.role != role) continue;
+    if (a.id == id) return static_cast<int>(i);
+    known += (known.empty() ? "" : ", ") + a.name + " (id " + std::to_string(a.id) + ")";
+  }
+  throw ConfigError(path, std::string("no ") + (role == AgentRole::kRobot ? "robot" : "human") + " with id " +
+                              std::to_string(id) + " in the scenario" + (known.empty() ? "" : "; it has " + known));
+}
+
+}  // namespace
+
+RobotSource open_robot_source(const CommonArgs& args, const AgentConfig& cfg) {
+  RobotSource r;
+  r.ekf = cfg.robot.ekf;
+  const int max_frames = args.frames > 0 ? args.frames : -1;
+  if (!args.scenario.empty()) {
+    const auto scenario = config::load_scenario(args.scenario);
+    const int idx = find_agent(scenario, AgentRole::kRobot, args.id, args.scenario);
+    const auto& agent = scenario.scenario.agents[static_cast<std::size_t>(idx)];
+    const auto& opts = scenario.options[static_cast<std::size_t>(idx)];
+    r.name = agent.name;
+    if (!opts.ekf_config.empty()) r.ekf = config::load_ekf_config(opts.ekf_config.string());
+    r.ekf.frame_rate_hz = agent.frame_rate_hz;
+    auto source = std::make_unique<dataset::SyntheticSource>(scenario, idx, nullptr, max_frames);
+    r.T_w_c0 = sim::true_pose(agent, 0);
+    if (opts.known_target.kind != config::KnownTarget::Kind::kNone) {
+      const geometry::Camera camera(agent.intrinsics);
+      const geometry::SE3 T_c_w = r.T_w_c0.inverse();
+      for (const Vec3& p_w : opts.known_target.points_w) {
+        Vec2 uv;
+        if (camera.project(T_c_w * p_w, uv) && camera.in_image(uv, 2.0)) r.known_points.push_back({p_w, uv});
+      }
+      if (r.known_points.size() < opts.known_target.points_w.size()) {
+        log().warn("{}: only {} of the {} known target points are in the first image", r.name, r.known_points.size(),
+                   opts.known_target.points_w.size());
+      }
+    }
+    r.source = std::move(source);
+  } else {
+    auto source = std::make_unique<dataset::TumDatasetSource>(args.dataset);
+    r.name = "robot-" + std::to_string(args.id);
+    r.T_w_c0 = geometry::SE3();
+    r.source = std::move(source);
+  }
+  return r;
+}
+
+HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg) {
+  HumanSource h;
+  const int max_frames = args.frames > 0 ? args.frames : -1;
+  if (!args.scenario.empty()) {
+    auto scenario = std::make_shared<config::ScenarioFile>(config::load_scenario(args.scenario));
+    const int idx = find_agent(*scenario, AgentRole::kHuman, args.id, args.scenario);
+    const auto& opts = scenario->options[static_cast<std::size_t>(idx)];
+    h.name = scenario->scenario.agents[static_cast<std::size_t>(idx)].name;
+    h.keyframe_period_s = cfg.human.keyframe_period_set ? cfg.human.keyframe_period_s : 1.0 / opts.keyframe_rate_hz;
+    h.source = std::make_unique<dataset::SyntheticSource>(*scenario, idx, nullptr, max_frames);
+    // The pose as the human's sensors report it: ground truth + the scenario's pose noise.
+    h.pose = [scenario, idx](const dataset::Frame& f) -> std::optional<PoseWithCovariance> {
+      return sim::reported_pose(scenario->scenario, idx, static_cast<int>(f.index));
+    };
+  } else {
+    auto source = std::make_unique<dataset::TumDatasetSource>(args.dataset);
+    const auto& cam = source->camera();
+    if (!cam.known_pose) {
+      throw ConfigError(args.dataset + "/camera.pbtxt", "known_pose: a human camera needs a known pose source");
+    }
+    auto lookup = std::make_shared<dataset::KnownPoseLookup>(*cam.known_pose);
+    h.name = "human-" + std::to_string(args.id);
+    h.keyframe_period_s = cfg.human.keyframe_period_s;
+    h.pose = [lookup](const dataset::Frame& f) { return lookup->at(f.stamp); };
+    h.source = std::move(source);
+  }
+  return h;
+}
+
+}  // namespace parallax::agent

@@ -1,0 +1,5 @@
+add_library(parallax_human_node STATIC human_node.cpp)
+target_include_directories(parallax_human_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(parallax_human_node PUBLIC parallax::agent parallax::dataset parallax::dds)
+parallax_target_defaults(parallax_human_node)
+parallax_executable(parallax-human SOURCES main.cpp LINKS parallax_human_node)

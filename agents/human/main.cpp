@@ -1,0 +1,40 @@
+// parallax-human: a camera with a known pose that publishes human keyframes (thin main; see
+// human_node.hpp).
+#include "human_node.hpp"
+#include "parallax/agent/agent_config.hpp"
+#include "parallax/agent/cli.hpp"
+#include "parallax/agent/sources.hpp"
+
+int main(int argc, char** argv) {
+  using namespace parallax;
+  CLI::App app{"parallax-human: publishes keyframes (image + known pose + covariance) at a configurable rate"};
+  agent::CommonArgs args;
+  std::string encoding;
+  double period = 0;
+  agent::add_common_options(app, args, true);
+  app.add_option("--image-encoding", encoding, "raw, png or jpeg (default: the config file's, else raw)")
+      ->check(CLI::IsMember({"raw", "png", "jpeg"}));
+  app.add_option("--keyframe-period", period, "Seconds between keyframes (default: config, else the scenario's rate)")
+      ->check(CLI::PositiveNumber);
+  return agent::run_agent_main(argc, argv, app, args, "human", true, [&] {
+    agent::AgentConfig cfg = agent::load_agent_config(args.config);
+    agent::HumanSource src = agent::open_human_source(args, cfg);
+    dds::ShutdownSignal shutdown;
+    human::NodeOptions o;
+    o.id = args.id;
+    o.name = src.name;
+    o.domain = args.domain;
+    o.keyframe_period_s = period > 0 ? period : src.keyframe_period_s;
+    o.image = cfg.human.image;
+    if (encoding == "raw") o.image.encoding = ImageEncoding::kRaw;
+    if (encoding == "png") o.image.encoding = ImageEncoding::kPng;
+    if (encoding == "jpeg") o.image.encoding = ImageEncoding::kJpeg;
+    o.realtime = args.realtime;
+    o.wait_for_acks = args.deterministic;
+    o.wait_for_initializer_s = args.deterministic ? 10.0 : 0.0;
+    o.out_dir = args.out;
+    o.status_stdout = args.status_stdout;
+    human::HumanNode node(o, std::move(src.source), std::move(src.pose), shutdown);
+    return node.run();
+  });
+}

@@ -1,0 +1,5 @@
+add_library(parallax_initializer_node STATIC initializer_node.cpp)
+target_include_directories(parallax_initializer_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(parallax_initializer_node PUBLIC parallax::agent parallax::coop parallax::dds)
+parallax_target_defaults(parallax_initializer_node)
+parallax_executable(parallax-initializer SOURCES main.cpp LINKS parallax_initializer_node)

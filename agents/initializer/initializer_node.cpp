@@ -1,0 +1,247 @@
+#include "initializer_node.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "parallax/agent/metrics.hpp"
+#include "parallax/base/log.hpp"
+#include "parallax/dds/convert.hpp"
+#include "parallax/dds/topics.hpp"
+
+namespace parallax::initializer {
+
+namespace {
+constexpr dds_attach_t kTokenRobot = 1, kTokenHuman = 2, kTokenShutdown = 3;
+
+/// Rejection reasons are counted by their field name (the text up to the first ':').
+std::string reason_key(const std::string& reason) {
+  const auto colon = reason.find(':');
+  return colon == std::string::npos ? reason : reason.substr(0, colon);
+}
+}  // namespace
+
+InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutdown)
+    : options_(std::move(options)),
+      shutdown_(shutdown),
+      service_(options_.service),
+      participant_(options_.domain),
+      status_(&participant_, AgentRole::kInitializer, options_.id, options_.name, options_.status_stdout),
+      robot_topic_(participant_, dds::kRobotKeyframeTopic),
+      human_topic_(participant_, dds::kHumanKeyframeTopic),
+      update_topic_(participant_, dds::kLandmarkUpdateTopic),
+      robot_reader_(participant_, robot_topic_, dds::robot_keyframe_qos()),
+      // Deeper reader history than the writers' transient-local depth: a burst of human
+      // keyframes (deterministic mode) is never overwritten before it is taken.
+      human_reader_(participant_, human_topic_, dds::human_keyframe_qos().history_keep_last(256)) {
+  if (!options_.out_dir.empty()) {
+    std::filesystem::create_directories(options_.out_dir);
+    matches_csv_.open(options_.out_dir / "matches.csv");
+    if (!matches_csv_) throw std::runtime_error("cannot write " + (options_.out_dir / "matches.csv").string());
+    matches_csv_ << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z\n";
+  }
+}
+
+InitializerNode::~InitializerNode() = default;
+
+void InitializerNode::take_human_keyframes() {
+  while (true) {
+    auto samples = human_reader_.take(16);
+    if (samples.empty()) return;
+    for (auto& s : samples) {
+      if (!s.info.valid_data) {
+        if (s.info.instance_state != dds::InstanceState::kAlive) {
+          const AgentId id = s.data->human_id;
+          if (service_.history_size(id) > 0) log().warn("human {} is gone (no live writer): dropping its history", id);
+          service_.drop_human(id);
+        }
+        continue;
+      }
+      auto decoded = dds::from_msg(*s.data);
+      if (!decoded.ok()) {
+        ++rejected_total_;
+        ++rejected_[std::string("human_keyframe.") + reason_key(decoded.reason())];
+        log().warn("rejected a human keyframe (human {} seq {}): {}", s.data->human_id, s.data->seq, decoded.reason());
+        continue;
+      }
+      if (!service_.add_human_keyframe(std::move(decoded.value()))) ++duplicates_;
+    }
+  }
+}
+
+void InitializerNode::take_robot_keyframes() {
+  while (true) {
+    auto samples = robot_reader_.take(16);
+    if (samples.empty()) return;
+    for (auto& s : samples) {
+      if (!s.info.valid_data) continue;  // a robot went away: nothing to keep for it
+      auto decoded = dds::from_msg(*s.data);
+      if (!decoded.ok()) {
+        ++rejected_total_;
+        ++rejected_[std::string("robot_keyframe.") + reason_key(decoded.reason())];
+        log().warn("rejected a robot keyframe (robot {} seq {}): {}", s.data->robot_id, s.data->seq, decoded.reason());
+        continue;
+      }
+      RobotKeyframe& kf = decoded.value();
+      auto& link = robots_[kf.robot_id];
+      const bool queued = std::any_of(pending_.begin(), pending_.end(), [&](const Pending& p) {
+        return p.kf.robot_id == kf.robot_id && p.kf.seq == kf.seq;
+      });
+      if (link.served.count(kf.seq) || queued) {
+        ++duplicates_;
+        continue;
+      }
+      pending_.push_back({std::move(kf), std::chrono::steady_clock::now()});
+    }
+  }
+  max_backlog_ = std::max(max_backlog_, pending_.size());
+}
+
+bool InitializerNode::ready(const Pending& p) const {
+  if (!options_.deterministic) return true;
+  const auto waited = std::chrono::steady_clock::now() - p.received;
+  if (waited > std::chrono::duration<double>(options_.deterministic_wait_s)) {
+    log().warn("robot {} keyframe {}: human coverage not complete after {:.1f} s, serving anyway", p.kf.robot_id,
+               p.kf.seq, options_.deterministic_wait_s);
+    return true;
+  }
+  for (AgentId h : service_.humans()) {
+    const auto latest = service_.latest_stamp(h);
+    if (latest && *latest < p.kf.stamp) return false;
+  }
+  return true;
+}
+
+dds::Writer<parallax_LandmarkUpdate>& InitializerNode::update_writer(AgentId robot) {
+  auto& link = robots_[robot];
+  if (!link.writer) {
+    link.publisher = std::make_unique<dds::Publisher>(participant_, std::vector<std::string>{dds::robot_partition(robot)});
+    link.writer = std::make_unique<dds::Writer<parallax_LandmarkUpdate>>(*link.publisher, update_topic_,
+                                                                          dds::landmark_update_qos());
+    // The update stream is volatile: wait for the robot's reader before the first write.
+    if (!link.writer->wait_for_readers(1, std::chrono::seconds(2))) {
+      log().warn("robot {}: no landmark-update reader matched yet; publishing anyway", robot);
+    }
+  }
+  return *link.writer;
+}
+
+void InitializerNode::serve(Pending& p) {
+  const auto t0 = std::chrono::steady_clock::now();
+  coop::CoopDiagnostics diag;
+  LandmarkUpdate update = service_.process(p.kf, agent::wall_now_ns(), &diag);
+  const auto t1 = std::chrono::steady_clock::now();
+  update_writer(p.kf.robot_id).write(*dds::to_msg(update));
+  auto& link = robots_[p.kf.robot_id];
+  link.served.insert(p.kf.seq);
+  ++link.keyframes;
+  service_ms_.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  wait_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - p.received).count());
+  int matched = 0;
+  for (const auto& m : update.matches) {
+    if (m.status == MatchStatus::kInitialized) ++matched;
+    if (!matches_csv_) continue;
+    const SecondView* v = m.view_index >= 0 && m.view_index < static_cast<int>(update.views.size())
+                              ? &update.views[static_cast<std::size_t>(m.view_index)]
+                              : nullptr;
+    matches_csv_ << update.robot_id << ',' << update.keyframe_seq << ',' << (v ? std::to_string(v->agent_id) : "nan")
+                 << ',' << (v ? std::to_string(v->seq) : "nan") << ',' << m.feature_id << ',' << to_string(m.status);
+    if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax ||
+        m.status == MatchStatus::kBehindCamera) {
+      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.0f},{:.4f},{:.6f},{:.6f},{:.6f}\n", m.uv_second.x(), m.uv_second.y(),
+                                  m.cost, m.parallax_rad * 180.0 / M_PI, m.p_w.x(), m.p_w.y(), m.p_w.z());
+    } else {
+      matches_csv_ << ",nan,nan,nan,nan,nan,nan,nan\n";
+    }
+  }
+  features_matched_ += matched;
+  log().debug("robot {} keyframe {}: {} features, {} initialized, {} views, {:.2f} ms", update.robot_id,
+              update.keyframe_seq, update.matches.size(), matched, update.views.size(), service_ms_.back());
+}
+
+int InitializerNode::run() {
+  status_.claim_id();
+  status_.status().state = "running";
+  status_.publish(true);
+  log().info("initializer {} serving on domain {} ({} human keyframes per human, {} views per robot keyframe{})",
+             options_.id, options_.domain, options_.service.history_per_human, options_.service.max_views,
+             options_.deterministic ? ", deterministic" : "");
+
+  dds::WaitSet ws;
+  dds::ReadCondition rc_robot(robot_reader_), rc_human(human_reader_);
+  ws.attach(rc_robot, kTokenRobot);
+  ws.attach(rc_human, kTokenHuman);
+  ws.attach(shutdown_.guard(), kTokenShutdown);
+  while (!shutdown_.requested()) {
+    ws.wait(std::chrono::milliseconds(pending_.empty() ? 200 : 10));
+    take_human_keyframes();
+    take_robot_keyframes();
+    while (!pending_.empty() && !shutdown_.requested()) {
+      if (!ready(pending_.front())) break;
+      serve(pending_.front());
+      pending_.pop_front();
+      take_human_keyframes();  // keep the human reader drained between (slow) keyframes
+    }
+    auto& st = status_.status();
+    st.frames = service_.counters().robot_keyframes;
+    st.features = features_matched_;
+    st.updates_applied = service_.counters().updates;
+    st.messages_rejected = rejected_total_;
+    long long bytes = 0;
+    for (const auto& [id, link] : robots_) bytes += link.writer ? static_cast<long long>(link.writer->bytes_written()) : 0;
+    st.bytes_sent = bytes;
+    status_.extra()["keyframes_received"] = service_.counters().robot_keyframes + static_cast<long long>(pending_.size());
+    status_.extra()["human_keyframes"] = service_.counters().human_keyframes;
+    status_.extra()["updates_sent"] = service_.counters().updates;
+    status_.extra()["features_matched"] = features_matched_;
+    status_.extra()["backlog"] = pending_.size();
+    status_.publish();
+  }
+  status_.status().state = "finished";
+  status_.publish(true);
+  write_metrics();
+  log().info("initializer: {} robot keyframes served, {} features initialized, {} messages rejected",
+             service_.counters().robot_keyframes, features_matched_, rejected_total_);
+  return 0;
+}
+
+void InitializerNode::write_metrics() const {
+  if (options_.out_dir.empty()) return;
+  nlohmann::json j;
+  j["agent"] = options_.name;
+  j["role"] = "initializer";
+  j["id"] = options_.id;
+  const auto& c = service_.counters();
+  j["robot_keyframes"] = c.robot_keyframes;
+  j["human_keyframes"] = c.human_keyframes;
+  j["updates_sent"] = c.updates;
+  j["no_candidate_view"] = c.no_candidate;
+  j["duplicates_ignored"] = duplicates_ + c.human_duplicates;
+  j["messages_rejected"] = rejected_total_;
+  j["rejected_by_reason"] = rejected_;
+  j["max_backlog"] = max_backlog_;
+  j["pending_at_exit"] = pending_.size();
+  nlohmann::json status = nlohmann::json::object();
+  for (int s = 0; s < kMatchStatusCount; ++s) status[to_string(static_cast<MatchStatus>(s))] = c.status[s];
+  j["matches_by_status"] = status;
+  nlohmann::json per_robot = nlohmann::json::object();
+  long long bytes = 0;
+  nlohmann::json bytes_sent = nlohmann::json::object();
+  for (const auto& [id, link] : robots_) {
+    per_robot[std::to_string(id)] = link.keyframes;
+    if (link.writer) bytes += static_cast<long long>(link.writer->bytes_written());
+  }
+  bytes_sent[dds::kLandmarkUpdateTopic] = bytes;
+  j["keyframes_per_robot"] = per_robot;
+  j["bytes_sent"] = bytes_sent;
+  j["service_ms"] = agent::summarize(service_ms_);
+  j["receipt_to_publish_ms"] = agent::summarize(wait_ms_);
+  j["service_ms_samples"] = service_ms_;
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  j["cpu_s"] = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
+  agent::write_json(options_.out_dir / "metrics.json", j);
+}
+
+}  // namespace parallax::initializer

@@ -1,0 +1,85 @@
+#pragma once
+/// parallax-initializer's node: owns the DDS entities of the cooperative initializer
+/// service, converts messages, and feeds InitializerService.
+///
+/// Subscribes: robot keyframes (all robots), human keyframes (all humans; transient-local, so
+/// a restarted initializer gets the recent human views at once). Publishes: one landmark
+/// update per robot keyframe, through a publisher in that robot's partition
+/// (dds::robot_partition(id)), keyed by robot id — each robot reads only its own.
+/// Malformed samples are rejected with the reason logged and counted; the service goes on.
+/// A human whose writer lost liveliness (process gone) is dropped from the history.
+/// Deterministic mode: a robot keyframe at time t waits (bounded) until every known human has
+/// delivered keyframes up to t, so the candidate set — and the result — repeats run to run.
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "parallax/agent/initializer_service.hpp"
+#include "parallax/agent/status.hpp"
+#include "parallax/dds/entity.hpp"
+#include "parallax/dds/wire.hpp"
+
+namespace parallax::initializer {
+
+struct NodeOptions {
+  AgentId id = 0;
+  std::string name = "initializer";
+  int domain = 0;
+  ServiceOptions service;
+  bool deterministic = false;
+  double deterministic_wait_s = 5.0;  ///< bound of the wait for human coverage
+  std::filesystem::path out_dir;      ///< metrics.json, matches.csv; empty: none
+  bool status_stdout = false;
+};
+
+class InitializerNode {
+ public:
+  InitializerNode(NodeOptions options, dds::ShutdownSignal& shutdown);
+  ~InitializerNode();
+  /// Serves until shutdown is requested; returns the exit code.
+  int run();
+
+ private:
+  struct Pending {
+    RobotKeyframe kf;
+    std::chrono::steady_clock::time_point received;
+  };
+  void take_human_keyframes();
+  void take_robot_keyframes();
+  bool ready(const Pending& p) const;
+  void serve(Pending& p);
+  dds::Writer<parallax_LandmarkUpdate>& update_writer(AgentId robot);
+  void write_metrics() const;
+
+  NodeOptions options_;
+  dds::ShutdownSignal& shutdown_;
+  InitializerService service_;
+  dds::Participant participant_;
+  agent::StatusReporter status_;
+  dds::Topic<parallax_RobotKeyframe> robot_topic_;
+  dds::Topic<parallax_HumanKeyframe> human_topic_;
+  dds::Topic<parallax_LandmarkUpdate> update_topic_;
+  dds::Reader<parallax_RobotKeyframe> robot_reader_;
+  dds::Reader<parallax_HumanKeyframe> human_reader_;
+  struct RobotLink {
+    std::unique_ptr<dds::Publisher> publisher;
+    std::unique_ptr<dds::Writer<parallax_LandmarkUpdate>> writer;
+    std::set<KeyframeSeq> served;  ///< keyframe seqs answered (duplicates are dropped)
+    long long keyframes = 0;
+  };
+  std::map<AgentId, RobotLink> robots_;
+  std::deque<Pending> pending_;
+  std::map<std::string, long long> rejected_;  ///< reason (first words) → count
+  long long rejected_total_ = 0;
+  long long duplicates_ = 0;
+  long long features_matched_ = 0;
+  std::size_t max_backlog_ = 0;
+  std::vector<double> service_ms_;  ///< per robot keyframe: coop processing time
+  std::vector<double> wait_ms_;     ///< per robot keyframe: time from receipt to publish
+  std::ofstream matches_csv_;
+};
+
+}  // namespace parallax::initializer

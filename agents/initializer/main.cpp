@@ -1,0 +1,27 @@
+// parallax-initializer: the cooperative initializer service (thin main; see initializer_node.hpp).
+#include "initializer_node.hpp"
+#include "parallax/agent/agent_config.hpp"
+#include "parallax/agent/cli.hpp"
+
+int main(int argc, char** argv) {
+  using namespace parallax;
+  CLI::App app{"parallax-initializer: matches robot keyframes against human keyframes in their common region "
+               "and returns landmark updates to each robot"};
+  agent::CommonArgs args;
+  agent::add_common_options(app, args, false);
+  return agent::run_agent_main(argc, argv, app, args, "initializer", false, [&] {
+    const agent::AgentConfig cfg = agent::load_agent_config(args.config);
+    dds::ShutdownSignal shutdown;
+    initializer::NodeOptions o;
+    o.id = args.id;
+    o.name = "initializer";
+    o.domain = args.domain;
+    o.service = cfg.initializer;
+    o.deterministic = args.deterministic;
+    o.deterministic_wait_s = cfg.initializer_deterministic_wait_s;
+    o.out_dir = args.out;
+    o.status_stdout = args.status_stdout;
+    initializer::InitializerNode node(o, shutdown);
+    return node.run();
+  });
+}

@@ -1,0 +1,40 @@
+// parallax-robot: the robot agent (thin main; see robot_node.hpp).
+#include "parallax/agent/agent_config.hpp"
+#include "parallax/agent/cli.hpp"
+#include "parallax/agent/sources.hpp"
+#include "parallax/base/log.hpp"
+#include "robot_node.hpp"
+
+int main(int argc, char** argv) {
+  using namespace parallax;
+  CLI::App app{"parallax-robot: inverse-depth EKF monocular SLAM that publishes keyframes of uncertain features "
+               "and applies the cooperative landmark updates addressed to it"};
+  agent::CommonArgs args;
+  bool solo = false;
+  agent::add_common_options(app, args, true);
+  app.add_flag("--solo", solo, "No cooperation and no DDS: the EKF alone on the same frames");
+  return agent::run_agent_main(argc, argv, app, args, solo ? "robot-solo" : "robot", true, [&] {
+    agent::AgentConfig cfg = agent::load_agent_config(args.config);
+    agent::RobotSource src = agent::open_robot_source(args, cfg);
+    dds::ShutdownSignal shutdown;
+    robot::NodeOptions o;
+    o.id = args.id;
+    o.name = src.name + (solo ? "-solo" : "");
+    o.domain = args.domain;
+    o.solo = solo;
+    o.deterministic = args.deterministic;
+    o.realtime = args.realtime;
+    o.keyframe_every_frames = cfg.robot.keyframe_every_frames;
+    o.min_keyframe_features = cfg.robot.min_keyframe_features;
+    o.keyframe_image = cfg.robot.keyframe_image;
+    o.deterministic_lag_frames = cfg.robot.deterministic_lag_frames;
+    o.update_wait_s = cfg.robot.update_wait_s;
+    o.initializer_wait_s = cfg.robot.initializer_wait_s;
+    o.ekf = src.ekf;
+    o.brief = cfg.brief();
+    o.out_dir = args.out;
+    o.status_stdout = args.status_stdout;
+    robot::RobotNode node(o, std::move(src.source), src.T_w_c0, std::move(src.known_points), shutdown);
+    return node.run();
+  });
+}

@@ -1,0 +1,248 @@
+#include "robot_node.hpp"
+
+#include <cmath>
+#include <thread>
+
+#include "parallax/agent/metrics.hpp"
+#include "parallax/base/log.hpp"
+#include "parallax/dds/convert.hpp"
+#include "parallax/dds/topics.hpp"
+#include "parallax/ekf/recorder.hpp"
+
+namespace parallax::robot {
+
+namespace {
+constexpr dds_attach_t kTokenUpdate = 1, kTokenShutdown = 2;
+std::string reason_key(const std::string& reason) {
+  const auto colon = reason.find(':');
+  return colon == std::string::npos ? reason : reason.substr(0, colon);
+}
+}  // namespace
+
+struct RobotNode::Dds {
+  dds::Participant participant;
+  dds::Topic<parallax_RobotKeyframe> keyframe_topic;
+  dds::Topic<parallax_LandmarkUpdate> update_topic;
+  dds::Writer<parallax_RobotKeyframe> keyframe_writer;
+  dds::Subscriber subscriber;  ///< this robot's partition only
+  dds::Reader<parallax_LandmarkUpdate> update_reader;
+  dds::WaitSet waitset;
+  dds::ReadCondition update_ready;
+
+  Dds(int domain, AgentId id, const dds::GuardCondition& shutdown)
+      : participant(domain),
+        keyframe_topic(participant, dds::kRobotKeyframeTopic),
+        update_topic(participant, dds::kLandmarkUpdateTopic),
+        keyframe_writer(participant, keyframe_topic, dds::robot_keyframe_qos()),
+        subscriber(participant, {dds::robot_partition(id)}),
+        update_reader(subscriber, update_topic, dds::landmark_update_qos()),
+        update_ready(update_reader) {
+    waitset.attach(update_ready, kTokenUpdate);
+    waitset.attach(shutdown, kTokenShutdown);
+  }
+};
+
+RobotNode::RobotNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> source, geometry::SE3 T_w_c0,
+                     std::vector<ekf::KnownPoint> known_points, dds::ShutdownSignal& shutdown)
+    : options_(std::move(options)),
+      source_(std::move(source)),
+      shutdown_(shutdown),
+      slam_(source_->camera().intrinsics, options_.ekf, T_w_c0, std::move(known_points)),
+      brief_(options_.brief) {
+  if (!options_.solo) dds_ = std::make_unique<Dds>(options_.domain, options_.id, shutdown_.guard());
+  status_ = std::make_unique<agent::StatusReporter>(dds_ ? &dds_->participant : nullptr, AgentRole::kRobot, options_.id,
+                                                    options_.name, options_.status_stdout);
+}
+
+RobotNode::~RobotNode() = default;
+
+bool RobotNode::initializer_matched() const { return dds_ && dds_->keyframe_writer.status().matched_readers > 0; }
+
+void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
+  if (!dds_) return;
+  if (block) dds_->waitset.wait(timeout);
+  while (true) {
+    auto samples = dds_->update_reader.take(16);
+    if (samples.empty()) return;
+    for (auto& s : samples) {
+      if (!s.info.valid_data) continue;
+      auto decoded = dds::from_msg(*s.data);
+      if (!decoded.ok()) {
+        ++updates_rejected_;
+        ++rejected_["landmark_update." + reason_key(decoded.reason())];
+        log().warn("rejected a landmark update (keyframe {}): {}", s.data->keyframe_seq, decoded.reason());
+        continue;
+      }
+      const LandmarkUpdate& update = decoded.value();
+      if (update.robot_id != options_.id) {
+        ++updates_foreign_;
+        ++rejected_["landmark_update.robot_id"];
+        log().warn("rejected a landmark update addressed to robot {} (this is robot {})", update.robot_id, options_.id);
+        continue;
+      }
+      if (answered_.count(update.keyframe_seq)) {
+        ++updates_duplicate_;
+        continue;
+      }
+      const ekf::CoopStats cs = slam_.apply_cooperative(update);
+      answered_.insert(update.keyframe_seq);
+      applied_log_.emplace_back(update.keyframe_seq, frames_processed_);
+      ++updates_applied_;
+      coop_features_applied_ += cs.applied;
+      for (const auto& m : update.matches) features_initialized_ += m.status == MatchStatus::kInitialized ? 1 : 0;
+      if (auto it = awaiting_.find(update.keyframe_seq); it != awaiting_.end()) {
+        latency_ms_.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - it->second.at).count());
+        awaiting_.erase(it);
+      }
+      log().debug("update for keyframe {}: {} applied, {} gated, {} deleted meanwhile", update.keyframe_seq, cs.applied,
+                  cs.gated, cs.ignored_deleted);
+    }
+  }
+}
+
+void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
+  if (!dds_ || frame_index - last_keyframe_frame_ < options_.keyframe_every_frames) return;
+  if (!initializer_matched()) return;  // nobody listens: keyframes would be lost anyway
+  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, options_.keyframe_image);
+  if (static_cast<int>(kf.features.size()) < options_.min_keyframe_features) return;
+  dds_->keyframe_writer.write(*dds::to_msg(kf));
+  awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};
+  ++next_seq_;
+  ++keyframes_sent_;
+  last_keyframe_frame_ = frame_index;
+}
+
+int RobotNode::run() {
+  status_->claim_id();
+  status_->status().state = "running";
+  const auto total = source_->size();
+  if (total) status_->extra()["total_frames"] = *total;
+  status_->extra()["mode"] = options_.solo ? "solo" : "coop";
+  status_->publish(true);
+  log().info("robot {} ({}): {}", options_.id, options_.solo ? "solo" : "cooperative", source_->describe());
+  if (dds_ && options_.deterministic) {
+    if (!dds_->keyframe_writer.wait_for_readers(1, std::chrono::duration_cast<dds::Duration>(
+                                                       std::chrono::duration<double>(options_.initializer_wait_s)))) {
+      log().warn("no initializer within {:.0f} s: starting solo (cooperation resumes when one appears)",
+                 options_.initializer_wait_s);
+    }
+  }
+
+  std::optional<ekf::SlamRecorder> recorder;
+  if (!options_.out_dir.empty()) recorder.emplace(options_.out_dir.string());
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::optional<TimestampNs> stamp0;
+  std::int64_t frames = 0, rejected_frames = 0;
+  double fps = 0.0;
+  auto fps_t0 = std::chrono::steady_clock::now();
+  std::int64_t fps_frames = 0;
+  while (!shutdown_.requested()) {
+    auto frame = source_->next();
+    if (!frame) break;
+    if (!stamp0) stamp0 = frame->stamp;
+    if (options_.realtime) {
+      const auto due = wall0 + std::chrono::nanoseconds(frame->stamp - *stamp0);
+      while (std::chrono::steady_clock::now() < due && !shutdown_.requested()) {
+        poll_updates(true, std::chrono::duration_cast<std::chrono::milliseconds>(
+                               std::min<std::chrono::steady_clock::duration>(due - std::chrono::steady_clock::now(),
+                                                                             std::chrono::milliseconds(20))) +
+                               std::chrono::milliseconds(1));
+      }
+    }
+    poll_updates(false, {});
+    if (options_.deterministic && dds_) {
+      // Wait (bounded) for updates of keyframes sent `lag` frames ago or earlier.
+      while (!awaiting_.empty() && awaiting_.begin()->second.frame + options_.deterministic_lag_frames <= frames &&
+             !shutdown_.requested()) {
+        const auto& [seq, sent] = *awaiting_.begin();
+        if (!initializer_matched() ||
+            std::chrono::steady_clock::now() - sent.at > std::chrono::duration<double>(options_.update_wait_s)) {
+          ++waits_timed_out_;
+          log().debug("keyframe {}: no update within {:.1f} s; going on", seq, options_.update_wait_s);
+          awaiting_.erase(awaiting_.begin());  // a late update is still applied when it comes
+          continue;
+        }
+        poll_updates(true, std::chrono::milliseconds(20));
+      }
+    }
+    const ekf::FrameStats stats = slam_.process_frame(frame->stamp, frame->gray);
+    ++frames;
+    frames_processed_ = frames;
+    if (recorder) recorder->on_frame(slam_, stats, frame->T_w_c, frame->depth);
+    if (!stats.accepted) {
+      ++rejected_frames;
+      ++rejected_["frame." + reason_key(stats.reject_reason)];
+      log().warn("frame {} rejected: {}", frame->index, stats.reject_reason);
+      continue;
+    }
+    maybe_publish_keyframe(stats.frame);
+
+    ++fps_frames;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - fps_t0 > std::chrono::seconds(1)) {
+      fps = fps_frames / std::chrono::duration<double>(now - fps_t0).count();
+      fps_t0 = now;
+      fps_frames = 0;
+    }
+    auto& st = status_->status();
+    st.frames = frames;
+    st.features = stats.features_in_state;
+    st.keyframes_sent = keyframes_sent_;
+    st.updates_applied = updates_applied_;
+    st.messages_rejected = updates_rejected_ + updates_foreign_ + rejected_frames;
+    st.bytes_sent = dds_ ? static_cast<long long>(dds_->keyframe_writer.bytes_written()) : 0;
+    status_->extra()["fps"] = fps;
+    status_->publish();
+  }
+  // Collect the updates still in flight (bounded) so the last keyframes count too.
+  const auto drain_until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (dds_ && !awaiting_.empty() && initializer_matched() && std::chrono::steady_clock::now() < drain_until &&
+         !shutdown_.requested()) {
+    poll_updates(true, std::chrono::milliseconds(50));
+  }
+  const double duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+
+  nlohmann::json j;
+  j["id"] = options_.id;
+  j["frames"] = frames;
+  j["frames_rejected"] = rejected_frames;
+  j["keyframes_sent"] = keyframes_sent_;
+  j["updates_applied"] = updates_applied_;
+  j["updates_duplicate"] = updates_duplicate_;
+  j["updates_ignored"] = updates_duplicate_ + slam_.counters().coop.ignored_deleted;
+  j["coop_features_applied"] = coop_features_applied_;
+  j["coop_features_initialized"] = features_initialized_;
+  j["coop_ignored_deleted"] = slam_.counters().coop.ignored_deleted;
+  j["coop_gated"] = slam_.counters().coop.gated;
+  j["coop_rejected"] = slam_.counters().coop.rejected;
+  j["messages_rejected"] = updates_rejected_ + updates_foreign_ + rejected_frames;
+  j["rejected_by_reason"] = rejected_;
+  j["deterministic_waits_timed_out"] = waits_timed_out_;
+  j["keyframes_unanswered"] = awaiting_.size();
+  j["bytes_sent"] = nlohmann::json::object();
+  if (dds_) j["bytes_sent"][dds::kRobotKeyframeTopic] = dds_->keyframe_writer.bytes_written();
+  j["duration_s"] = duration_s;
+  j["sequence_s"] = stamp0 ? to_seconds(slam_.last_stamp() - *stamp0) : 0.0;
+  j["latency_ms"] = latency_ms_;
+  j["updates_log"] = nlohmann::json::array();
+  for (const auto& [seq, at] : applied_log_) j["updates_log"].push_back({{"keyframe_seq", seq}, {"frame", at}});
+  j["latency"] = agent::summarize(latency_ms_);
+  if (recorder) {
+    ekf::RunSummary summary;
+    summary.agent = options_.name;
+    summary.mode = options_.solo ? "solo" : "coop";
+    summary.keyframes_sent = keyframes_sent_;
+    summary.messages_rejected = updates_rejected_ + updates_foreign_ + rejected_frames;
+    summary.duration_s = duration_s;
+    recorder->write(slam_, summary, j);
+  }
+
+  status_->status().state = "finished";
+  status_->publish(true);
+  log().info("robot {}: {} frames in {:.1f} s, {} keyframes sent, {} updates applied ({} features)", options_.id, frames,
+             duration_s, keyframes_sent_, updates_applied_, coop_features_applied_);
+  return 0;
+}
+
+}  // namespace parallax::robot

@@ -1,0 +1,85 @@
+#pragma once
+/// parallax-robot's node: runs the inverse-depth EKF on its frames, publishes a keyframe
+/// when it holds features whose depth is still uncertain (rays, inverse-depth state and
+/// covariance, BRIEF descriptors; no image unless asked), applies the landmark updates
+/// addressed to it (its own partition; updates for another robot are rejected and counted,
+/// duplicates ignored), and writes trajectory, map and metrics (docs/run_folder.md).
+///
+/// Solo mode: no DDS at all (the same EKF on the same frames, for comparison).
+/// Deterministic mode: before frame k + lag the robot waits (bounded) for the update of the
+/// keyframe it sent at frame k — unless no initializer is matched (then it goes on solo
+/// and resumes cooperating when one appears). Real-time mode paces frames at the frame rate.
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <vector>
+
+#include "parallax/agent/status.hpp"
+#include "parallax/dataset/frame_source.hpp"
+#include "parallax/dds/entity.hpp"
+#include "parallax/ekf/mono_slam.hpp"
+#include "parallax/vision/brief.hpp"
+
+namespace parallax::robot {
+
+struct NodeOptions {
+  AgentId id = 0;
+  std::string name;
+  int domain = 0;
+  bool solo = false;
+  bool deterministic = false;
+  bool realtime = false;
+  int keyframe_every_frames = 10;   ///< at most one keyframe per this many frames
+  int min_keyframe_features = 3;    ///< uncertain features needed to publish a keyframe
+  bool keyframe_image = false;      ///< attach the image (display only)
+  int deterministic_lag_frames = 5;
+  double update_wait_s = 3.0;       ///< bound of the deterministic wait for one update
+  double initializer_wait_s = 10.0; ///< deterministic: wait this long for an initializer at start
+  ekf::EkfOptions ekf;
+  vision::BriefOptions brief;
+  std::filesystem::path out_dir;
+  bool status_stdout = false;
+};
+
+class RobotNode {
+ public:
+  RobotNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> source, geometry::SE3 T_w_c0,
+            std::vector<ekf::KnownPoint> known_points, dds::ShutdownSignal& shutdown);
+  ~RobotNode();
+  int run();
+
+ private:
+  struct Dds;
+  void poll_updates(bool block, std::chrono::milliseconds timeout);
+  void maybe_publish_keyframe(std::int64_t frame_index);
+  bool initializer_matched() const;
+
+  NodeOptions options_;
+  std::unique_ptr<dataset::FrameSource> source_;
+  dds::ShutdownSignal& shutdown_;
+  ekf::MonoSlam slam_;
+  vision::Brief brief_;
+  std::unique_ptr<Dds> dds_;  ///< null in solo mode
+  std::unique_ptr<agent::StatusReporter> status_;
+
+  KeyframeSeq next_seq_ = 0;
+  std::int64_t last_keyframe_frame_ = -1000000;
+  struct Sent {
+    std::int64_t frame;
+    std::chrono::steady_clock::time_point at;
+  };
+  std::map<KeyframeSeq, Sent> awaiting_;      ///< keyframes sent, update not yet received
+  std::set<KeyframeSeq> answered_;            ///< updates applied (duplicates ignored)
+  std::vector<double> latency_ms_;            ///< keyframe publish → update receipt
+  std::vector<std::pair<KeyframeSeq, std::int64_t>> applied_log_;  ///< (keyframe seq, frames processed at receipt)
+  std::int64_t frames_processed_ = 0;
+  long long updates_applied_ = 0, updates_duplicate_ = 0, updates_rejected_ = 0, updates_foreign_ = 0;
+  long long features_initialized_ = 0, coop_features_applied_ = 0;
+  long long keyframes_sent_ = 0, waits_timed_out_ = 0;
+  std::map<std::string, long long> rejected_;
+};
+
+}  // namespace parallax::robot

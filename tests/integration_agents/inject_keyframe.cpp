@@ -1,0 +1,92 @@
+// Test helper: publishes malformed robot keyframes (NaN pose, raw image of the wrong size,
+// duplicated feature ids) and then a valid one on a domain, and waits for the initializer's
+// landmark update to the valid one. Exit 0 iff that update arrives (the service kept serving
+// after the malformed samples), 1 otherwise, 2 on usage errors.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <thread>
+
+#include "parallax/dds/convert.hpp"
+#include "parallax/dds/entity.hpp"
+#include "parallax/dds/topics.hpp"
+
+using namespace parallax;
+
+int main(int argc, char** argv) {
+  CLI::App app{"inject malformed robot keyframes, then a valid one"};
+  int domain = 0, robot_id = 77;
+  double timeout_s = 20;
+  app.add_option("--domain", domain)->required();
+  app.add_option("--robot-id", robot_id);
+  app.add_option("--timeout", timeout_s);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    dds::Participant participant(domain);
+    dds::Topic<parallax_RobotKeyframe> kf_topic(participant, dds::kRobotKeyframeTopic);
+    dds::Topic<parallax_LandmarkUpdate> up_topic(participant, dds::kLandmarkUpdateTopic);
+    dds::Writer<parallax_RobotKeyframe> writer(participant, kf_topic, dds::robot_keyframe_qos());
+    dds::Subscriber sub(participant, {dds::robot_partition(robot_id)});
+    dds::Reader<parallax_LandmarkUpdate> reader(sub, up_topic, dds::landmark_update_qos());
+    if (!writer.wait_for_readers(1, std::chrono::seconds(static_cast<int>(timeout_s)))) {
+      std::cerr << "no initializer matched\n";
+      return 1;
+    }
+    RobotKeyframe kf;
+    kf.robot_id = robot_id;
+    kf.stamp = 1'000'000'000;
+    kf.pose.cov = Mat6::Identity() * 1e-4;
+    for (int i = 0; i < 20; ++i) {
+      KeyframeFeature f;
+      f.id = i;
+      f.uv = Vec2(100 + 20 * i, 240);
+      f.inverse_depth << 0, 0, 0, 0.01 * i, 0.0, 0.5;
+      f.inverse_depth_cov = Mat6::Identity() * 1e-4;
+      f.inverse_depth_cov(5, 5) = 0.25;
+      kf.features.push_back(f);
+    }
+    // 1) NaN in the pose.
+    kf.seq = 0;
+    auto bad_pose = dds::to_msg(kf);
+    bad_pose->pose.position[0] = std::nan("");
+    writer.write(*bad_pose);
+    // 2) Raw image whose byte count is not width × height.
+    kf.seq = 1;
+    kf.image = cv::Mat(480, 640, CV_8UC1, cv::Scalar(128));
+    auto bad_image = dds::to_msg(kf);
+    bad_image->image.data._length -= 10;
+    writer.write(*bad_image);
+    kf.image = cv::Mat();
+    // 3) Duplicated feature ids.
+    kf.seq = 2;
+    auto dup = dds::to_msg(kf);
+    dup->features._buffer[1].id = dup->features._buffer[0].id;
+    writer.write(*dup);
+    // 4) A valid keyframe: it must be answered.
+    kf.seq = 3;
+    writer.write(*dds::to_msg(kf));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < deadline) {
+      for (auto& s : reader.take()) {
+        if (!s.info.valid_data) continue;
+        auto u = dds::from_msg(*s.data);
+        if (!u.ok()) continue;
+        std::cout << "update for keyframe " << u.value().keyframe_seq << " with " << u.value().matches.size()
+                  << " matches\n";
+        if (u.value().keyframe_seq != 3) {
+          std::cerr << "an update answered malformed keyframe " << u.value().keyframe_seq << "\n";
+          return 1;
+        }
+        return u.value().matches.size() == kf.features.size() ? 0 : 1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::cerr << "no update for the valid keyframe within " << timeout_s << " s\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
+}

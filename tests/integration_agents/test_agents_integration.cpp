@@ -1,0 +1,233 @@
+// Multi-process integration tests of the distributed system: real parallax-robot,
+// parallax-human and parallax-initializer processes over loopback Cyclone DDS
+// (deploy/cyclonedds/loopback.xml), each test on its own domain id, every child reaped.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "parallax/eval/map_metrics.hpp"
+#include "process_group.hpp"
+
+namespace parallax {
+namespace {
+
+namespace fs = std::filesystem;
+using cli::ChildSpec;
+using cli::ProcessGroup;
+
+const fs::path kBin = PARALLAX_BIN_DIR;
+const fs::path kSource = PARALLAX_SOURCE_DIR;
+
+int test_domain(int k) { return 20 + static_cast<int>((getpid() * 7 + k * 31) % 200); }
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "integration" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  EXPECT_TRUE(in.good()) << "missing " << p;
+  if (!in) return nlohmann::json::object();
+  return nlohmann::json::parse(in);
+}
+
+/// Runs one command to completion (bounded); returns its exit code (-1 on timeout).
+int run(const std::vector<std::string>& argv, const fs::path& log, std::chrono::seconds timeout,
+        std::vector<std::string>* lines = nullptr) {
+  ProcessGroup g;
+  g.spawn(ChildSpec{"cmd", argv, log.string()});
+  int code = -1;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (g.poll(std::chrono::milliseconds(100), [&](std::size_t, const std::string& l) { if (lines) lines->push_back(l); },
+                [&](std::size_t, int c) { code = c; })) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      g.terminate_all();
+      ADD_FAILURE() << argv[0] << " timed out after " << timeout.count() << " s (log " << log << ")";
+      return -1;
+    }
+  }
+  return code;
+}
+
+struct RobotResult {
+  nlohmann::json metrics;
+  double mean_depth_error = 0.0;
+  std::size_t landmarks = 0;
+};
+
+RobotResult robot_result(const fs::path& dir) {
+  RobotResult r;
+  r.metrics = read_json(dir / "metrics.json");
+  const auto lm = eval::read_landmarks_csv((dir / "landmarks.csv").string());
+  const auto d = eval::landmark_depth_errors(lm.landmarks, 1.0);
+  r.mean_depth_error = d.abs_m.mean;
+  r.landmarks = d.with_truth;
+  return r;
+}
+
+/// `parallax run SCENARIO --solo --deterministic`; returns the run folder.
+fs::path launch(const std::string& scenario, const std::string& name, int domain) {
+  const fs::path out = fresh_dir(name);
+  const int code = run({(kBin / "parallax").string(), "run", (kSource / "deploy/scenarios" / scenario).string(), "--solo",
+                        "--deterministic", "--domain", std::to_string(domain), "--out", (out / "run").string()},
+                       out / "launcher.log", std::chrono::seconds(600));
+  EXPECT_EQ(code, 0) << "parallax run failed; see " << out;
+  return out / "run";
+}
+
+TEST(Agents, OfficeCooperationCutsDepthErrorThreefold) {
+  const fs::path run_dir = launch("office.pbtxt", "office", test_domain(1));
+  const auto manifest = read_json(run_dir / "run.json");
+  int compared = 0;
+  for (const auto& a : manifest["agents"]) {
+    if (a["role"] != "robot" || a["mode"] != "coop") continue;
+    const RobotResult coop = robot_result(run_dir / a["dir"].get<std::string>());
+    const RobotResult solo = robot_result(run_dir / (a["dir"].get<std::string>() + "-solo"));
+    EXPECT_GT(coop.metrics["updates_applied"].get<long long>(), 0);
+    EXPECT_GT(coop.metrics["coop_features_applied"].get<long long>(), 0);
+    EXPECT_EQ(solo.metrics["updates_applied"].get<long long>(), 0);
+    EXPECT_GT(coop.landmarks, 20u);
+    EXPECT_GT(solo.landmarks, 20u);
+    EXPECT_LE(3.0 * coop.mean_depth_error, solo.mean_depth_error)
+        << "coop " << coop.mean_depth_error << " m vs solo " << solo.mean_depth_error << " m";
+    std::cout << a["name"] << ": mean landmark depth error coop " << coop.mean_depth_error << " m, solo "
+              << solo.mean_depth_error << " m\n";
+    ++compared;
+  }
+  EXPECT_EQ(compared, 1);
+  EXPECT_TRUE(fs::exists(run_dir / "report.html"));
+}
+
+TEST(Agents, TwoRobotsEachGetOnlyTheirOwnUpdatesAndBothImprove) {
+  const fs::path run_dir = launch("two_robots.pbtxt", "two_robots", test_domain(2));
+  const auto manifest = read_json(run_dir / "run.json");
+  const auto init = read_json(run_dir / "initializer" / "metrics.json");
+  int robots = 0;
+  for (const auto& a : manifest["agents"]) {
+    if (a["role"] != "robot" || a["mode"] != "coop") continue;
+    const std::string dir = a["dir"];
+    const RobotResult coop = robot_result(run_dir / dir);
+    const RobotResult solo = robot_result(run_dir / (dir + "-solo"));
+    const auto& m = coop.metrics;
+    EXPECT_GT(m["updates_applied"].get<long long>(), 0) << dir;
+    // Partition + key: no update addressed to the other robot ever reached this one.
+    EXPECT_EQ(m["rejected_by_reason"].value("landmark_update.robot_id", 0LL), 0) << dir;
+    // Every update it applied answers one of its own keyframes, each at most once.
+    EXPECT_LE(m["updates_applied"].get<long long>(), m["keyframes_sent"].get<long long>()) << dir;
+    EXPECT_EQ(init["keyframes_per_robot"].value(std::to_string(a["id"].get<int>()), -1LL),
+              m["keyframes_sent"].get<long long>())
+        << dir;
+    EXPECT_LT(coop.mean_depth_error, solo.mean_depth_error) << dir;
+    std::cout << dir << ": depth error coop " << coop.mean_depth_error << " m, solo " << solo.mean_depth_error << " m\n";
+    ++robots;
+  }
+  EXPECT_EQ(robots, 2);
+}
+
+TEST(Agents, MalformedKeyframesAreRejectedAndCountedAndServiceGoesOn) {
+  const fs::path out = fresh_dir("malformed");
+  const int domain = test_domain(3);
+  ProcessGroup g;
+  g.spawn(ChildSpec{"initializer",
+                    {(kBin / "parallax-initializer").string(), "--id", "900", "--domain", std::to_string(domain), "--out",
+                     (out / "initializer").string()},
+                    (out / "initializer.log").string()});
+  const int code = run({(kBin / "inject_keyframe").string(), "--domain", std::to_string(domain), "--robot-id", "77"},
+                       out / "inject.log", std::chrono::seconds(60));
+  EXPECT_EQ(code, 0) << "the valid keyframe after the malformed ones was not answered; see " << out;
+  g.terminate_all(std::chrono::seconds(10));
+  const auto m = read_json(out / "initializer" / "metrics.json");
+  EXPECT_EQ(m["messages_rejected"].get<long long>(), 3);
+  EXPECT_EQ(m["robot_keyframes"].get<long long>(), 1);
+  EXPECT_EQ(m["updates_sent"].get<long long>(), 1);
+  std::cout << "rejections by reason: " << m["rejected_by_reason"].dump() << "\n";
+}
+
+TEST(Agents, InitializerRestartMidRunRobotGoesSoloThenResumes) {
+  const fs::path out = fresh_dir("restart");
+  const int domain = test_domain(4);
+  const std::string scenario = (kSource / "deploy/scenarios/office.pbtxt").string();
+  auto init_argv = [&] {
+    return std::vector<std::string>{(kBin / "parallax-initializer").string(), "--id", "900", "--domain",
+                                    std::to_string(domain), "--out", (out / "initializer").string()};
+  };
+  ProcessGroup g;
+  g.spawn(ChildSpec{"human", {(kBin / "parallax-human").string(), "--id", "101", "--scenario", scenario, "--domain",
+                              std::to_string(domain), "--realtime", "--out", (out / "human").string()},
+                    (out / "human.log").string()});
+  std::size_t init_index = g.spawn(ChildSpec{"initializer", init_argv(), (out / "initializer-1.log").string()});
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const std::size_t robot = g.spawn(ChildSpec{"robot", {(kBin / "parallax-robot").string(), "--id", "1", "--scenario", scenario,
+                                                         "--domain", std::to_string(domain), "--realtime", "--frames", "450",
+                                                         "--status-stdout", "--out", (out / "robot").string()},
+                                              (out / "robot.log").string()});
+  long long frames = 0;
+  int robot_code = -1;
+  bool killed = false, restarted = false;
+  long long killed_at = 0, restarted_at = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(180);
+  while (robot_code < 0 && std::chrono::steady_clock::now() < deadline) {
+    g.poll(
+        std::chrono::milliseconds(50),
+        [&](std::size_t i, const std::string& l) {
+          if (i != robot) return;
+          auto j = nlohmann::json::parse(l, nullptr, false);
+          if (j.is_object() && j.contains("frames")) frames = j["frames"].get<long long>();
+        },
+        [&](std::size_t i, int c) {
+          if (i == robot) robot_code = c;
+        });
+    if (!killed && frames >= 120) {
+      kill(g.pid(init_index), SIGKILL);
+      killed = true;
+      killed_at = frames;
+    }
+    if (killed && !restarted && frames >= 240) {
+      init_index = g.spawn(ChildSpec{"initializer-2", init_argv(), (out / "initializer-2.log").string()});
+      restarted = true;
+      restarted_at = frames;
+    }
+  }
+  g.terminate_all();
+  ASSERT_TRUE(killed && restarted) << "robot reached only frame " << frames;
+  EXPECT_EQ(robot_code, 0) << "the robot must survive the initializer's death";
+  const auto m = read_json(out / "robot" / "metrics.json");
+  int before = 0, after = 0;
+  for (const auto& u : m["updates_log"]) {
+    const long long f = u["frame"].get<long long>();
+    before += f <= killed_at;
+    after += f > restarted_at;
+  }
+  EXPECT_GT(before, 0) << "no cooperation before the kill";
+  EXPECT_GT(after, 0) << "cooperation did not resume after the restart";
+  EXPECT_EQ(m["frames"].get<long long>(), 450);
+  std::cout << "updates before kill (frame " << killed_at << "): " << before << ", after restart (frame " << restarted_at
+            << "): " << after << "\n";
+}
+
+TEST(Agents, AgentIdUsedTwiceIsRefused) {
+  const fs::path out = fresh_dir("duplicate_id");
+  const int domain = test_domain(5);
+  ProcessGroup g;
+  g.spawn(ChildSpec{"first", {(kBin / "parallax-initializer").string(), "--id", "5", "--domain", std::to_string(domain)},
+                    (out / "first.log").string()});
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const int code = run({(kBin / "parallax-initializer").string(), "--id", "5", "--domain", std::to_string(domain)},
+                       out / "second.log", std::chrono::seconds(30));
+  g.terminate_all();
+  EXPECT_EQ(code, 2);
+  std::ifstream log(out / "second.log");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("already used"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace parallax

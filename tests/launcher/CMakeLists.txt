@@ -1,0 +1,1 @@
+parallax_gtest(launcher SOURCES test_launcher.cpp LINKS parallax_launcher parallax::config)
