@@ -95,12 +95,10 @@ cv::Mat procedural_texture(std::uint64_t seed, int width, int height, double con
   }
   // Finest scales: random gray cells of 4, 2 and 1 texels (axis-aligned; corners at every cell
   // vertex), so a close-up view still has corners inside every small patch.
+  cv::RNG cells(seed ^ 0xCE115EEDULL);  // deterministic, platform-independent generator
   for (int cell : {4, 2, 1}) {
     cv::Mat small(std::max(1, height / cell), std::max(1, width / cell), CV_8UC1);
-    for (int j = 0; j < small.rows; ++j) {
-      auto* row = small.ptr<std::uint8_t>(j);
-      for (int i = 0; i < small.cols; ++i) row[i] = static_cast<std::uint8_t>(std::lround(rnd.in(10.0, 245.0)));
-    }
+    cells.fill(small, cv::RNG::UNIFORM, 10, 246);
     cv::resize(small, layer, cv::Size(width, height), 0, 0, cv::INTER_NEAREST);
     cv::add(acc, layer, acc, cv::noArray(), CV_32FC1);
   }
