@@ -31,6 +31,7 @@ struct MonoSlam::Track {
   Quat q0 = Quat::Identity();
   int predicted = 0;
   int found = 0;
+  std::int64_t last_predicted_frame = 0;
   bool known = false;
 };
 
@@ -116,13 +117,25 @@ FrameStats MonoSlam::process_frame(TimestampNs stamp, const cv::Mat& gray) {
     initialize(gray);
   } else {
     const double rate2 = options_.frame_rate_hz * options_.frame_rate_hz;
+    auto tick = std::chrono::steady_clock::now();
+    auto lap = [&tick]() {
+      const auto now = std::chrono::steady_clock::now();
+      const double ms = std::chrono::duration<double, std::milli>(now - tick).count();
+      tick = now;
+      return ms;
+    };
     StateHelper::predict(*state_, dt, options_.sigma_a_per_frame * rate2, options_.sigma_alpha_per_frame * rate2);
+    st.predict_ms = lap();
     std::vector<Candidate> cands;
     search(gray, cands, st);
+    st.search_ms = lap();
     ransac_update(cands, st);
+    st.update_ms = lap();
   }
+  const auto tm = std::chrono::steady_clock::now();
   manage_map(gray, st);
   update_records();
+  st.map_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tm).count();
   gray.copyTo(last_gray_);
   st.features_in_state = state_->feature_count();
   st.coop_applied = coop_since_frame_;
@@ -253,6 +266,7 @@ void MonoSlam::search(const cv::Mat& gray, std::vector<Candidate>& cands, FrameS
     if (!camera_.in_image(h, half + 1)) continue;
     ++st.predicted;
     ++t.predicted;
+    t.last_predicted_frame = frame_;
     TrackedFeature tf;
     tf.id = id;
     tf.uv = h;
@@ -373,6 +387,24 @@ void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
       ++counters_.features_deleted;
     }
   }
+  // bounded state: evict the features unseen for longest
+  if (options_.max_features_in_state > 0 && s.feature_count() > options_.max_features_in_state) {
+    std::vector<std::pair<std::int64_t, FeatureId>> age;
+    for (const auto& f : s.features()) {
+      const Track& t = tracks_.at(f.id);
+      if (!t.known && t.last_predicted_frame < frame_) age.emplace_back(t.last_predicted_frame, f.id);
+    }
+    std::sort(age.begin(), age.end());
+    const int excess = s.feature_count() - options_.max_features_in_state;
+    for (int k = 0; k < excess && k < static_cast<int>(age.size()); ++k) {
+      const FeatureId id = age[k].second;
+      StateHelper::remove(s, s.find(id));
+      tracks_.erase(id);
+      records_[id].deleted_frame = frame_;
+      ++st.deleted;
+      ++counters_.features_deleted;
+    }
+  }
   // inverse depth → XYZ
   for (int i = 0; i < s.feature_count(); ++i) {
     if (s.features()[i].param != FeatureParametrization::kInverseDepth) continue;
@@ -401,6 +433,7 @@ int MonoSlam::add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv) {
   ++next_id_;
   t.r0 = s.r();
   t.q0 = s.q();
+  t.last_predicted_frame = frame_;
   tracks_.emplace(id, std::move(t));
   LandmarkRecord rec;
   rec.id = id;
@@ -426,15 +459,39 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
   const int need = std::min(options_.max_new_per_frame, options_.min_features_in_view - static_cast<int>(in_view.size()));
   if (need <= 0) return;
   vision::CornerOptions co;
-  co.max_corners = 2 * need;
   co.quality_level = options_.corner_quality;
   co.min_distance = options_.corner_min_distance;
   co.border = std::max(options_.image_border, options_.patch_size + 1);
   co.exclude_radius = options_.corner_min_distance;
-  const std::vector<Vec2> corners = vision::detect_corners(gray, in_view, co);
-  for (const auto& uv : corners) {
+  // Detect in the emptiest cells of a 4×4 grid only (Civera's code searches random boxes
+  // without features; a full-image Shi–Tomasi pass costs several ms).
+  constexpr int kGrid = 4;
+  const int cw = (gray.cols + kGrid - 1) / kGrid, ch = (gray.rows + kGrid - 1) / kGrid;
+  std::vector<int> count(kGrid * kGrid, 0);
+  for (const auto& uv : in_view) {
+    const int cx = std::clamp(static_cast<int>(uv.x()) / cw, 0, kGrid - 1);
+    const int cy = std::clamp(static_cast<int>(uv.y()) / ch, 0, kGrid - 1);
+    ++count[cy * kGrid + cx];
+  }
+  std::vector<int> cells(kGrid * kGrid);
+  std::iota(cells.begin(), cells.end(), 0);
+  std::shuffle(cells.begin(), cells.end(), rng_);
+  std::stable_sort(cells.begin(), cells.end(), [&](int a, int b) { return count[a] < count[b]; });
+  const int per_cell = 2;
+  for (int c : cells) {
     if (st.new_features >= need) break;
-    if (add_inverse_depth_feature(gray, uv) >= 0) ++st.new_features;
+    co.max_corners = std::min(need - st.new_features, per_cell) + 2;
+    const cv::Rect roi((c % kGrid) * cw, (c / kGrid) * ch, cw, ch);
+    const std::vector<Vec2> corners = vision::detect_corners(gray, in_view, co, roi);
+    int added = 0;
+    for (const auto& uv : corners) {
+      if (st.new_features >= need || added >= per_cell) break;
+      if (add_inverse_depth_feature(gray, uv) >= 0) {
+        ++st.new_features;
+        ++added;
+        in_view.push_back(uv);
+      }
+    }
   }
 }
 

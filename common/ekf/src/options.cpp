@@ -32,6 +32,7 @@ std::string EkfOptions::validate() const {
   if (ransac_max_hypotheses < 1) return bad("ransac_max_hypotheses", "must be >= 1", ransac_max_hypotheses);
   if (!pos(rescue_chi2)) return bad("rescue_chi2", "must be > 0", rescue_chi2);
   if (min_features_in_view < 0) return bad("min_features_in_view", "must be >= 0", min_features_in_view);
+  if (max_features_in_state < 0) return bad("max_features_in_state", "must be >= 0", max_features_in_state);
   if (max_new_per_frame < 0) return bad("max_new_per_frame", "must be >= 0", max_new_per_frame);
   if (delete_min_predicted < 0) return bad("delete_min_predicted", "must be >= 0", delete_min_predicted);
   if (!(delete_min_ratio >= 0 && delete_min_ratio <= 1)) return bad("delete_min_ratio", "must be in [0, 1]", delete_min_ratio);

@@ -63,6 +63,8 @@ struct FrameStats {
   int converted = 0;
   int coop_applied = 0;  ///< cooperative updates applied since the previous frame
   double time_ms = 0.0;
+  /// Breakdown of time_ms: prediction, active search, RANSAC + updates, map management.
+  double predict_ms = 0.0, search_ms = 0.0, update_ms = 0.0, map_ms = 0.0;
 };
 
 /// Life of one landmark (for landmarks.csv / convergence.csv, docs/run_folder.md).

@@ -35,6 +35,9 @@ struct EkfOptions {
 
   // --- map management -----------------------------------------------------------------------
   int min_features_in_view = 25;
+  /// Cap on the features in the state (0: none). Beyond it, the features not seen for the
+  /// longest time are removed (bounded cost per frame; known target points are kept).
+  int max_features_in_state = 100;
   int max_new_per_frame = 25;
   int delete_min_predicted = 5;      ///< delete a feature found in < delete_min_ratio of > N searches
   double delete_min_ratio = 0.5;

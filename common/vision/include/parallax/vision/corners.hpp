@@ -19,8 +19,11 @@ struct CornerOptions {
   double exclude_radius = 15.0; ///< px around every pixel in `exclude`
 };
 
-/// Corners sorted by decreasing score. `gray` must be CV_8UC1 (else std::invalid_argument).
-std::vector<Vec2> detect_corners(const cv::Mat& gray, const std::vector<Vec2>& exclude, const CornerOptions& options);
+/// Corners sorted by decreasing score, in full-image pixel coordinates. `gray` must be CV_8UC1
+/// (else std::invalid_argument). A non-empty `roi` restricts detection to that rectangle
+/// (clipped to the image; the border rule still applies to the full image).
+std::vector<Vec2> detect_corners(const cv::Mat& gray, const std::vector<Vec2>& exclude, const CornerOptions& options,
+                                 const cv::Rect& roi = cv::Rect());
 
 /// The mask used by detect_corners (CV_8UC1, 255 = allowed).
 cv::Mat corner_mask(const cv::Size& size, const std::vector<Vec2>& exclude, double exclude_radius, int border);

@@ -1,0 +1,53 @@
+#pragma once
+/// Writers of a SLAM output folder (docs/run_folder.md): trajectory.txt, groundtruth.txt,
+/// map.csv, landmarks.csv, convergence.csv, frames.csv, metrics.json. Used by `parallax slam`
+/// and by the robot agent process.
+///
+/// Ground truth (when the frame source has it): the true pose of each frame, and the exact
+/// depth map, from which each new landmark gets its true depth along the birth ray
+/// (z·|(x, y, 1)| at the rounded birth pixel) and its true position T_w_c,gt · (z·(x, y, 1)).
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core/mat.hpp>
+
+#include "parallax/ekf/mono_slam.hpp"
+
+namespace parallax::ekf {
+
+struct RunSummary {
+  std::string agent = "robot";
+  std::string mode = "solo";  ///< "solo" or "coop"
+  std::int64_t keyframes_sent = 0;
+  std::int64_t messages_rejected = 0;
+  double duration_s = 0.0;
+};
+
+class SlamRecorder {
+ public:
+  /// Creates `out_dir` (and parents). Throws std::runtime_error if it cannot.
+  explicit SlamRecorder(std::string out_dir);
+
+  /// Call after every MonoSlam::process_frame (accepted or not). T_w_c_gt and depth (CV_32FC1
+  /// z-depth, may be empty) are optional ground truth; the depth sets the landmarks' true depth.
+  void on_frame(MonoSlam& slam, const FrameStats& stats, const std::optional<geometry::SE3>& T_w_c_gt,
+                const cv::Mat& depth);
+
+  /// Write every file. `extra` is merged into metrics.json (e.g. bytes_sent, latency_ms).
+  void write(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra = {}) const;
+
+  const std::string& out_dir() const { return dir_; }
+  const std::vector<FrameStats>& frames() const { return frames_; }
+
+ private:
+  std::string dir_;
+  std::vector<FrameStats> frames_;
+  std::vector<std::pair<TimestampNs, geometry::SE3>> trajectory_;
+  std::vector<std::pair<TimestampNs, geometry::SE3>> groundtruth_;
+  std::map<FeatureId, Vec3> gt_points_;
+};
+
+}  // namespace parallax::ekf

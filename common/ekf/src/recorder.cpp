@@ -1,0 +1,152 @@
+#include "parallax/ekf/recorder.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace parallax::ekf {
+
+namespace {
+
+std::ofstream open_out(const std::string& path) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot open for writing");
+  return f;
+}
+
+std::string num(double v, const char* fmt = "%.6g") {
+  if (!std::isfinite(v)) return "nan";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
+
+std::string frame_or_nan(std::int64_t f) { return f < 0 ? "nan" : std::to_string(f); }
+
+void write_tum(const std::string& path, const std::vector<std::pair<TimestampNs, geometry::SE3>>& poses) {
+  auto f = open_out(path);
+  f << "# timestamp tx ty tz qx qy qz qw\n";
+  char buf[256];
+  for (const auto& [t, T] : poses) {
+    const Quat& q = T.quaternion();
+    const Vec3& p = T.translation();
+    std::snprintf(buf, sizeof buf, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", to_seconds(t), p.x(), p.y(), p.z(),
+                  q.x(), q.y(), q.z(), q.w());
+    f << buf;
+  }
+}
+
+}  // namespace
+
+SlamRecorder::SlamRecorder(std::string out_dir) : dir_(std::move(out_dir)) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
+  if (ec || !std::filesystem::is_directory(dir_)) {
+    throw std::runtime_error(dir_ + ": cannot create output folder (" + ec.message() + ")");
+  }
+}
+
+void SlamRecorder::on_frame(MonoSlam& slam, const FrameStats& st, const std::optional<geometry::SE3>& T_gt,
+                            const cv::Mat& depth) {
+  if (!st.accepted) return;
+  frames_.push_back(st);
+  trajectory_.emplace_back(st.stamp, slam.state().pose());
+  if (T_gt) groundtruth_.emplace_back(st.stamp, *T_gt);
+  if (depth.empty() || depth.type() != CV_32FC1) return;
+  for (FeatureId id : slam.born_last_frame()) {
+    const auto& rec = slam.landmarks()[id];
+    const int u = static_cast<int>(std::lround(rec.birth_uv.x())), v = static_cast<int>(std::lround(rec.birth_uv.y()));
+    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+    const double z = depth.at<float>(v, u);
+    Vec3 ray;
+    if (!(z > 0) || !slam.camera().unproject(rec.birth_uv, ray)) continue;
+    slam.set_ground_truth_depth(id, z * ray.norm());
+    if (T_gt) gt_points_[id] = *T_gt * (z * ray);
+  }
+}
+
+void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra) const {
+  namespace fs = std::filesystem;
+  const fs::path dir(dir_);
+  write_tum((dir / "trajectory.txt").string(), trajectory_);
+  if (!groundtruth_.empty()) write_tum((dir / "groundtruth.txt").string(), groundtruth_);
+
+  const auto& records = slam.landmarks();
+  {  // map.csv: landmarks in the state at the end
+    auto f = open_out((dir / "map.csv").string());
+    f << "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z\n";
+    if (slam.initialized()) {
+      const State& s = slam.state();
+      for (int i = 0; i < s.feature_count(); ++i) {
+        const FeatureId id = s.features()[i].id;
+        const Vec3 p = s.point(i);
+        const Mat3 C = s.point_covariance(i);
+        const auto gt = gt_points_.find(id);
+        const Vec3 g = gt != gt_points_.end() ? gt->second : Vec3::Constant(std::nan(""));
+        f << id << ',' << num(p.x(), "%.9g") << ',' << num(p.y(), "%.9g") << ',' << num(p.z(), "%.9g") << ','
+          << num(C(0, 0)) << ',' << num(C(0, 1)) << ',' << num(C(0, 2)) << ',' << num(C(1, 1)) << ','
+          << num(C(1, 2)) << ',' << num(C(2, 2)) << ','
+          << (s.features()[i].param == FeatureParametrization::kInverseDepth ? "inverse_depth" : "xyz") << ','
+          << records[id].birth_frame << ',' << records[id].coop_updates << ',' << num(g.x(), "%.9g") << ','
+          << num(g.y(), "%.9g") << ',' << num(g.z(), "%.9g") << '\n';
+      }
+    }
+  }
+  {  // landmarks.csv and convergence.csv: every landmark ever created
+    auto f = open_out((dir / "landmarks.csv").string());
+    auto c = open_out((dir / "convergence.csv").string());
+    f << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth\n";
+    c << "id,age,depth_sigma,depth_error\n";
+    for (const auto& r : records) {
+      const double gt = r.gt_depth ? *r.gt_depth : std::nan("");
+      f << r.id << ',' << r.birth_frame << ',' << num(r.birth_uv.x(), "%.3f") << ',' << num(r.birth_uv.y(), "%.3f")
+        << ',' << frame_or_nan(r.deleted_frame) << ','
+        << (r.converged_frame < 0 ? std::string("nan") : std::to_string(r.converged_frame - r.birth_frame)) << ','
+        << frame_or_nan(r.coop_frame) << ',' << num(r.depth) << ',' << num(r.depth_sigma) << ',' << num(gt) << '\n';
+      for (std::size_t age = 0; age < r.history.size(); ++age) {
+        c << r.id << ',' << age << ',' << num(r.history[age].second) << ',' << num(r.history[age].first - gt) << '\n';
+      }
+    }
+  }
+  {  // frames.csv
+    auto f = open_out((dir / "frames.csv").string());
+    f << "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms\n";
+    for (const auto& st : frames_) {
+      f << st.frame << ',' << num(to_seconds(st.stamp), "%.9f") << ',' << st.features_in_state << ',' << st.predicted
+        << ',' << st.matched << ',' << st.inliers << ',' << st.new_features << ',' << st.deleted << ','
+        << st.coop_applied << ',' << num(st.time_ms, "%.3f") << '\n';
+    }
+  }
+  {  // metrics.json
+    const auto& k = slam.counters();
+    nlohmann::json j;
+    j["agent"] = summary.agent;
+    j["role"] = "robot";
+    j["mode"] = summary.mode;
+    j["frames"] = k.frames_accepted;
+    j["frames_rejected"] = k.frames_rejected;
+    j["keyframes_sent"] = summary.keyframes_sent;
+    j["updates_applied"] = k.coop.applied;
+    j["updates_ignored"] = k.coop.ignored_deleted;
+    j["updates_rejected"] = k.coop.rejected;
+    j["updates_gated"] = k.coop.gated;
+    j["messages_rejected"] = summary.messages_rejected;
+    j["bytes_sent"] = nlohmann::json::object();
+    j["bytes_received"] = nlohmann::json::object();
+    j["duration_s"] = summary.duration_s;
+    j["latency_ms"] = nlohmann::json::array();
+    j["features_created"] = k.features_created;
+    j["features_deleted"] = k.features_deleted;
+    j["features_converted"] = k.features_converted;
+    double total_ms = 0;
+    for (const auto& st : frames_) total_ms += st.time_ms;
+    j["mean_frame_ms"] = frames_.empty() ? 0.0 : total_ms / frames_.size();
+    if (extra.is_object()) j.merge_patch(extra);
+    auto f = open_out((dir / "metrics.json").string());
+    f << j.dump(2) << '\n';
+  }
+}
+
+}  // namespace parallax::ekf

@@ -1,0 +1,286 @@
+// The EKF on the synthetic office world (deploy/scenarios/office.pbtxt's robot), fixed seeds.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <opencv2/core.hpp>
+
+#include "parallax/ekf/recorder.hpp"
+#include "parallax/geometry/so3.hpp"
+#include "parallax/sim/renderer.hpp"
+#include "parallax/vision/brief.hpp"
+#include "synthetic_sequence.hpp"
+
+namespace parallax::ekf::test {
+namespace {
+
+// χ² quantiles for the ANEES bounds of N = 5 runs × 3 dof: χ²(15) at 2.5 % and 97.5 %.
+constexpr double kChi2_15_lo = 6.262, kChi2_15_hi = 27.488;
+
+TEST(Office, FiveSeedsKnownTargetSe3AndNoTargetSim3) {
+  const SyntheticSequence& seq = office_sequence(-1);
+  ASSERT_GE(seq.clean.size(), 600u);
+  ASSERT_GE(seq.known.size(), 3u) << "the known target must be in the first frame";
+  std::printf("office: %zu frames, %.2f m travelled, rendered in %.1f s, %zu target points\n", seq.clean.size(),
+              seq.distance, seq.render_seconds, seq.known.size());
+  std::vector<double> nees_sum(seq.clean.size(), 0.0);
+  for (int mode = 0; mode < 2; ++mode) {
+    const bool known = mode == 0;
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+      RunOptions o;
+      o.seed = seed;
+      o.known_target = known;
+      const RunResult r = run_sequence(seq, o);
+      std::printf("  %s seed %llu: rmse %.4f m (%.2f %% of %.2f m)%s, mean NEES %.2f, max err %.3f m, %.1f features in view, "
+                  "%.2f ms/frame (predict %.2f, search %.2f, update %.2f, map %.2f)\n",
+                  known ? "known target, SE(3)" : "no target,    Sim(3)", static_cast<unsigned long long>(seed), r.rmse,
+                  100 * r.rmse / seq.distance, seq.distance, known ? "" : (" scale " + std::to_string(r.scale)).c_str(),
+                  r.mean_nees, r.max_position_error, r.mean_features_in_view, r.ekf_ms_per_frame, r.predict_ms,
+                  r.search_ms, r.update_ms, r.map_ms);
+      EXPECT_FALSE(r.diverged) << "seed " << seed;
+      ASSERT_EQ(r.estimate.size(), seq.clean.size()) << "seed " << seed;
+      EXPECT_LE(r.rmse, 0.02 * seq.distance) << "seed " << seed << (known ? " (SE(3))" : " (Sim(3))");
+      EXPECT_GE(r.mean_features_in_view, 20.0);
+      if (known) {
+        for (std::size_t i = 0; i < r.nees_position.size(); ++i) nees_sum[i] += r.nees_position[i];
+      }
+    }
+  }
+  // Average NEES over the 5 runs per frame, then over the run (Bar-Shalom ANEES): inside the
+  // two-sided 95 % bounds of χ²(3·5)/5.
+  double anees = 0;
+  for (double v : nees_sum) anees += v / 5.0;
+  anees /= nees_sum.size();
+  std::printf("  camera position ANEES over 5 runs: %.2f (95 %% bounds [%.2f, %.2f])\n", anees, kChi2_15_lo / 5,
+              kChi2_15_hi / 5);
+  EXPECT_GE(anees, kChi2_15_lo / 5);
+  EXPECT_LE(anees, kChi2_15_hi / 5);
+}
+
+// A second camera of known pose seeing the robot's fresh features: the cooperative update must
+// shrink their error and covariance; deleted features and bad input are counted, never applied.
+TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
+  const SyntheticSequence& seq = office_sequence(40);
+  MonoSlam* raw = nullptr;
+  RunOptions o;
+  o.frames = 40;
+  run_sequence(seq, o, &raw);
+  std::unique_ptr<MonoSlam> slam(raw);
+  const State& s = slam->state();
+  const int last = static_cast<int>(s.feature_count()) > 0 ? 39 : 0;
+  const geometry::Camera cam(seq.intrinsics);
+  // Ground truth of each landmark: true camera at birth + true depth along the true ray.
+  auto gt_point = [&](FeatureId id, Vec3& p) {
+    const auto& rec = slam->landmarks()[id];
+    const int f = static_cast<int>(rec.birth_frame);
+    const int u = static_cast<int>(std::lround(rec.birth_uv.x())), v = static_cast<int>(std::lround(rec.birth_uv.y()));
+    const float z = seq.depth[f].at<float>(v, u);
+    Vec3 ray;
+    if (!(z > 0) || !cam.unproject(rec.birth_uv, ray)) return false;
+    p = seq.T_w_c[f] * (z * ray);
+    return true;
+  };
+  // Second camera: the robot's true pose at the last frame moved 1.2 m to its right and turned
+  // 15° back towards the scene; its reported pose carries 1 cm / 0.3° noise with that covariance.
+  const geometry::SE3& T_r = seq.T_w_c[last];
+  const geometry::SE3 T_c2_true(T_r.quaternion() * geometry::quat_exp(Vec3(0, -0.26, 0)),
+                                T_r * Vec3(1.2, 0.0, 0.0));
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n01(0, 1);
+  const double sp = 0.01, sr = 0.005;
+  SecondView view;
+  view.agent_id = 101;
+  view.intrinsics = seq.intrinsics;
+  view.pose.T_w_c = geometry::SE3(geometry::quat_exp(-sr * Vec3(n01(rng), n01(rng), n01(rng))) * T_c2_true.quaternion(),
+                                  T_c2_true.translation() - sp * Vec3(n01(rng), n01(rng), n01(rng)));
+  view.pose.cov.setZero();
+  view.pose.cov.diagonal() << sp * sp, sp * sp, sp * sp, sr * sr, sr * sr, sr * sr;
+  LandmarkUpdate up;
+  up.views.push_back(view);
+  struct Before {
+    FeatureId id;
+    double err, sigma;
+    Vec3 gt;
+  };
+  std::vector<Before> before;
+  for (int i = 0; i < s.feature_count(); ++i) {
+    if (s.features()[i].param != FeatureParametrization::kInverseDepth) continue;
+    const FeatureId id = s.features()[i].id;
+    Vec3 p;
+    Vec2 uv;
+    if (!gt_point(id, p) || !cam.project(T_c2_true.inverse() * p, uv) || !cam.in_image(uv, 5)) continue;
+    LandmarkMatch m;
+    m.feature_id = id;
+    m.status = MatchStatus::kInitialized;
+    m.view_index = 0;
+    m.uv_second = uv + 0.5 * Vec2(n01(rng), n01(rng));
+    m.p_w = p;
+    up.matches.push_back(m);
+    before.push_back({id, (s.point(i) - p).norm(), std::sqrt(s.point_covariance(i).trace()), p});
+  }
+  ASSERT_GE(before.size(), 5u) << "too few inverse-depth features visible in the second camera";
+  // a feature that does not exist (deleted), and an unmatched status
+  LandmarkMatch gone;
+  gone.feature_id = 1'000'000;
+  gone.status = MatchStatus::kInitialized;
+  gone.view_index = 0;
+  up.matches.push_back(gone);
+  LandmarkMatch nomatch;
+  nomatch.status = MatchStatus::kNoMatch;
+  up.matches.push_back(nomatch);
+
+  const CoopStats cs = slam->apply_cooperative(up);
+  EXPECT_EQ(cs.ignored_deleted, 1);
+  EXPECT_EQ(cs.not_initialized, 1);
+  EXPECT_EQ(cs.rejected, 0);
+  EXPECT_GE(cs.applied, static_cast<int>(0.8 * before.size())) << "gated: " << cs.gated;
+  double err0 = 0, err1 = 0, sig0 = 0, sig1 = 0;
+  for (const auto& b : before) {
+    const int i = s.find(b.id);
+    ASSERT_GE(i, 0);
+    err0 += b.err;
+    sig0 += b.sigma;
+    err1 += (s.point(i) - b.gt).norm();
+    sig1 += std::sqrt(s.point_covariance(i).trace());
+    EXPECT_GE(slam->landmarks()[b.id].coop_updates, 0);
+  }
+  const double k = 1.0 / before.size();
+  std::printf("cooperative update of %zu features: mean error %.3f → %.3f m, mean σ %.3f → %.3f m (applied %d, gated %d)\n",
+              before.size(), k * err0, k * err1, k * sig0, k * sig1, cs.applied, cs.gated);
+  EXPECT_LT(err1, 0.5 * err0);
+  EXPECT_LT(sig1, 0.5 * sig0);
+  EXPECT_TRUE(s.is_finite());
+  EXPECT_EQ(slam->counters().coop.applied, cs.applied);
+}
+
+TEST(Office, BadInputIsRejectedCountedAndNeverReachesTheState) {
+  const SyntheticSequence& seq = office_sequence(12);
+  MonoSlam slam(seq.intrinsics, EkfOptions{}, seq.T_w_c[0], seq.known);
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(slam.process_frame(seq.stamps[i], seq.clean[i]).accepted);
+  const Vec13 x0 = slam.state().camera();
+  const int dim0 = slam.state().dim();
+  cv::Mat small(240, 320, CV_8UC1, cv::Scalar(0));
+  cv::Mat colour;
+  cv::Mat gray16(seq.clean[10].size(), CV_16UC1, cv::Scalar(0));
+  cv::merge(std::vector<cv::Mat>{seq.clean[10], seq.clean[10], seq.clean[10]}, colour);
+  EXPECT_FALSE(slam.process_frame(seq.stamps[10], small).accepted);
+  EXPECT_FALSE(slam.process_frame(seq.stamps[10], colour).accepted);
+  EXPECT_FALSE(slam.process_frame(seq.stamps[10], gray16).accepted);
+  EXPECT_FALSE(slam.process_frame(seq.stamps[10], cv::Mat()).accepted);
+  const FrameStats back = slam.process_frame(seq.stamps[8], seq.clean[10]);  // time goes backwards
+  EXPECT_FALSE(back.accepted);
+  EXPECT_NE(back.reject_reason.find("not after"), std::string::npos) << back.reject_reason;
+  EXPECT_FALSE(slam.process_frame(seq.stamps[9], seq.clean[10]).accepted);  // repeated stamp
+  EXPECT_EQ(slam.counters().frames_rejected, 6);
+  EXPECT_EQ(slam.frame_index(), 9);
+  EXPECT_EQ((slam.state().camera() - x0).norm(), 0.0);
+  EXPECT_EQ(slam.state().dim(), dim0);
+
+  // non-finite or inconsistent cooperative updates
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  SecondView good;
+  good.intrinsics = seq.intrinsics;
+  good.pose.T_w_c = seq.T_w_c[9] * geometry::SE3(Quat::Identity(), Vec3(0.5, 0, 0));
+  good.pose.cov = 1e-4 * Mat6::Identity();
+  const FeatureId fid = slam.state().features().back().id;
+  auto one = [&](SecondView v, Vec2 uv, int view_index = 0) {
+    LandmarkUpdate u;
+    u.views.push_back(v);
+    LandmarkMatch m;
+    m.feature_id = fid;
+    m.status = MatchStatus::kInitialized;
+    m.view_index = view_index;
+    m.uv_second = uv;
+    m.p_w = Vec3::Constant(nan);
+    u.matches.push_back(m);
+    return slam.apply_cooperative(u);
+  };
+  EXPECT_EQ(one(good, Vec2(nan, 100)).rejected, 1);
+  SecondView bad_cov = good;
+  bad_cov.pose.cov(2, 2) = nan;
+  EXPECT_EQ(one(bad_cov, Vec2(300, 200)).rejected, 1);
+  SecondView neg_cov = good;
+  neg_cov.pose.cov(0, 0) = -1.0;
+  EXPECT_EQ(one(neg_cov, Vec2(300, 200)).rejected, 1);
+  SecondView bad_k = good;
+  bad_k.intrinsics.fx = 0;
+  EXPECT_EQ(one(bad_k, Vec2(300, 200)).rejected, 1);
+  EXPECT_EQ(one(good, Vec2(300, 200), 3).rejected, 1);  // view index out of range
+  SecondView inf_pose = good;
+  inf_pose.pose.T_w_c = geometry::SE3(Quat::Identity(), Vec3(std::numeric_limits<double>::infinity(), 0, 0));
+  EXPECT_EQ(one(inf_pose, Vec2(300, 200)).rejected, 1);
+  EXPECT_EQ(slam.counters().coop.rejected, 6);
+  EXPECT_EQ(slam.counters().coop.applied, 0);
+  EXPECT_EQ((slam.state().camera() - x0).norm(), 0.0);
+  EXPECT_TRUE(slam.state().is_finite());
+  // and the filter carries on
+  EXPECT_TRUE(slam.process_frame(seq.stamps[10], seq.clean[10]).accepted);
+  EXPECT_TRUE(slam.state().is_finite());
+}
+
+TEST(Office, KeyframeAndRunFolder) {
+  const SyntheticSequence& seq = office_sequence(20);
+  MonoSlam slam(seq.intrinsics, EkfOptions{}, seq.T_w_c[0], seq.known);
+  const std::string dir = std::string(PARALLAX_TEST_OUTPUT_DIR) + "/ekf_run_folder";
+  std::filesystem::remove_all(dir);
+  SlamRecorder rec(dir);
+  for (int i = 0; i < 20; ++i) {
+    const FrameStats st = slam.process_frame(seq.stamps[i], seq.clean[i]);
+    rec.on_frame(slam, st, seq.T_w_c[i], seq.depth[i]);
+  }
+  const vision::Brief brief;
+  const RobotKeyframe kf = slam.make_keyframe(1, 0, brief);
+  ASSERT_GE(kf.features.size(), 5u);
+  EXPECT_EQ(kf.stamp, seq.stamps[19]);
+  EXPECT_TRUE(geometry::is_valid_covariance(kf.pose.cov));
+  EXPECT_LT((kf.pose.cov.topLeftCorner<3, 3>() - slam.state().camera_covariance().topLeftCorner<3, 3>()).norm(), 1e-15);
+  for (const auto& f : kf.features) {
+    EXPECT_EQ(f.parametrization, FeatureParametrization::kInverseDepth);
+    const int i = slam.state().find(f.id);
+    ASSERT_GE(i, 0);
+    EXPECT_GT(std::sqrt(f.inverse_depth_cov(5, 5)) / f.inverse_depth(5), EkfOptions{}.keyframe_sigma_ratio);
+    EXPECT_TRUE(geometry::is_valid_covariance(f.inverse_depth_cov));
+    int bits = 0;
+    for (auto b : f.descriptor) bits += __builtin_popcount(b);
+    EXPECT_GT(bits, 0);
+    EXPECT_TRUE(seq.intrinsics.width > f.uv.x() && f.uv.x() >= 0);
+  }
+  rec.write(slam, RunSummary{});
+  auto header = [&](const char* name) {
+    std::ifstream f(dir + "/" + name);
+    std::string line;
+    std::getline(f, line);
+    return line;
+  };
+  auto lines = [&](const char* name) {
+    std::ifstream f(dir + "/" + name);
+    std::string line;
+    int n = 0;
+    while (std::getline(f, line)) ++n;
+    return n;
+  };
+  EXPECT_EQ(header("map.csv"), "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z");
+  EXPECT_EQ(header("landmarks.csv"),
+            "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth");
+  EXPECT_EQ(header("convergence.csv"), "id,age,depth_sigma,depth_error");
+  EXPECT_EQ(header("frames.csv"),
+            "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms");
+  EXPECT_EQ(lines("frames.csv"), 21);
+  EXPECT_EQ(lines("trajectory.txt"), 21);
+  EXPECT_EQ(lines("groundtruth.txt"), 21);
+  EXPECT_EQ(lines("map.csv"), slam.state().feature_count() + 1);
+  EXPECT_EQ(lines("landmarks.csv"), static_cast<int>(slam.landmarks().size()) + 1);
+  // every non-known landmark got its true depth from the depth map
+  int with_gt = 0;
+  for (const auto& r : slam.landmarks()) with_gt += r.gt_depth.has_value();
+  EXPECT_GE(with_gt, static_cast<int>(slam.landmarks().size()) - 4);
+  std::ifstream mj(dir + "/metrics.json");
+  std::string all((std::istreambuf_iterator<char>(mj)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("\"role\": \"robot\""), std::string::npos);
+  EXPECT_NE(all.find("\"frames\": 20"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace parallax::ekf::test
