@@ -7,6 +7,11 @@
 #include <optional>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+
+#include "parallax/geometry/so3.hpp"
+
 namespace parallax::coop {
 
 namespace {
@@ -85,8 +90,19 @@ class FeatureMatcher {
     out.diag.interval = *interval;
     out.diag.p_near = ray->at(interval->t0);
     out.diag.p_far = std::isfinite(interval->t1) ? ray->at(interval->t1) : Vec3::Constant(std::numeric_limits<double>::infinity());
-    const auto seg = project_segment(*ray, *interval, view.camera, view.pose.T_w_c, o_.epsilon_px, brief_.radius(),
+    auto seg = project_segment(*ray, *interval, view.camera, view.pose.T_w_c, o_.epsilon_px, brief_.radius(),
                                      static_cast<std::size_t>(o_.max_pixels_per_feature));
+    if (seg && o_.pose_band_k > 0 && !view.pose.cov.isZero(0)) {
+      // Widen the band by the projected uncertainty of the second camera's pose across the
+      // segment: ε' = ε + k·σ⊥ at the hypothesised depth.
+      const double sigma = perpendicular_sigma(*ray, *interval, *seg, view);
+      const double eps = o_.epsilon_px + o_.pose_band_k * sigma;
+      out.diag.band_px = eps;
+      if (eps > o_.epsilon_px) {
+        seg = project_segment(*ray, *interval, view.camera, view.pose.T_w_c, eps, brief_.radius(),
+                              static_cast<std::size_t>(o_.max_pixels_per_feature));
+      }
+    }
     timings_.segments_ms += ms_since(t0);
     if (!seg) return finish(MatchStatus::kOutsideImage2);
     out.diag.has_segment = true;
@@ -95,21 +111,57 @@ class FeatureMatcher {
     out.diag.pixels = static_cast<int>(seg->pixels.size());
     if (seg->pixels.empty()) return finish(MatchStatus::kOutsideImage2);
 
-    // In-plane rotation at the hypothesised depth.
+    // Steering predicted from the poses, per stretch of the segment (depth varies along it).
     t0 = Clock::now();
-    double t_h = ray->t_hat;
-    if (!(t_h >= interval->t0 && t_h <= interval->t1)) {
-      t_h = std::isfinite(interval->t1) ? 2.0 / (1.0 / std::max(interval->t0, 1e-12) + 1.0 / interval->t1)
-                                        : 2.0 * std::max(interval->t0, 1e-6);
+    const std::size_t npx = seg->pixels.size();
+    const int stretches = static_cast<int>(std::clamp<std::size_t>(npx / 64, 1, 8));
+    const double s_near = 1.0 / std::max(interval->t0, 1e-9);
+    const double s_far = std::isfinite(interval->t1) ? 1.0 / interval->t1 : 0.0;
+    std::vector<Vec2> centres(stretches);
+    std::vector<Mat2> maps(stretches);
+    for (int k = 0; k < stretches; ++k) {
+      const double s = s_near + (s_far - s_near) * (k + 0.5) / stretches;
+      const double t = s > 1e-9 ? 1.0 / s : 1e9;
+      maps[k] = predicted_map(f.uv, ray->at(t), view);
+      if (!view.camera.project(view.pose.T_w_c.inverse() * ray->at(t), centres[k])) centres[k] = Vec2::Constant(1e18);
     }
-    const double angle = predicted_angle(f.uv, ray->at(t_h), view);
-    out.diag.angle_rad = angle;
-
-    // Steered BRIEF along the segment.
-    brief_.describe_many(view.smoothed, seg->pixels, angle, descs_, ok_);
+    if (o_.steering == Steering::kRotation) {
+      for (auto& A : maps) {
+        const double a = std::atan2(A(1, 0), A(0, 0));
+        A << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+      }
+    }
+    {
+      const int mid = stretches / 2;
+      out.diag.angle_rad = std::atan2(maps[mid](1, 0), maps[mid](0, 0));
+    }
+    // Pixels of each stretch (nearest stretch centre), described with its map.
+    descs_.resize(npx);
+    ok_.assign(npx, 0);
+    for (int k = 0; k < stretches; ++k) group_[k].clear(), group_idx_[k].clear();
+    group_of_.assign(npx, 0);
+    for (std::size_t i = 0; i < npx; ++i) {
+      int kb = 0;
+      double db = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < stretches; ++k) {
+        const double d = (seg->pixels[i] - centres[k]).squaredNorm();
+        if (d < db) db = d, kb = k;
+      }
+      group_[kb].push_back(seg->pixels[i]);
+      group_idx_[kb].push_back(i);
+      group_of_[i] = kb;
+    }
+    for (int k = 0; k < stretches; ++k) {
+      if (group_[k].empty()) continue;
+      brief_.describe_many_affine(view.smoothed, group_[k], maps[k], gdescs_, gok_);
+      for (std::size_t j = 0; j < group_[k].size(); ++j) {
+        descs_[group_idx_[k][j]] = gdescs_[j];
+        ok_[group_idx_[k][j]] = gok_[j];
+      }
+    }
     int best = -1, best_i = -1;
-    costs_.assign(seg->pixels.size(), -1);
-    for (std::size_t i = 0; i < seg->pixels.size(); ++i) {
+    costs_.assign(npx, -1);
+    for (std::size_t i = 0; i < npx; ++i) {
       if (!ok_[i]) continue;
       const int c = vision::Brief::distance(f.descriptor, descs_[i]);
       costs_[i] = c;
@@ -123,13 +175,48 @@ class FeatureMatcher {
       timings_.matching_ms += ms_since(t0);
       return finish(MatchStatus::kOutsideImage2);
     }
+    const Mat2 best_map = maps[group_of_[best_i]];
     const Vec2 best_px = seg->pixels[best_i];
+    // Uniqueness: the second-best is searched outside the best's basin. Pixels are binned by
+    // their position along the segment; the cost profile (per-bin minimum, min-filtered over
+    // ±1 bin against integer noise) is walked outwards from the best bin while it does not
+    // decrease; bins inside that basin, and pixels within ±uniqueness_radius_px, are excluded.
+    const Vec2 seg_o = seg->uv_near;
+    Vec2 seg_d = seg->uv_far - seg->uv_near;
+    seg_d = seg_d.norm() > 1e-9 ? Vec2(seg_d.normalized()) : Vec2(1, 0);
+    int bmin = std::numeric_limits<int>::max(), bmax = std::numeric_limits<int>::min();
+    bins_.resize(npx);
+    for (std::size_t i = 0; i < npx; ++i) {
+      bins_[i] = static_cast<int>(std::lround((seg->pixels[i] - seg_o).dot(seg_d)));
+      bmin = std::min(bmin, bins_[i]);
+      bmax = std::max(bmax, bins_[i]);
+    }
+    const int nb = bmax - bmin + 1;
+    profile_.assign(nb, std::numeric_limits<int>::max());
+    for (std::size_t i = 0; i < npx; ++i) {
+      if (costs_[i] >= 0) profile_[bins_[i] - bmin] = std::min(profile_[bins_[i] - bmin], costs_[i]);
+    }
+    filtered_.resize(nb);
+    for (int b = 0; b < nb; ++b) {
+      int m = profile_[b];
+      if (b > 0) m = std::min(m, profile_[b - 1]);
+      if (b + 1 < nb) m = std::min(m, profile_[b + 1]);
+      filtered_[b] = m;
+    }
+    const int bb = bins_[best_i] - bmin;
+    int lo = bb, hi = bb;
+    while (lo > 0 && filtered_[lo - 1] >= filtered_[lo] && filtered_[lo - 1] != std::numeric_limits<int>::max()) --lo;
+    while (hi + 1 < nb && filtered_[hi + 1] >= filtered_[hi] && filtered_[hi + 1] != std::numeric_limits<int>::max()) ++hi;
     int second = -1;
     for (std::size_t i = 0; i < seg->pixels.size(); ++i) {
       if (costs_[i] < 0) continue;
       const Vec2 d = (seg->pixels[i] - best_px).cwiseAbs();
       if (std::max(d.x(), d.y()) <= o_.uniqueness_radius_px) continue;
-      if (second < 0 || costs_[i] < second) second = costs_[i];
+      if (bins_[i] - bmin >= lo && bins_[i] - bmin <= hi) continue;
+      if (second < 0 || costs_[i] < second) {
+        second = costs_[i];
+        out.diag.second_px = seg->pixels[i];
+      }
     }
     out.diag.best_cost = best;
     out.diag.second_cost = second;
@@ -145,7 +232,19 @@ class FeatureMatcher {
       return finish(MatchStatus::kAmbiguous);
     }
     Vec2 uv2 = best_px;
-    if (o_.subpixel) uv2 = refine(f.descriptor, view.smoothed, best_px, angle, best);
+    if (o_.subpixel) uv2 = refine(f.descriptor, view.smoothed, best_px, best_map, best);
+    if (o_.snap_to_segment && !(out.diag.band_px > o_.epsilon_px)) {
+      // Known pose: the match lies on the projected ray; drop the across-segment offset.
+      double dbest = std::numeric_limits<double>::infinity();
+      Vec2 snapped = uv2;
+      for (std::size_t k = 0; k + 1 < seg->polyline.size(); ++k) {
+        const Vec2 a = seg->polyline[k], ab = seg->polyline[k + 1] - a;
+        const double t = std::clamp((uv2 - a).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+        const Vec2 q = a + t * ab;
+        if ((q - uv2).norm() < dbest) dbest = (q - uv2).norm(), snapped = q;
+      }
+      uv2 = snapped;
+    }
     out.match.uv_second = uv2;
     timings_.matching_ms += ms_since(t0);
 
@@ -170,21 +269,60 @@ class FeatureMatcher {
   }
 
  private:
-  double predicted_angle(const Vec2& uv1, const Vec3& P_w, const PreparedView& view) const {
-    const double z = (T_c1_w_ * P_w).z();
-    Vec3 r0, r1;
-    constexpr double kStep = 2.0;  // px along the image-1 x-axis
-    if (!(z > 0) || !cam1_.unproject(uv1, r0) || !cam1_.unproject(uv1 + Vec2(kStep, 0), r1)) return 0.0;
-    const geometry::SE3 T_c2_c1 = view.pose.T_w_c.inverse() * robot_.pose.T_w_c;
-    Vec2 a, b;
-    if (!view.camera.project(T_c2_c1 * Vec3(z * r0), a) || !view.camera.project(T_c2_c1 * Vec3(z * r1), b)) return 0.0;
-    const Vec2 d = b - a;
-    return d.squaredNorm() > 0 ? std::atan2(d.y(), d.x()) : 0.0;
+  /// σ of the projection of the hypothesised point across the segment due to the second
+  /// camera's pose covariance: p_c2 = R̂ᵀ exp(−δθ)(P − ĉ − δp) ⇒ ∂p_c2/∂δp = −R̂ᵀ,
+  /// ∂p_c2/∂δθ = R̂ᵀ [P − ĉ]×; Σ_uv = J Σ Jᵀ, σ⊥ = √(nᵀ Σ_uv n), n ⟂ the segment.
+  double perpendicular_sigma(const FeatureRay& ray, const RayInterval& in, const Segment& seg, const PreparedView& view) const {
+    const double s_mid = 0.5 * (1.0 / std::max(in.t0, 1e-9) + (std::isfinite(in.t1) ? 1.0 / in.t1 : 0.0));
+    const Vec3 P = ray.at(s_mid > 1e-9 ? 1.0 / s_mid : 1e9);
+    const Mat3 Rt = view.pose.T_w_c.rotation().transpose();
+    const Vec3 v = P - view.pose.T_w_c.translation();
+    Mat23 J_proj;
+    Vec2 uv;
+    if (!view.camera.project(Rt * v, uv, &J_proj)) return 0.0;
+    Eigen::Matrix<double, 3, 6> J_pose;
+    J_pose.leftCols<3>() = -Rt;
+    J_pose.rightCols<3>() = Rt * geometry::skew(v);
+    const Eigen::Matrix<double, 2, 6> J = J_proj * J_pose;
+    const Mat2 S = J * view.pose.cov * J.transpose();
+    Vec2 dir = seg.uv_far - seg.uv_near;
+    if (!(dir.norm() > 1e-9)) return std::sqrt(std::max(S.eigenvalues().real().maxCoeff(), 0.0));
+    dir.normalize();
+    const Vec2 n(-dir.y(), dir.x());
+    return std::sqrt(std::max(n.dot(S * n), 0.0));
   }
 
-  Vec2 refine(const Descriptor& ref, const cv::Mat& smoothed, const Vec2& px, double angle, int c0) {
+  /// Local map image 1 → image 2 at the depth of P_w (see the header); identity on failure.
+  Mat2 predicted_map(const Vec2& uv1, const Vec3& P_w, const PreparedView& view) const {
+    const double z = (T_c1_w_ * P_w).z();
+    constexpr double kStep = 2.0;  // px
+    Vec3 r0, rx, ry;
+    if (!(z > 0) || !cam1_.unproject(uv1, r0) || !cam1_.unproject(uv1 + Vec2(kStep, 0), rx) ||
+        !cam1_.unproject(uv1 + Vec2(0, kStep), ry)) {
+      return Mat2::Identity();
+    }
+    const geometry::SE3 T_c2_c1 = view.pose.T_w_c.inverse() * robot_.pose.T_w_c;
+    Vec2 a, bx, by;
+    if (!view.camera.project(T_c2_c1 * Vec3(z * r0), a) || !view.camera.project(T_c2_c1 * Vec3(z * rx), bx) ||
+        !view.camera.project(T_c2_c1 * Vec3(z * ry), by)) {
+      return Mat2::Identity();
+    }
+    Mat2 A;
+    A.col(0) = (bx - a) / kStep;
+    A.col(1) = (by - a) / kStep;
+    // Keep the patch reasonable: singular values within [1/4, 4] (else fall back to rotation).
+    const Eigen::JacobiSVD<Mat2> svd(A);
+    const double smax = svd.singularValues()(0), smin = svd.singularValues()(1);
+    if (!(smin > 0.25) || !(smax < 4.0) || !(A.determinant() > 0)) {
+      const double ang = std::atan2(A(1, 0), A(0, 0));
+      A << std::cos(ang), -std::sin(ang), std::sin(ang), std::cos(ang);
+    }
+    return A;
+  }
+
+  Vec2 refine(const Descriptor& ref, const cv::Mat& smoothed, const Vec2& px, const Mat2& A, int c0) {
     const std::vector<Vec2> around{px + Vec2(-1, 0), px + Vec2(1, 0), px + Vec2(0, -1), px + Vec2(0, 1)};
-    brief_.describe_many(smoothed, around, angle, rdescs_, rok_);
+    brief_.describe_many_affine(smoothed, around, A, rdescs_, rok_);
     if (!std::all_of(rok_.begin(), rok_.end(), [](std::uint8_t v) { return v != 0; })) return px;
     double c[4];
     for (int i = 0; i < 4; ++i) c[i] = vision::Brief::distance(ref, rdescs_[i]);
@@ -198,8 +336,11 @@ class FeatureMatcher {
   CoopTimings& timings_;
   geometry::SE3 T_c1_w_;
   Vec3 c1_;
-  std::vector<Descriptor> descs_, rdescs_;
-  std::vector<std::uint8_t> ok_, rok_;
+  std::vector<Descriptor> descs_, rdescs_, gdescs_;
+  std::vector<std::uint8_t> ok_, rok_, gok_;
+  std::array<std::vector<Vec2>, 8> group_;
+  std::array<std::vector<std::size_t>, 8> group_idx_;
+  std::vector<int> group_of_, bins_, profile_, filtered_;
   std::vector<int> costs_;
 };
 
@@ -216,6 +357,14 @@ int count_in_region(const RobotKeyframe& robot, const Polytope& region, const Co
 }
 
 }  // namespace
+
+const char* to_string(Steering s) {
+  switch (s) {
+    case Steering::kRotation: return "rotation";
+    case Steering::kAffine: return "affine";
+  }
+  return "unknown";
+}
 
 std::string CoopOptions::validate() const {
   if (!(min_parallax_rad > 0.0 && min_parallax_rad < 3.14159265358979323846)) return "min_parallax must be in (0, 180) degrees";

@@ -20,17 +20,17 @@ struct ResolvedPair {
   float wx[4], wy[4];
 };
 
-/// Rotated pairs resolved for a given angle and a sub-pixel fraction of the centre.
-/// Returns the largest |offset| (in pixels, rounded up) reached by any sample's 2×2 cell.
-int resolve(const std::vector<Eigen::Vector4f>& pairs, double angle, double fx, double fy, int step,
-            std::vector<ResolvedPair>& out) {
-  const float c = static_cast<float>(std::cos(angle)), s = static_cast<float>(std::sin(angle));
+/// Pairs mapped by the 2×2 matrix A (a rotation R(a) for steered BRIEF) resolved for a
+/// given sub-pixel fraction (fx, fy) of the centre.
+void resolve(const std::vector<Eigen::Vector4f>& pairs, const Mat2& A, double fx, double fy, int step,
+             std::vector<ResolvedPair>& out) {
+  const float a00 = static_cast<float>(A(0, 0)), a01 = static_cast<float>(A(0, 1));
+  const float a10 = static_cast<float>(A(1, 0)), a11 = static_cast<float>(A(1, 1));
   out.resize(pairs.size());
-  int reach = 0;
   auto one = [&](float px, float py, int& off, float* w) {
-    // x' = R(a) x, a measured from the image x-axis towards the y-axis.
-    const float rx = c * px - s * py + static_cast<float>(fx);
-    const float ry = s * px + c * py + static_cast<float>(fy);
+    // x' = A x; for a rotation, a is measured from the image x-axis towards the y-axis.
+    const float rx = a00 * px + a01 * py + static_cast<float>(fx);
+    const float ry = a10 * px + a11 * py + static_cast<float>(fy);
     const float flx = std::floor(rx), fly = std::floor(ry);
     const int ix = static_cast<int>(flx), iy = static_cast<int>(fly);
     const float ax = rx - flx, ay = ry - fly;
@@ -39,13 +39,17 @@ int resolve(const std::vector<Eigen::Vector4f>& pairs, double angle, double fx, 
     w[2] = (1 - ax) * ay;
     w[3] = ax * ay;
     off = iy * step + ix;
-    reach = std::max({reach, std::abs(ix), std::abs(ix + 1), std::abs(iy), std::abs(iy + 1)});
   };
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     one(pairs[i][0], pairs[i][1], out[i].off_x, out[i].wx);
     one(pairs[i][2], pairs[i][3], out[i].off_y, out[i].wy);
   }
-  return reach;
+}
+
+Mat2 rotation(double a) {
+  Mat2 R;
+  R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+  return R;
 }
 
 inline float sample(const float* p, int step, const float* w) {
@@ -100,25 +104,49 @@ cv::Mat Brief::smooth(const cv::Mat& gray) const {
   return f;
 }
 
-bool Brief::describe(const cv::Mat& smoothed, const Vec2& uv, double angle_rad, Descriptor& out) const {
-  if (smoothed.empty() || smoothed.type() != CV_32FC1 || !uv.allFinite() || !std::isfinite(angle_rad)) return false;
-  const double bx = std::floor(uv.x()), by = std::floor(uv.y());
-  if (bx < radius_ || by < radius_ || bx > smoothed.cols - 1 - radius_ || by > smoothed.rows - 1 - radius_) {
-    return false;
+int Brief::radius(const Mat2& A) const {
+  // Largest |A·p| over the pair points, + 2 (bilinear neighbour and sub-pixel centre).
+  float r = 0;
+  const Eigen::Matrix2f Af = A.cast<float>();
+  for (const auto& p : pairs_) {
+    r = std::max({r, (Af * p.head<2>()).norm(), (Af * p.tail<2>()).norm()});
   }
+  return static_cast<int>(std::ceil(r)) + 2;
+}
+
+bool Brief::describe(const cv::Mat& smoothed, const Vec2& uv, double angle_rad, Descriptor& out) const {
+  if (!std::isfinite(angle_rad)) return false;
+  return describe_affine(smoothed, uv, rotation(angle_rad), out);
+}
+
+bool Brief::describe_affine(const cv::Mat& smoothed, const Vec2& uv, const Mat2& A, Descriptor& out) const {
+  if (smoothed.empty() || smoothed.type() != CV_32FC1 || !uv.allFinite() || !A.allFinite()) return false;
+  const int r = is_rotation(A) ? radius_ : radius(A);
+  const double bx = std::floor(uv.x()), by = std::floor(uv.y());
+  if (bx < r || by < r || bx > smoothed.cols - 1 - r || by > smoothed.rows - 1 - r) return false;
   const int step = static_cast<int>(smoothed.step1());
-  std::vector<ResolvedPair> table;
-  resolve(pairs_, angle_rad, uv.x() - bx, uv.y() - by, step, table);
-  const float* base = smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx);
-  describe_at(base, step, table, out);
+  thread_local std::vector<ResolvedPair> table;
+  resolve(pairs_, A, uv.x() - bx, uv.y() - by, step, table);
+  describe_at(smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx), step, table, out);
   return true;
 }
 
 void Brief::describe_many(const cv::Mat& smoothed, const std::vector<Vec2>& uvs, double angle_rad,
                           std::vector<Descriptor>& out, std::vector<std::uint8_t>& ok) const {
+  if (!std::isfinite(angle_rad)) {
+    out.resize(uvs.size());
+    ok.assign(uvs.size(), 0);
+    return;
+  }
+  describe_many_affine(smoothed, uvs, rotation(angle_rad), out, ok);
+}
+
+void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2>& uvs, const Mat2& A,
+                                 std::vector<Descriptor>& out, std::vector<std::uint8_t>& ok) const {
   out.resize(uvs.size());
   ok.assign(uvs.size(), 0);
-  if (smoothed.empty() || smoothed.type() != CV_32FC1 || !std::isfinite(angle_rad)) return;
+  if (smoothed.empty() || smoothed.type() != CV_32FC1 || !A.allFinite()) return;
+  const int r = is_rotation(A) ? radius_ : radius(A);
   const int step = static_cast<int>(smoothed.step1());
   thread_local std::vector<ResolvedPair> table;
   bool have_integer_table = false;
@@ -126,21 +154,25 @@ void Brief::describe_many(const cv::Mat& smoothed, const std::vector<Vec2>& uvs,
     const Vec2& uv = uvs[i];
     if (!uv.allFinite()) continue;
     const double bx = std::floor(uv.x()), by = std::floor(uv.y());
-    if (bx < radius_ || by < radius_ || bx > smoothed.cols - 1 - radius_ || by > smoothed.rows - 1 - radius_) continue;
+    if (bx < r || by < r || bx > smoothed.cols - 1 - r || by > smoothed.rows - 1 - r) continue;
     const double fx = uv.x() - bx, fy = uv.y() - by;
     if (fx == 0.0 && fy == 0.0) {
       // Integer pixels (the discretised segment): one table for the whole batch.
       if (!have_integer_table) {
-        resolve(pairs_, angle_rad, 0.0, 0.0, step, table);
+        resolve(pairs_, A, 0.0, 0.0, step, table);
         have_integer_table = true;
       }
     } else {
-      resolve(pairs_, angle_rad, fx, fy, step, table);
+      resolve(pairs_, A, fx, fy, step, table);
       have_integer_table = false;
     }
     describe_at(smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx), step, table, out[i]);
     ok[i] = 1;
   }
+}
+
+bool Brief::is_rotation(const Mat2& A) {
+  return (A.transpose() * A - Mat2::Identity()).cwiseAbs().maxCoeff() < 1e-9;
 }
 
 int Brief::distance(const Descriptor& a, const Descriptor& b) {

@@ -9,16 +9,21 @@
 /// Per feature and view:
 ///   1. ray and k·σ depth interval (search_space.hpp); invalid data → kInvalidFeature;
 ///   2. search interval for the mode (+ optional exact parallax clip) → kOutsideCommonRegion;
-///   3. projected, discretised segment in image 2 (pixels ≥ BRIEF radius from the edge)
+///   3. projected, discretised segment in image 2 (pixels ≥ BRIEF radius from the edge),
+///      its band widened by the second camera's pose uncertainty (pose_band_k)
 ///      → kOutsideImage2 when no pixel is left;
-///   4. in-plane rotation predicted from the poses: at the hypothesised depth (the estimate,
-///      clamped into the interval) the points behind uv1 and uv1 + (2 px, 0) are projected
-///      into image 2; the angle of their difference steers the BRIEF pairs;
+///   4. steering predicted from the poses: at a depth hypothesis the points behind uv1,
+///      uv1 + (2 px, 0) and uv1 + (0, 2 px) (at the same depth z_c1) are projected into image 2;
+///      the angle of the first difference is the in-plane rotation (Steering::kRotation), both
+///      differences / 2 px form the local affine map (kAffine). The segment is split into up to
+///      8 stretches (one per 64 pixels), each steered at the depth of its centre;
 ///   5. Hamming cost of the steered BRIEF at every segment pixel against the feature's
 ///      (unsteered) robot descriptor; best b1 and best b2 among pixels farther than
 ///      uniqueness_radius_px (Chebyshev) from the best: b1 > max_cost → kNoMatch,
-///      b1 > uniqueness_ratio·b2 → kAmbiguous; optional sub-pixel refinement (parabola
-///      through the steered costs at ±1 px along u and v, bilinear samples);
+///      b1 > uniqueness_ratio·b2 → kAmbiguous, b2 searched outside the best's cost basin
+///      along the segment (see initializer.cpp); optional sub-pixel refinement (parabola
+///      through the steered costs at ±1 px along u and v, bilinear samples) and, for a band of
+///      ε only, snapping onto the projected ray;
 ///   6. midpoint triangulation with covariance (triangulation.hpp): behind a camera →
 ///      kBehindCamera, parallax < φ_min → kLowParallax, else kInitialized.
 /// With several views, a feature takes the first view (in rank order) that initializes it;
@@ -35,17 +40,31 @@
 
 namespace parallax::coop {
 
+/// How the BRIEF pairs are steered in image 2.
+///  * kRotation: the seed's rotated descriptor — the in-plane rotation predicted from the poses.
+///  * kAffine:   the full local 2×2 map image 1 → image 2 at the hypothesised depth (rotation,
+///               scale, foreshortening of a surface fronto-parallel to camera 1), predicted per
+///               stretch of the segment (depth varies along it).
+enum class Steering : std::uint8_t { kRotation = 0, kAffine = 1 };
+const char* to_string(Steering s);
+
 struct CoopOptions {
   double min_parallax_rad = 5.0 * 3.14159265358979323846 / 180.0;  ///< φ_min
   SearchMode search_mode = SearchMode::kFinal;
   double k_sigma = 3.0;               ///< covariance interval ρ ± k·σ_ρ
   double epsilon_px = 1.0;            ///< discretisation |M·x + N − y| < ε
+  /// Band widening for an uncertain second-camera pose: ε' = ε + k·σ⊥, σ⊥ the projected
+  /// pose uncertainty across the segment (0 disables; no effect with a zero pose covariance).
+  double pose_band_k = 3.0;
   bool clip_to_parallax_region = false;  ///< exact parallax ≥ φ_min clip of each ray
   vision::BriefOptions brief;         ///< must match the robot's descriptors
+  Steering steering = Steering::kAffine;
   int max_cost = 64;                  ///< accept Hamming ≤ max_cost (of 256 bits)
-  double uniqueness_ratio = 0.9;      ///< accept best ≤ ratio · second-best
+  double uniqueness_ratio = 0.8;      ///< accept best ≤ ratio · second-best (Lowe's 0.8)
   int uniqueness_radius_px = 2;       ///< second-best is searched outside ±radius of the best
   bool subpixel = true;
+  /// With a band of ε only (known pose), move the match onto the projected ray.
+  bool snap_to_segment = true;
   double pixel_sigma = 1.0;           ///< pixel noise for the triangulation covariance (px)
   bool include_robot_pose_covariance = false;
   int max_pixels_per_feature = 20000; ///< safety cap on one segment's pixels
@@ -69,6 +88,8 @@ struct FeatureDiagnostics {
   double angle_rad = 0.0;        ///< predicted in-plane rotation
   int best_cost = -1, second_cost = -1;
   Vec2 best_px = Vec2::Zero();
+  Vec2 second_px = Vec2::Zero();
+  double band_px = 0.0;          ///< band half-width used (ε, or ε' with the pose band)
 };
 
 struct ViewDiagnostics {

@@ -57,6 +57,16 @@ class Brief {
   void describe_many(const cv::Mat& smoothed, const std::vector<Vec2>& uvs, double angle_rad,
                      std::vector<Descriptor>& out, std::vector<std::uint8_t>& ok) const;
 
+  /// Generalised steering: the pairs are mapped by a 2×2 matrix A (x' = A·x) — the local
+  /// affine map from image 1 to image 2 predicted from the poses (rotation, scale and
+  /// foreshortening). describe(…, a, …) is describe_affine(…, R(a), …). The patch reaches
+  /// radius(A) pixels from uv.
+  bool describe_affine(const cv::Mat& smoothed, const Vec2& uv, const Mat2& A, Descriptor& out) const;
+  void describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2>& uvs, const Mat2& A,
+                            std::vector<Descriptor>& out, std::vector<std::uint8_t>& ok) const;
+  int radius(const Mat2& A) const;
+  static bool is_rotation(const Mat2& A);
+
   /// Hamming distance in bits (hardware popcount).
   static int distance(const Descriptor& a, const Descriptor& b);
 

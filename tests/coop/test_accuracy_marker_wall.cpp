@@ -1,0 +1,73 @@
+// The seed's experiment (its result: 12 of 30 discarded) on marker_wall.pbtxt: 30 robot features on the marker wall (the plane
+// x = 3) with perturbed depths; those inside the common region are matched in the human
+// keyframe and triangulated; the corrected points lie on the plane.
+#include <gtest/gtest.h>
+
+#include <Eigen/SVD>
+#include <iostream>
+
+#include "parallax/config/scenario.hpp"
+#include "sim_pair.hpp"
+
+using namespace parallax;
+
+namespace {
+
+/// RMS distance of points to their least-squares plane.
+double plane_fit_rms(const std::vector<Vec3>& pts) {
+  Vec3 c = Vec3::Zero();
+  for (const auto& p : pts) c += p;
+  c /= static_cast<double>(pts.size());
+  Eigen::MatrixXd A(pts.size(), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) A.row(i) = (pts[i] - c).transpose();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeThinV);
+  return svd.singularValues()(2) / std::sqrt(static_cast<double>(pts.size()));
+}
+
+}  // namespace
+
+TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
+  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  coop::CoopOptions o;
+  test::SimPairOptions so;
+  so.max_features = 30;
+  so.rel_sigma = 0.3;
+  so.keep = [](const Vec3& p) { return std::abs(p.x() - 3.0) < 0.01; };
+  for (bool reported : {false, true}) {
+    so.reported_human_pose = reported;
+    for (int frame : {0, 150, 300}) {
+      so.robot_frame = so.human_frame = frame;
+      so.seed = 100 + frame;
+      const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+      ASSERT_EQ(p.robot.features.size(), 30u);
+      for (const auto& t : p.truth) ASSERT_NEAR(t.p_w.x(), 3.0, 0.01);
+      coop::CoopDiagnostics d;
+      const LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
+      std::vector<Vec3> before, after;
+      for (const auto& t : p.truth) before.push_back(t.p_est_w);
+      double max_err = 0;
+      for (std::size_t i = 0; i < u.matches.size(); ++i) {
+        if (u.matches[i].status != MatchStatus::kInitialized) continue;
+        after.push_back(u.matches[i].p_w);
+        max_err = std::max(max_err, (u.matches[i].p_w - p.truth[i].p_w).norm());
+      }
+      const test::MatchScore s = test::score(p, u, o.min_parallax_rad);
+      const double rms_before = plane_fit_rms(before);
+      std::cout << "[ marker_wall ] human pose " << (reported ? "reported" : "true") << ", frame " << frame
+                << ": initialized " << after.size() << "/30 (correct " << s.correct << "); discarded:";
+      for (int k = 1; k < kMatchStatusCount; ++k) {
+        if (d.status_counts[k]) std::cout << " " << to_string(static_cast<MatchStatus>(k)) << "=" << d.status_counts[k];
+      }
+      const double rms_after = after.size() >= 3 ? plane_fit_rms(after) : std::nan("");
+      std::cout << "; plane RMS before " << rms_before << " m, after " << rms_after << " m (x"
+                << rms_before / rms_after << "), max 3-D error " << max_err << " m\n";
+      // The seed's setting: the second camera's pose is known. With the human's noisy reported
+      // pose (σ 2 cm, 0.01 rad) the numbers are printed for the README, not asserted.
+      if (!reported) {
+        ASSERT_GE(after.size(), 10u) << "too few matches to fit a plane";
+        EXPECT_GE(rms_before / rms_after, 10.0);
+      }
+    }
+  }
+}
