@@ -1,0 +1,60 @@
+#pragma once
+/// The run report: `parallax eval RUN_DIR` and the end of `parallax run` call evaluate_run().
+///
+/// Reads a run folder (docs/run_folder.md), computes every metric with parallax::eval and
+/// writes OUT_DIR/report.json (schema idl/report.proto, protobuf JSON mapping, original field
+/// names) and OUT_DIR/report.html: one self-contained page (no network access; plots are
+/// inline SVG, see src/svg_plot.hpp for why; match.png inlined as base64 when present).
+///
+/// Bad input: a folder without run.json is not a run → ConfigError (exit 2 in the CLI).
+/// Any other missing, truncated or malformed file becomes an entry in the report's
+/// `problems` (file relative to the run folder, reason, line when one row is at fault) and
+/// everything that could be read is still evaluated and drawn. An unparsable run.json is a
+/// problem too: the agent folders are then discovered by name (robot-<id>[-solo], human-<id>,
+/// initializer).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "parallax/eval/match_metrics.hpp"
+#include "parallax/eval/trajectory_metrics.hpp"
+
+namespace parallax::report {
+
+struct EvalOptions {
+  eval::AssociationOptions association;            ///< estimate ↔ ground truth stamps
+  double rpe_delta = 1.0;
+  eval::DeltaUnit rpe_unit = eval::DeltaUnit::kMetres;
+  eval::MatchCriterion match_criterion;
+  std::size_t max_points_per_series = 2500;        ///< plots decimate longer trajectories
+  std::size_t max_landmarks_per_agent = 2000;      ///< map shows at most this many ellipses
+};
+
+struct AgentSummary {
+  std::string name;
+  std::string role;
+  std::string mode;
+  bool has_ate = false;
+  double ate_m = 0.0;        ///< RMSE, no alignment
+  double ate_sim3_m = 0.0;   ///< RMSE after Sim(3)
+  double scale_error = 0.0;  ///< |s − 1|
+  bool has_depth = false;
+  double mean_depth_error_m = 0.0;
+};
+
+struct RunSummary {
+  std::filesystem::path report_json;
+  std::filesystem::path report_html;
+  std::vector<AgentSummary> agents;
+  std::vector<std::string> problems;  ///< "file[:line]: reason"
+  /// A few human-readable lines (per-agent ATE, problem count) for a console.
+  std::string text() const;
+};
+
+/// Evaluates RUN_DIR; writes report.json and report.html into out_dir (RUN_DIR when empty,
+/// created if needed). Throws ConfigError if run_dir has no run.json, std::runtime_error if
+/// the outputs cannot be written.
+RunSummary evaluate_run(const std::filesystem::path& run_dir, const std::filesystem::path& out_dir = {},
+                        const EvalOptions& options = {});
+
+}  // namespace parallax::report
