@@ -11,6 +11,10 @@ endif()
 if(EXISTS ${PARALLAX_SOURCE_DIR}/common/coop/CMakeLists.txt)
   list(APPEND _config_links parallax::coop)
 endif()
+# ekf_config.cpp maps EkfConfig onto parallax::ekf::EkfOptions (ekf is added after config too).
+if(EXISTS ${PARALLAX_SOURCE_DIR}/common/ekf/CMakeLists.txt)
+  list(APPEND _config_links parallax::ekf)
+endif()
 parallax_library(config
   SOURCES ${_config_sources}
   PUBLIC_LINKS ${_config_links} protobuf::libprotobuf)

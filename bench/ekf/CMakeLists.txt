@@ -1,0 +1,1 @@
+parallax_benchmark(bench_ekf SOURCES bench_ekf.cpp LINKS parallax::ekf parallax::sim)
