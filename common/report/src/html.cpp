@@ -14,7 +14,8 @@ h1 { font-size: 24px; margin-bottom: 4px; } h2 { font-size: 19px; margin-top: 32
 .meta { color: #555; font-size: 13px; } .meta code { background: #f4f4f4; padding: 1px 4px; }
 table { border-collapse: collapse; font-size: 13px; margin: 8px 0; }
 th, td { border: 1px solid #ddd; padding: 4px 8px; text-align: right; white-space: nowrap; }
-th { background: #f3f5f8; } td.l, th.l { text-align: left; }
+th { background: #f3f5f8; white-space: normal; vertical-align: bottom; max-width: 110px; }
+.scroll { overflow-x: auto; } td.l, th.l { text-align: left; }
 tr.solo td { background: #fafafa; color: #444; }
 .problems { border: 2px solid #d9534f; background: #fdf3f2; padding: 8px 14px; border-radius: 4px; }
 .problems td { text-align: left; white-space: normal; }
@@ -166,7 +167,7 @@ std::string render_html(const Page& page) {
   }
 
   // Per-agent table.
-  h += "<h2>Agents</h2>\n<table id=\"agent-table\">\n<tr><th class=\"l\">agent</th><th class=\"l\">mode</th><th>frames</th>"
+  h += "<h2>Agents</h2>\n<div class=\"scroll\"><table id=\"agent-table\">\n<tr><th class=\"l\">agent</th><th class=\"l\">mode</th><th>frames</th>"
        "<th>ATE [m]</th><th>ATE SE(3) [m]</th><th>ATE Sim(3) [m]</th><th>scale error</th><th>RPE [m]</th>"
        "<th>landmarks (truth)</th><th>mean position error [m]</th><th>mean depth error [m]</th><th>scaled depth error [m]</th>"
        "<th>converged / created</th><th>median frames to converge</th><th>coop updates applied</th>"
@@ -194,7 +195,7 @@ std::string render_html(const Page& page) {
     h += td(a.has_bytes_per_s_sent() ? rate(a.bytes_per_s_sent()) : "—") +
          td(a.has_bytes_per_s_received() ? rate(a.bytes_per_s_received()) : "—") + "</tr>\n";
   }
-  h += "</table>\n<p class=\"meta\">ATE = RMSE of the position error over timestamp-associated poses; RPE over " +
+  h += "</table></div>\n<p class=\"meta\">ATE = RMSE of the position error over timestamp-associated poses; RPE over " +
        std::string("segments of the RPE delta (see report.json rpe.delta/unit), Sim(3)-aligned. Depth errors along the "
                    "birth ray at the end of the run; scaled = after the Sim(3) scale. Humans: ATE of the reported pose.") +
        "</p>\n";

@@ -270,7 +270,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
         as.has_ate = true;
         as.ate_m = none.translation_m.rmse;
         if (e.role == "robot") {
-          PlotSeries s{e.name + (solo ? " (solo)" : ""), color, solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
+          PlotSeries s{e.name, color, solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
           for (std::size_t k = 0; k < none.t_s.size(); ++k) s.points.emplace_back(none.t_s[k] - to_seconds(t0), none.error_m[k]);
           if (s.points.size() > options.max_points_per_series) {
             std::vector<Vec2> d;
@@ -316,7 +316,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
       if (e.role != "initializer") map.series.push_back(std::move(s));
     }
     if (e.role == "robot" && a.estimate) {
-      PlotSeries s{e.name + (solo ? " (solo) estimate" : " estimate"), color,
+      PlotSeries s{e.name + " estimate", color,
                    solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
       s.points = project(a.estimate->positions(), plane, options.max_points_per_series);
       s.width = solo ? 2.0 : 2.2;
@@ -329,7 +329,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
       pl->set_map_with_truth(pe.with_truth);
       set_stats(pe.raw_m, pl->mutable_position_error_m());
       set_stats(pe.aligned_m, pl->mutable_position_error_aligned_m());
-      PlotSeries s{e.name + (solo ? " (solo)" : "") + " landmarks", color, PlotSeries::Kind::kEllipses};
+      PlotSeries s{e.name + " landmarks", color, PlotSeries::Kind::kEllipses};
       const auto& L = a.map->landmarks;
       const std::size_t stride = std::max<std::size_t>(1, (L.size() + options.max_landmarks_per_agent - 1) /
                                                               std::max<std::size_t>(1, options.max_landmarks_per_agent));
@@ -363,7 +363,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     }
     if (e.role == "robot" && a.convergence) {
       const eval::ConvergenceCurve c = eval::convergence_curve(a.convergence->samples, 3);
-      PlotSeries s{e.name + (solo ? " (solo)" : ""), color, solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
+      PlotSeries s{e.name, color, solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
       PlotSeries d = s;
       for (std::size_t k = 0; k < c.age.size(); ++k) {
         s.points.emplace_back(c.age[k], c.median_sigma[k]);
