@@ -160,15 +160,15 @@ sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& 
   return out;
 }
 
-sim::TrajectorySpec trajectory_from_proto(const proto::Trajectory& t, AgentRole role, std::uint64_t agent_seed,
+sim::TrajectorySpec trajectory_from_proto(const proto::TrajectorySpec& t, AgentRole role, std::uint64_t agent_seed,
                                           const F& file, const F& f) {
   sim::TrajectorySpec s = role == AgentRole::kHuman ? sim::human_trajectory_defaults() : sim::robot_trajectory_defaults();
   if (t.has_path()) {
     switch (t.path()) {
-      case proto::Trajectory::STATIC: s.path = sim::PathKind::kStatic; break;
-      case proto::Trajectory::ELLIPSE: s.path = sim::PathKind::kEllipse; break;
-      case proto::Trajectory::FIGURE_EIGHT: s.path = sim::PathKind::kFigureEight; break;
-      case proto::Trajectory::BACK_AND_FORTH: s.path = sim::PathKind::kBackAndForth; break;
+      case proto::TrajectorySpec::STATIC: s.path = sim::PathKind::kStatic; break;
+      case proto::TrajectorySpec::ELLIPSE: s.path = sim::PathKind::kEllipse; break;
+      case proto::TrajectorySpec::FIGURE_EIGHT: s.path = sim::PathKind::kFigureEight; break;
+      case proto::TrajectorySpec::BACK_AND_FORTH: s.path = sim::PathKind::kBackAndForth; break;
     }
   }
   if (t.has_centre_xy()) s.centre_xy = from_proto2(t.centre_xy());
@@ -185,7 +185,7 @@ sim::TrajectorySpec trajectory_from_proto(const proto::Trajectory& t, AgentRole 
   if (t.has_heading()) s.heading = t.heading();
   if (t.has_height()) s.height = t.height();
   if (t.has_speed()) s.speed = t.speed();
-  if (t.has_look()) s.look = t.look() == proto::Trajectory::AT_TARGET ? sim::LookMode::kAtTarget : sim::LookMode::kAlongPath;
+  if (t.has_look()) s.look = t.look() == proto::TrajectorySpec::AT_TARGET ? sim::LookMode::kAtTarget : sim::LookMode::kAlongPath;
   if (t.has_target_w()) s.target_w = from_proto(t.target_w());
   if (s.look == sim::LookMode::kAtTarget && !t.has_target_w()) {
     field_error(file, f + ".target_w", "is required when look is AT_TARGET (the default for a human)");
@@ -217,13 +217,13 @@ ScenarioFile convert(const proto::Scenario& p, const F& file) {
   s.seed = p.seed();
   s.world = world_from_proto(p.world(), s.seed, file);
   for (int i = 0; i < p.agents_size(); ++i) {
-    const proto::Agent& a = p.agents(i);
+    const proto::ScenarioAgent& a = p.agents(i);
     const F base = path_index("agents", i);
     if (!a.has_name() || a.name().empty()) field_error(file, base + ".name", "is required (it names the agent's process and dataset folder)");
     const F f = base + " ('" + a.name() + "')";
     sim::AgentSpec spec;
     spec.name = a.name();
-    spec.role = a.role() == proto::Agent::HUMAN ? AgentRole::kHuman : AgentRole::kRobot;
+    spec.role = a.role() == proto::ScenarioAgent::HUMAN ? AgentRole::kHuman : AgentRole::kRobot;
     if (!a.has_id()) field_error(file, f + ".id", "is required");
     if (a.id() < 0) field_error(file, f + ".id", "must be >= 0 (got " + std::to_string(a.id()) + ")");
     spec.id = a.id();

@@ -1,0 +1,133 @@
+// SyntheticSource on the shipped scenarios: every agent renders a textured frame with exact
+// depth and ground truth; the known target is in view of each robot's first frame; a human
+// sees what the robots look at; a simulated human's dataset folder plays back its reported
+// pose through its camera file.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include <filesystem>
+
+#include "parallax/config/scenario.hpp"
+#include "parallax/dataset/synthetic_source.hpp"
+#include "parallax/dataset/tum_dataset.hpp"
+#include "parallax/geometry/camera.hpp"
+
+namespace parallax::dataset {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> shipped_scenarios() {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(fs::path(PARALLAX_SOURCE_DIR) / "deploy" / "scenarios")) {
+    if (e.path().extension() == ".pbtxt") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool projects_inside(const sim::AgentSpec& a, const geometry::SE3& T_w_c, const Vec3& p_w, double border) {
+  const geometry::Camera cam(a.intrinsics);
+  Vec2 uv;
+  return cam.project(T_w_c.inverse() * p_w, uv) && cam.in_image(uv, border);
+}
+
+TEST(SyntheticSource, EveryShippedScenarioRendersOneFramePerAgent) {
+  const auto files = shipped_scenarios();
+  ASSERT_GE(files.size(), 3u);
+  for (const auto& file : files) {
+    SCOPED_TRACE(file);
+    const config::ScenarioFile s = config::load_scenario(file);
+    auto renderer = std::make_shared<const sim::Renderer>(s.scenario.world);
+    for (std::size_t i = 0; i < s.scenario.agents.size(); ++i) {
+      const sim::AgentSpec& a = s.scenario.agents[i];
+      SCOPED_TRACE(a.name);
+      SyntheticSource src(s, static_cast<int>(i), renderer, 1);
+      EXPECT_EQ(src.size(), 1);
+      const auto f = src.next();
+      ASSERT_TRUE(f);
+      EXPECT_FALSE(src.next());
+      ASSERT_EQ(f->gray.type(), CV_8UC1);
+      EXPECT_EQ(f->gray.cols, a.intrinsics.width);
+      EXPECT_EQ(f->gray.rows, a.intrinsics.height);
+      // Textured everywhere: a room surrounds every camera, so every pixel hits a surface.
+      ASSERT_EQ(f->depth.type(), CV_32FC1);
+      EXPECT_EQ(cv::countNonZero(f->depth > 0), f->depth.rows * f->depth.cols);
+      cv::Scalar mean, stddev;
+      cv::meanStdDev(f->gray, mean, stddev);
+      EXPECT_GT(stddev[0], 20.0) << "image has too little texture for feature tracking";
+      ASSERT_TRUE(f->T_w_c);
+      EXPECT_LT((f->T_w_c->translation() - sim::true_pose(a, 0).translation()).norm(), 1e-12);
+      EXPECT_EQ(f->known_pose.has_value(), a.role == AgentRole::kHuman);
+      EXPECT_EQ(src.camera().known_pose.has_value(), a.role == AgentRole::kHuman);
+      // The camera centre agrees with the depth map: the central pixel's depth is the distance
+      // along the optical axis to the first surface, which must be positive and inside the room.
+      const double d = f->depth.at<float>(a.intrinsics.height / 2, a.intrinsics.width / 2);
+      EXPECT_GT(d, 0.2);
+      EXPECT_LT(d, 20.0);
+    }
+  }
+}
+
+TEST(SyntheticSource, KnownTargetInViewAtStartAndHumansSeeWhatRobotsLookAt) {
+  for (const auto& file : shipped_scenarios()) {
+    SCOPED_TRACE(file);
+    const config::ScenarioFile s = config::load_scenario(file);
+    for (std::size_t i = 0; i < s.scenario.agents.size(); ++i) {
+      const sim::AgentSpec& r = s.scenario.agents[i];
+      if (r.role != AgentRole::kRobot) continue;
+      SCOPED_TRACE(r.name);
+      const auto& target = s.options[i].known_target;
+      ASSERT_EQ(target.points_w.size(), 4u);
+      for (const Vec3& c : target.points_w) EXPECT_TRUE(projects_inside(r, sim::true_pose(r, 0), c, 10.0));
+      ASSERT_EQ(r.trajectory.look, sim::LookMode::kAtTarget);
+      for (const auto& h : s.scenario.agents) {
+        if (h.role != AgentRole::kHuman) continue;
+        for (int k : {0, sim::num_frames(h) / 2, sim::num_frames(h) - 1}) {
+          EXPECT_TRUE(projects_inside(h, sim::true_pose(h, k), r.trajectory.target_w, 40.0)) << h.name << " frame " << k;
+        }
+      }
+    }
+  }
+}
+
+TEST(SyntheticSource, HumanDatasetPlaysBackReportedPose) {
+  const fs::path dir = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "dataset" / "synthetic_human";
+  fs::remove_all(dir);
+  const config::ScenarioFile s = config::load_scenario((fs::path(PARALLAX_SOURCE_DIR) / "deploy/scenarios/marker_wall.pbtxt").string());
+  const int h = s.require_agent("human-1");
+  auto renderer = std::make_shared<const sim::Renderer>(s.scenario.world);
+  SyntheticSource src(s, h, renderer, 3);
+  std::vector<Frame> frames;
+  {
+    TumDatasetWriter w(dir, src.camera(), {.write_depth = true, .depth_format = DepthFormat::kTiff32f});
+    while (auto f = src.next()) {
+      w.write(*f);
+      frames.push_back(*f);
+    }
+  }
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_TRUE(fs::exists(dir / "reported_pose.txt"));
+  TumDatasetSource back(dir);
+  ASSERT_TRUE(back.camera().known_pose);
+  const double sp = s.scenario.agents[static_cast<std::size_t>(h)].reported_pose_noise.position_sigma;
+  EXPECT_DOUBLE_EQ(back.camera().known_pose->cov(0, 0), sp * sp);
+  for (const Frame& f : frames) {
+    const auto g = back.next();
+    ASSERT_TRUE(g);
+    EXPECT_EQ(g->stamp, f.stamp);
+    EXPECT_EQ(cv::norm(g->gray, f.gray, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(g->depth, f.depth, cv::NORM_INF), 0.0);
+    ASSERT_TRUE(g->known_pose && f.known_pose);
+    EXPECT_LT((g->known_pose->T_w_c.translation() - f.known_pose->T_w_c.translation()).norm(), 1e-9);
+    EXPECT_LT(g->known_pose->T_w_c.quaternion().angularDistance(f.known_pose->T_w_c.quaternion()), 1e-9);
+    // The reported pose is not the truth (noise σ = 2 cm), the ground truth is.
+    EXPECT_GT((g->known_pose->T_w_c.translation() - f.T_w_c->translation()).norm(), 1e-6);
+    EXPECT_LT((g->T_w_c->translation() - f.T_w_c->translation()).norm(), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace parallax::dataset
