@@ -188,8 +188,6 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
 
   RunSummary summary;
   std::set<int> truth_drawn;
-  std::map<int, std::map<std::string, const proto::Agent*>> by_robot;  // filled after the loop
-  std::vector<std::string> comparison_modes;
 
   for (const auto& a : run.agents) {
     proto::Agent* pa = rep.add_agents();

@@ -151,11 +151,11 @@ std::string render_svg(const PlotOptions& o, const std::vector<PlotSeries>& seri
   // Axes and grid.
   s += "<g class=\"axes\" stroke=\"#e3e3e3\">\n";
   std::string labels;
-  for (double t : nice_ticks(xr.lo, xr.hi, 8)) {
+  const auto xt = nice_ticks(xr.lo, xr.hi, 8);
+  const double step = xt.size() > 1 ? xt[1] - xt[0] : 1.0;
+  for (double t : xt) {
     const double x = X(t);
     s += "<line x1=\"" + px(x) + "\" y1=\"" + px(mt) + "\" x2=\"" + px(x) + "\" y2=\"" + px(mt + ph) + "\"/>\n";
-    const auto ticks = nice_ticks(xr.lo, xr.hi, 8);
-    const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
     labels += "<text x=\"" + px(x) + "\" y=\"" + px(mt + ph + 16) + "\" text-anchor=\"middle\">" + tick_label(t, step) +
               "</text>\n";
   }
