@@ -54,8 +54,9 @@ TEST(Browser, ReportRendersWithoutConsoleErrors) {
   ASSERT_EQ(run_chromium("--enable-logging=stderr --v=0 --virtual-time-budget=3000 --dump-dom", url, work, dom, log), 0)
       << slurp(log);
   const std::string d = slurp(dom), l = slurp(log);
-  // Console messages are logged as "…:INFO:CONSOLE(line)] "message", source: …".
-  const std::regex console_re(R"(CONSOLE\(\d+\)\][^\n]*)");
+  // Console messages are logged as "…:INFO:CONSOLE:330] "message", source: …" (older
+  // versions: "CONSOLE(330)]"); any of them — log, warning, error — fails the test.
+  const std::regex console_re(R"(CONSOLE[:(]\d+\)?\][^\n]*)");
   std::string console;
   for (auto it = std::sregex_iterator(l.begin(), l.end(), console_re); it != std::sregex_iterator(); ++it) console += it->str() + "\n";
   EXPECT_TRUE(console.empty()) << "console output:\n" << console;
