@@ -7,6 +7,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
 #include <filesystem>
 
 #include "parallax/config/scenario.hpp"
@@ -71,19 +72,37 @@ TEST(SyntheticSource, EveryShippedScenarioRendersOneFramePerAgent) {
   }
 }
 
-TEST(SyntheticSource, KnownTargetInViewAtStartAndHumansSeeWhatRobotsLookAt) {
+/// Is p_w seen (not occluded) in a rendered frame? Its pixel must be in the image and the
+/// rendered depth there must be p_w's own depth (within 1 cm + 1 %).
+bool visible(const sim::AgentSpec& a, const Frame& f, const Vec3& p_w, double border) {
+  const geometry::Camera cam(a.intrinsics);
+  const Vec3 p_c = f.T_w_c->inverse() * p_w;
+  Vec2 uv;
+  if (!cam.project(p_c, uv) || !cam.in_image(uv, border)) return false;
+  const float d = f.depth.at<float>(static_cast<int>(std::lround(uv.y())), static_cast<int>(std::lround(uv.x())));
+  return std::abs(d - p_c.z()) < 0.01 + 0.01 * p_c.z();
+}
+
+TEST(SyntheticSource, KnownTargetVisibleAtStartAndHumansSeeWhatRobotsLookAt) {
   for (const auto& file : shipped_scenarios()) {
     SCOPED_TRACE(file);
     const config::ScenarioFile s = config::load_scenario(file);
+    auto renderer = std::make_shared<const sim::Renderer>(s.scenario.world);
     for (std::size_t i = 0; i < s.scenario.agents.size(); ++i) {
       const sim::AgentSpec& r = s.scenario.agents[i];
       if (r.role != AgentRole::kRobot) continue;
       SCOPED_TRACE(r.name);
       const auto& target = s.options[i].known_target;
       ASSERT_EQ(target.points_w.size(), 4u);
-      for (const Vec3& c : target.points_w) EXPECT_TRUE(projects_inside(r, sim::true_pose(r, 0), c, 10.0));
+      const Frame f0 = SyntheticSource(s, static_cast<int>(i), renderer).frame(0);
+      // The marker's black-square corners, pulled 5 % towards its centre (a corner pixel
+      // itself borders the white quiet zone of the same plane, either is fine).
+      Vec3 centre = Vec3::Zero();
+      for (const Vec3& c : target.points_w) centre += c / 4.0;
+      for (const Vec3& c : target.points_w) EXPECT_TRUE(visible(r, f0, c + 0.05 * (centre - c), 10.0)) << "known target occluded or out of view";
       ASSERT_EQ(r.trajectory.look, sim::LookMode::kAtTarget);
-      for (const auto& h : s.scenario.agents) {
+      for (std::size_t j = 0; j < s.scenario.agents.size(); ++j) {
+        const sim::AgentSpec& h = s.scenario.agents[j];
         if (h.role != AgentRole::kHuman) continue;
         for (int k : {0, sim::num_frames(h) / 2, sim::num_frames(h) - 1}) {
           EXPECT_TRUE(projects_inside(h, sim::true_pose(h, k), r.trajectory.target_w, 40.0)) << h.name << " frame " << k;
