@@ -184,6 +184,14 @@ TEST(Convert, ToMsgRefusesWhatCannotGoOnTheWire) {
 
 // ---- malformed samples -----------------------------------------------------------------
 
+/// Stores an arbitrary integer in a wire enum (as a remote writer could), without the
+/// undefined behaviour of a static_cast to an out-of-range C enum value.
+template <class E>
+void set_raw(E& e, std::int32_t v) {
+  static_assert(sizeof(E) == sizeof v);
+  std::memcpy(&e, &v, sizeof v);
+}
+
 template <class Msg>
 std::string rejection(const Msg& m) {
   const auto d = from_msg(m);
@@ -268,12 +276,12 @@ TEST_F(MalformedRobotKeyframe, InvalidIntrinsics) {
 }
 
 TEST_F(MalformedRobotKeyframe, InvalidDistortionModel) {
-  msg->intrinsics.model = static_cast<parallax_DistortionModel>(7);
+  set_raw(msg->intrinsics.model, 7);
   EXPECT_THAT(rejection(*msg), HasSubstr("intrinsics.model: invalid distortion model 7"));
 }
 
 TEST_F(MalformedRobotKeyframe, InvalidParametrization) {
-  msg->features._buffer[2].state._d = static_cast<parallax_FeatureParametrization>(5);
+  set_raw(msg->features._buffer[2].state._d, 5);
   EXPECT_THAT(rejection(*msg), HasSubstr("features[2].state: invalid parametrization 5"));
 }
 
@@ -349,7 +357,7 @@ TEST_F(MalformedHumanKeyframe, ColourPng) {
 
 TEST_F(MalformedHumanKeyframe, InvalidEncoding) {
   auto msg = to_msg(kf);
-  msg->image.encoding = static_cast<parallax_ImageEncoding>(9);
+  set_raw(msg->image.encoding, 9);
   EXPECT_THAT(rejection(*msg), HasSubstr("image.encoding: invalid image encoding 9"));
 }
 
@@ -380,7 +388,7 @@ TEST_F(MalformedLandmarkUpdate, NaNInViewPose) {
 }
 
 TEST_F(MalformedLandmarkUpdate, InvalidStatus) {
-  msg->matches._buffer[2].status = static_cast<parallax_MatchStatus>(8);
+  set_raw(msg->matches._buffer[2].status, 8);
   EXPECT_THAT(rejection(*msg), HasSubstr("matches[2].status: invalid match status 8"));
 }
 
@@ -398,7 +406,7 @@ TEST(MalformedAgentStatus, StateNotTerminated) {
 
 TEST(MalformedAgentStatus, InvalidRole) {
   auto msg = to_msg(test::make_status());
-  msg->role = static_cast<parallax_AgentRole>(3);
+  set_raw(msg->role, 3);
   EXPECT_THAT(rejection(*msg), HasSubstr("role: invalid agent role 3"));
 }
 

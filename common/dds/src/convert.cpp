@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -50,6 +51,17 @@ struct Where {
   }
 };
 Where root(const char* name) { return {nullptr, name, -1}; }
+
+/// The integer stored in a wire enum. A remote (or buggy) writer can put any 32-bit value
+/// there; loading it as the C enum type would be undefined behaviour in C++ for values
+/// outside the enumerators' range, so it is read as its bytes.
+template <class E>
+std::int32_t raw_enum(const E& e) {
+  static_assert(std::is_enum_v<E> && sizeof(E) == sizeof(std::int32_t));
+  std::int32_t v;
+  std::memcpy(&v, &e, sizeof v);
+  return v;
+}
 
 template <class Seq>
 auto* alloc_seq(Seq& seq, std::size_t n) {
@@ -147,11 +159,11 @@ void put_intrinsics(const geometry::CameraIntrinsics& k, parallax_CameraIntrinsi
 
 geometry::CameraIntrinsics get_intrinsics(const parallax_CameraIntrinsics& m, const Where& field) {
   geometry::CameraIntrinsics k;
-  switch (m.model) {
+  switch (raw_enum(m.model)) {
     case parallax_DISTORTION_NONE: k.model = geometry::DistortionModel::kNone; break;
     case parallax_DISTORTION_RADTAN: k.model = geometry::DistortionModel::kRadTan; break;
     case parallax_DISTORTION_CIVERA_RADIAL: k.model = geometry::DistortionModel::kCiveraRadial; break;
-    default: reject(field.str() + ".model: invalid distortion model " + std::to_string(static_cast<int>(m.model)));
+    default: reject(field.str() + ".model: invalid distortion model " + std::to_string(raw_enum(m.model)));
   }
   k.width = m.width;
   k.height = m.height;
@@ -237,7 +249,7 @@ cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, 
     reject(field.str() + ": size " + std::to_string(m.width) + "x" + std::to_string(m.height) +
            " differs from the camera's " + std::to_string(cam_w) + "x" + std::to_string(cam_h));
   const std::size_t expected = static_cast<std::size_t>(m.width) * static_cast<std::size_t>(m.height);
-  switch (m.encoding) {
+  switch (raw_enum(m.encoding)) {
     case parallax_ENCODING_RAW: {
       if (m.data._length != expected)
         reject(field.str() + ".data: " + std::to_string(m.data._length) + " bytes for a RAW " + std::to_string(m.width) +
@@ -248,7 +260,7 @@ cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, 
     }
     case parallax_ENCODING_PNG:
     case parallax_ENCODING_JPEG: {
-      const char* name = m.encoding == parallax_ENCODING_PNG ? "PNG" : "JPEG";
+      const char* name = raw_enum(m.encoding) == parallax_ENCODING_PNG ? "PNG" : "JPEG";
       if (m.data._length == 0) reject(field.str() + ".data: empty " + std::string(name));
       cv::Mat img;
       try {
@@ -265,7 +277,7 @@ cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, 
                ", header says " + std::to_string(m.width) + "x" + std::to_string(m.height));
       return img;
     }
-    default: reject(field.str() + ".encoding: invalid image encoding " + std::to_string(static_cast<int>(m.encoding)));
+    default: reject(field.str() + ".encoding: invalid image encoding " + std::to_string(raw_enum(m.encoding)));
   }
 }
 
@@ -295,7 +307,7 @@ KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const Where& fiel
   check_finite(m.uv, 2, field.child("uv"));
   f.uv = get_vec<2>(m.uv);
   std::memcpy(f.descriptor.data(), m.descriptor, sizeof(m.descriptor));
-  switch (m.state._d) {
+  switch (raw_enum(m.state._d)) {
     case parallax_PARAM_INVERSE_DEPTH:
       f.parametrization = FeatureParametrization::kInverseDepth;
       check_finite(m.state._u.inverse_depth.y, 6, field.child("inverse_depth"));
@@ -311,7 +323,7 @@ KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const Where& fiel
       f.p_w_cov = get_mat<3>(m.state._u.point.cov);
       break;
     default:
-      reject(field.str() + ".state: invalid parametrization " + std::to_string(static_cast<int>(m.state._d)));
+      reject(field.str() + ".state: invalid parametrization " + std::to_string(raw_enum(m.state._d)));
   }
   return f;
 }
@@ -364,9 +376,10 @@ LandmarkMatch get_match(const parallax_LandmarkMatch& m, std::size_t n_views, co
   LandmarkMatch a;
   a.feature_id = m.feature_id;
   // Wire enum values equal the domain's (static_asserts below).
-  if (static_cast<int>(m.status) < 0 || static_cast<int>(m.status) >= kMatchStatusCount)
-    reject(field.str() + ".status: invalid match status " + std::to_string(static_cast<int>(m.status)));
-  a.status = static_cast<MatchStatus>(m.status);
+  const std::int32_t status = raw_enum(m.status);
+  if (status < 0 || status >= kMatchStatusCount)
+    reject(field.str() + ".status: invalid match status " + std::to_string(status));
+  a.status = static_cast<MatchStatus>(status);
   if (m.view_index < -1 || m.view_index >= static_cast<std::int64_t>(n_views))
     reject(field.str() + ".view_index: " + std::to_string(m.view_index) + " outside [-1, " + std::to_string(n_views) + ")");
   if (a.status == MatchStatus::kInitialized && m.view_index < 0)
@@ -562,11 +575,11 @@ Decoded<AgentStatus> from_msg(const parallax_AgentStatus& m) {
   return decode([&] {
     AgentStatus s;
     s.agent_id = m.agent_id;
-    switch (m.role) {
+    switch (raw_enum(m.role)) {
       case parallax_ROLE_ROBOT: s.role = AgentRole::kRobot; break;
       case parallax_ROLE_HUMAN: s.role = AgentRole::kHuman; break;
       case parallax_ROLE_INITIALIZER: s.role = AgentRole::kInitializer; break;
-      default: reject("role: invalid agent role " + std::to_string(static_cast<int>(m.role)));
+      default: reject("role: invalid agent role " + std::to_string(raw_enum(m.role)));
     }
     s.seq = m.seq;
     s.stamp = m.stamp_ns;

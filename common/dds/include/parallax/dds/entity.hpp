@@ -178,7 +178,8 @@ class Writer {
   /// Writes one sample (blocks at most the QoS max_blocking when reliable and full).
   void write(const T& sample) {
     const std::uint32_t bytes = count_bytes_ ? sizer_->size(&sample) : 0;
-    check(dds_write(entity_.handle(), &sample), "dds_write(" + topic_ + ")");
+    if (const dds_return_t rc = dds_write(entity_.handle(), &sample); rc < 0)
+      check(rc, "dds_write(" + topic_ + ")");  // context string built on failure only
     samples_.fetch_add(1, std::memory_order_relaxed);
     bytes_.fetch_add(bytes, std::memory_order_relaxed);
   }
@@ -266,9 +267,10 @@ class Reader {
     ptrs_.resize(buf.size());
     infos_.resize(buf.size());
     for (std::size_t i = 0; i < buf.size(); ++i) ptrs_[i] = buf[i].data.get();
-    const auto n = static_cast<std::size_t>(check(
-        dds_take(entity_.handle(), ptrs_.data(), infos_.data(), buf.size(), static_cast<uint32_t>(buf.size())),
-        "dds_take(" + topic_ + ")"));
+    const dds_return_t rc =
+        dds_take(entity_.handle(), ptrs_.data(), infos_.data(), buf.size(), static_cast<uint32_t>(buf.size()));
+    if (rc < 0) check(rc, "dds_take(" + topic_ + ")");
+    const auto n = static_cast<std::size_t>(rc);
     for (std::size_t i = 0; i < n; ++i) buf[i].info = to_sample_info(infos_[i]);
     return n;
   }
@@ -293,10 +295,10 @@ class Reader {
     ptrs_.resize(max);
     infos_.resize(max);
     for (std::size_t i = 0; i < max; ++i) ptrs_[i] = pool_[i].get();
-    const auto n = static_cast<std::size_t>(
-        check(take ? dds_take(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max))
-                   : dds_read(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max)),
-              (take ? "dds_take(" : "dds_read(") + topic_ + ")"));
+    const dds_return_t rc = take ? dds_take(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max))
+                                 : dds_read(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max));
+    if (rc < 0) check(rc, (take ? "dds_take(" : "dds_read(") + topic_ + ")");
+    const auto n = static_cast<std::size_t>(rc);
     std::vector<Sample<T>> out;
     out.reserve(n);
     for (std::size_t i = 0; i < n; ++i) out.push_back(Sample<T>{std::move(pool_[i]), to_sample_info(infos_[i])});
