@@ -32,6 +32,7 @@ TEST(Office, FiveSeedsKnownTargetSe3AndNoTargetSim3) {
       RunOptions o;
       o.seed = seed;
       o.known_target = known;
+
       const RunResult r = run_sequence(seq, o);
       std::printf("  %s seed %llu: rmse %.4f m (%.2f %% of %.2f m)%s, mean NEES %.2f, max err %.3f m, %.1f features in view, "
                   "%.2f ms/frame (predict %.2f, search %.2f, update %.2f, map %.2f)\n",

@@ -32,6 +32,8 @@ ekf::EkfOptions from_proto(const proto::EkfConfig& c, const std::string& file) {
   o.delete_min_predicted = c.delete_min_predicted();
   o.delete_min_ratio = c.delete_min_ratio();
   o.corner_quality = c.corner_quality();
+  o.min_corner_eigen = c.min_corner_eigen();
+  o.corner_grid = c.corner_grid();
   o.corner_min_distance = c.corner_min_distance();
   o.image_border = c.image_border();
   o.init_rho = c.init_rho();
@@ -89,6 +91,8 @@ std::string ekf_config_text(const ekf::EkfOptions& o) {
   c.set_delete_min_predicted(o.delete_min_predicted);
   c.set_delete_min_ratio(o.delete_min_ratio);
   c.set_corner_quality(o.corner_quality);
+  c.set_min_corner_eigen(o.min_corner_eigen);
+  c.set_corner_grid(o.corner_grid);
   c.set_corner_min_distance(o.corner_min_distance);
   c.set_image_border(o.image_border);
   c.set_init_rho(o.init_rho);

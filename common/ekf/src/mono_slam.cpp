@@ -422,9 +422,28 @@ int MonoSlam::add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv) {
   State& s = *state_;
   Track t;
   if (!vision::extract_patch(gray, uv, options_.patch_size, t.patch)) return -1;
-  cv::Scalar mean, stddev;
-  cv::meanStdDev(t.patch, mean, stddev);
-  if (stddev[0] < 2.0) return -1;  // textureless: NCC undefined
+  // Absolute Shi–Tomasi score of the patch (the detector's quality level is relative to the
+  // strongest corner of the searched cell, which can be weak): mean structure tensor over the
+  // patch interior (central differences), min eigenvalue in (gray level / px)².
+  {
+    double a = 0, b = 0, c = 0;
+    int cnt = 0;
+    for (int i = 1; i + 1 < t.patch.rows; ++i) {
+      for (int j = 1; j + 1 < t.patch.cols; ++j) {
+        const double gx = 0.5 * (t.patch.at<uchar>(i, j + 1) - t.patch.at<uchar>(i, j - 1));
+        const double gy = 0.5 * (t.patch.at<uchar>(i + 1, j) - t.patch.at<uchar>(i - 1, j));
+        a += gx * gx;
+        b += gx * gy;
+        c += gy * gy;
+        ++cnt;
+      }
+    }
+    a /= cnt;
+    b /= cnt;
+    c /= cnt;
+    const double lambda_min = 0.5 * (a + c) - std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+    if (!(lambda_min >= options_.min_corner_eigen)) return -1;
+  }
   vision::extract_patch(gray, uv, 2 * options_.patch_size + 1, t.source);
   const FeatureId id = next_id_;
   const int idx = StateHelper::add_inverse_depth(s, camera_, id, uv, options_.init_rho, options_.init_sigma_rho,
@@ -465,7 +484,7 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
   co.exclude_radius = options_.corner_min_distance;
   // Detect in the emptiest cells of a 4×4 grid only (Civera's code searches random boxes
   // without features; a full-image Shi–Tomasi pass costs several ms).
-  constexpr int kGrid = 4;
+  const int kGrid = std::max(1, options_.corner_grid);
   const int cw = (gray.cols + kGrid - 1) / kGrid, ch = (gray.rows + kGrid - 1) / kGrid;
   std::vector<int> count(kGrid * kGrid, 0);
   for (const auto& uv : in_view) {
@@ -477,7 +496,7 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
   std::iota(cells.begin(), cells.end(), 0);
   std::shuffle(cells.begin(), cells.end(), rng_);
   std::stable_sort(cells.begin(), cells.end(), [&](int a, int b) { return count[a] < count[b]; });
-  const int per_cell = 2;
+  const int per_cell = kGrid == 1 ? need : 2;
   for (int c : cells) {
     if (st.new_features >= need) break;
     co.max_corners = std::min(need - st.new_features, per_cell) + 2;

@@ -37,6 +37,8 @@ std::string EkfOptions::validate() const {
   if (delete_min_predicted < 0) return bad("delete_min_predicted", "must be >= 0", delete_min_predicted);
   if (!(delete_min_ratio >= 0 && delete_min_ratio <= 1)) return bad("delete_min_ratio", "must be in [0, 1]", delete_min_ratio);
   if (!(corner_quality > 0 && corner_quality < 1)) return bad("corner_quality", "must be in (0, 1)", corner_quality);
+  if (!nonneg(min_corner_eigen)) return bad("min_corner_eigen", "must be >= 0", min_corner_eigen);
+  if (corner_grid < 1) return bad("corner_grid", "must be >= 1", corner_grid);
   if (!nonneg(corner_min_distance)) return bad("corner_min_distance", "must be >= 0", corner_min_distance);
   if (image_border < 0) return bad("image_border", "must be >= 0", image_border);
   if (!pos(init_rho)) return bad("init_rho", "must be > 0", init_rho);

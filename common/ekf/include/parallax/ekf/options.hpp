@@ -42,6 +42,14 @@ struct EkfOptions {
   int delete_min_predicted = 5;      ///< delete a feature found in < delete_min_ratio of > N searches
   double delete_min_ratio = 0.5;
   double corner_quality = 0.01;
+  /// New corners are searched in the emptiest cells of a corner_grid × corner_grid grid
+  /// (1: the whole image at once). Measured on the office world: 4×4 cells save ~2/3 of the
+  /// detection time but pick weaker corners (relative quality per cell) and the trajectory error
+  /// grows ~5× (tests/ekf), so the default is the whole image.
+  int corner_grid = 1;
+  /// Absolute corner strength for a new feature: min eigenvalue of the patch's mean structure
+  /// tensor, (gray levels/px)² (image noise σ = 2 gives ≈ 2; textured corners give hundreds).
+  double min_corner_eigen = 25.0;
   double corner_min_distance = 12.0;
   int image_border = 12;             ///< px kept free at the image edge for new features
 
