@@ -11,6 +11,8 @@
 #include <filesystem>
 
 #include "parallax/config/scenario.hpp"
+#include "parallax/base/errors.hpp"
+#include "parallax/dataset/open_source.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
 #include "parallax/geometry/camera.hpp"
@@ -146,6 +148,35 @@ TEST(SyntheticSource, HumanDatasetPlaysBackReportedPose) {
     EXPECT_GT((g->known_pose->T_w_c.translation() - f.T_w_c->translation()).norm(), 1e-6);
     EXPECT_LT((g->T_w_c->translation() - f.T_w_c->translation()).norm(), 1e-9);
   }
+}
+
+}  // namespace
+}  // namespace parallax::dataset
+
+namespace parallax::dataset {
+namespace {
+
+TEST(OpenFrameSource, PicksTheSourceKind) {
+  namespace fs = std::filesystem;
+  const std::string scenario = (fs::path(PARALLAX_SOURCE_DIR) / "deploy/scenarios/marker_wall.pbtxt").string();
+  auto a = open_frame_source(scenario, {.agent = "", .camera_file = "", .max_frames = 2});
+  EXPECT_THAT(a->describe(), ::testing::HasSubstr("synthetic camera 'robot-1'"));  // first robot by default
+  EXPECT_EQ(a->size(), 2);
+  auto h = open_frame_source(scenario, {.agent = "human-1", .camera_file = "", .max_frames = 1});
+  EXPECT_TRUE(h->camera().known_pose.has_value());
+  EXPECT_THROW(open_frame_source(scenario, {.agent = "nobody", .camera_file = "", .max_frames = 1}), ConfigError);
+  // A folder is a TUM dataset: write one frame, open it back.
+  const fs::path dir = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "dataset" / "open_source";
+  fs::remove_all(dir);
+  {
+    TumDatasetWriter w(dir, a->camera());
+    w.write(*a->next());
+  }
+  auto t = open_frame_source(dir.string());
+  EXPECT_THAT(t->describe(), ::testing::HasSubstr("TUM dataset"));
+  EXPECT_EQ(t->size(), 1);
+  // A video needs a camera file.
+  EXPECT_THROW(open_frame_source("/tmp/some_video.mp4"), ConfigError);
 }
 
 }  // namespace
