@@ -53,7 +53,7 @@ int run_launcher(const RunArgs& args) {
   const auto scenario = config::load_scenario(args.scenario);
   LaunchPlan plan = make_plan(scenario, LaunchSettings{
                                             .bin_dir = agent_bin_dir(),
-                                            .run_dir = args.out.empty() ? default_run_dir(scenario) : args.out,
+                                            .run_dir = args.out.empty() ? default_run_dir(scenario) : std::filesystem::path(args.out),
                                             .scenario_path = std::filesystem::absolute(args.scenario),
                                             .config_path = args.config,
                                             .domain = args.domain >= 0 ? args.domain : default_domain(),
