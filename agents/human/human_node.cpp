@@ -6,6 +6,7 @@
 
 #include "parallax/agent/metrics.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/config/camera_file.hpp"
 #include "parallax/dataset/tum.hpp"
 #include "parallax/dds/topics.hpp"
 
@@ -45,6 +46,7 @@ int HumanNode::run() {
   const auto wall0 = std::chrono::steady_clock::now();
   std::optional<TimestampNs> stamp0, next_keyframe;
   KeyframeSeq seq = 0;
+  Mat6 last_cov = Mat6::Zero();
   long long frames = 0, no_pose = 0;
   while (!shutdown_.requested()) {
     auto frame = source_->next();
@@ -63,6 +65,7 @@ int HumanNode::run() {
       ++no_pose;
     } else {
       reported.push_back({frame->stamp, pose->T_w_c});
+      last_cov = pose->cov;
       if (!next_keyframe || frame->stamp >= *next_keyframe) {
         HumanKeyframe kf;
         kf.human_id = options_.id;
@@ -92,6 +95,14 @@ int HumanNode::run() {
     std::filesystem::create_directories(options_.out_dir);
     if (!truth.empty()) dataset::write_trajectory(options_.out_dir / "groundtruth.txt", truth, "true T_w_c of the human camera");
     dataset::write_trajectory(options_.out_dir / "trajectory.txt", reported, "T_w_c as the human's sensors report it");
+    // The camera file of this camera with known pose: its intrinsics and the reported poses.
+    config::CameraSpec spec = source_->camera();
+    config::KnownPoseSpec known;
+    known.source = config::KnownPoseSpec::Source::kGroundtruth;
+    known.groundtruth = std::filesystem::absolute(options_.out_dir / "trajectory.txt");
+    known.cov = last_cov;
+    spec.known_pose = known;
+    config::save_camera_file((options_.out_dir / "camera.pbtxt").string(), spec);
     std::ofstream kcsv(options_.out_dir / "keyframes.csv");
     kcsv << "seq,stamp\n";
     for (const auto& [s, t] : keyframes) kcsv << s << ',' << dataset::format_stamp(t) << '\n';

@@ -11,7 +11,11 @@ int main(int argc, char** argv) {
   agent::CommonArgs args;
   std::string encoding;
   double period = 0;
+  bool exit_at_end = false;
   agent::add_common_options(app, args, true);
+  app.add_flag("--exit-at-end", exit_at_end,
+               "Exit after the last frame (default: stay alive until SIGTERM so a restarted initializer still "
+               "receives the last keyframes)");
   app.add_option("--image-encoding", encoding, "raw, png or jpeg (default: the config file's, else raw)")
       ->check(CLI::IsMember({"raw", "png", "jpeg"}));
   app.add_option("--keyframe-period", period, "Seconds between keyframes (default: config, else the scenario's rate)")
@@ -32,6 +36,7 @@ int main(int argc, char** argv) {
     o.realtime = args.realtime;
     o.wait_for_acks = args.deterministic;
     o.wait_for_initializer_s = args.deterministic ? 10.0 : 0.0;
+    o.exit_at_end = exit_at_end;
     o.out_dir = args.out;
     o.status_stdout = args.status_stdout;
     human::HumanNode node(o, std::move(src.source), std::move(src.pose), shutdown);
