@@ -50,6 +50,11 @@ TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
       for (std::size_t i = 0; i < u.matches.size(); ++i) {
         if (u.matches[i].status != MatchStatus::kInitialized) continue;
         after.push_back(u.matches[i].p_w);
+        if ((u.matches[i].uv_second - p.truth[i].uv2).norm() > 2.0) {
+          std::cout << "    wrong match: feature " << i << " error " << (u.matches[i].uv_second - p.truth[i].uv2).norm()
+                    << " px, cost " << d.features[i].best_cost << " second " << d.features[i].second_cost << " pixels "
+                    << d.features[i].pixels << " 3-D error " << (u.matches[i].p_w - p.truth[i].p_w).norm() << " m\n";
+        }
         max_err = std::max(max_err, (u.matches[i].p_w - p.truth[i].p_w).norm());
       }
       const test::MatchScore s = test::score(p, u, o.min_parallax_rad);

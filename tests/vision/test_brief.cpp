@@ -86,7 +86,7 @@ TEST(Brief, RejectsPatchesLeavingTheImage) {
   EXPECT_FALSE(brief.describe(s, Vec2(std::nan(""), 75), 0.0, d));
   EXPECT_THROW(brief.smooth(cv::Mat()), std::invalid_argument);
   EXPECT_THROW(brief.smooth(cv::Mat(10, 10, CV_8UC3)), std::invalid_argument);
-  EXPECT_THROW(Brief(BriefOptions{30, 2.0, 1u, 0.04}), std::invalid_argument);
+  EXPECT_THROW(Brief(BriefOptions{30, 2.0, 1u, 0.04, true}), std::invalid_argument);
 }
 
 // Describe an image and the same image rotated by a about a point: with the matching angle
@@ -131,7 +131,9 @@ TEST(Brief, SteeringMakesItRotationInvariant) {
 }
 
 TEST(Brief, BatchEqualsSingle) {
-  Brief brief;
+  BriefOptions bo;
+  bo.nearest_on_integer_pixels = false;
+  Brief brief(bo);
   const cv::Mat s = brief.smooth(textured(300, 200, 2));
   std::vector<Vec2> uvs{{50, 60}, {51, 60}, {120.25, 80.5}, {5, 5}, {200, 100}};
   std::vector<Descriptor> out;
@@ -147,4 +149,24 @@ TEST(Brief, BatchEqualsSingle) {
     }
   }
   EXPECT_FALSE(ok[3]);
+}
+
+// Nearest-pixel sampling at integer pixels: identical for the unmapped pattern, a few bits
+// off for a rotated one.
+TEST(Brief, NearestSamplingAtIntegerPixels) {
+  Brief nearest, bilinear(BriefOptions{31, 2.0, 0x9E3779B9u, 1.0 / 25.0, false});
+  const cv::Mat s = nearest.smooth(textured(300, 200, 4));
+  std::vector<Vec2> uvs;
+  for (int i = 0; i < 40; ++i) uvs.emplace_back(60 + 4 * i, 100);
+  std::vector<Descriptor> a, b;
+  std::vector<std::uint8_t> oka, okb;
+  nearest.describe_many(s, uvs, 0.0, a, oka);
+  bilinear.describe_many(s, uvs, 0.0, b, okb);
+  for (std::size_t i = 0; i < uvs.size(); ++i) EXPECT_EQ(Brief::distance(a[i], b[i]), 0);
+  nearest.describe_many(s, uvs, 0.6, a, oka);
+  bilinear.describe_many(s, uvs, 0.6, b, okb);
+  double mean = 0;
+  for (std::size_t i = 0; i < uvs.size(); ++i) mean += Brief::distance(a[i], b[i]);
+  mean /= uvs.size();
+  EXPECT_LT(mean, 16.0);
 }

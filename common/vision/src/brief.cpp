@@ -23,14 +23,18 @@ struct ResolvedPair {
 /// Pairs mapped by the 2×2 matrix A (a rotation R(a) for steered BRIEF) resolved for a
 /// given sub-pixel fraction (fx, fy) of the centre.
 void resolve(const std::vector<Eigen::Vector4f>& pairs, const Mat2& A, double fx, double fy, int step,
-             std::vector<ResolvedPair>& out) {
+             std::vector<ResolvedPair>& out, bool nearest = false) {
   const float a00 = static_cast<float>(A(0, 0)), a01 = static_cast<float>(A(0, 1));
   const float a10 = static_cast<float>(A(1, 0)), a11 = static_cast<float>(A(1, 1));
   out.resize(pairs.size());
   auto one = [&](float px, float py, int& off, float* w) {
     // x' = A x; for a rotation, a is measured from the image x-axis towards the y-axis.
-    const float rx = a00 * px + a01 * py + static_cast<float>(fx);
-    const float ry = a10 * px + a11 * py + static_cast<float>(fy);
+    float rx = a00 * px + a01 * py + static_cast<float>(fx);
+    float ry = a10 * px + a11 * py + static_cast<float>(fy);
+    if (nearest) {
+      rx = std::round(rx);
+      ry = std::round(ry);
+    }
     const float flx = std::floor(rx), fly = std::floor(ry);
     const int ix = static_cast<int>(flx), iy = static_cast<int>(fly);
     const float ax = rx - flx, ay = ry - fly;
@@ -63,6 +67,15 @@ void describe_at(const float* base, int step, const std::vector<ResolvedPair>& t
     const float a = sample(base + r.off_x, step, r.wx);
     const float b = sample(base + r.off_y, step, r.wy);
     words[i >> 6] |= static_cast<std::uint64_t>(a < b) << (i & 63);
+  }
+  std::memcpy(out.data(), words, sizeof(words));
+}
+
+/// Nearest-pixel variant (all weights on the top-left texel): 2 loads per pair.
+void describe_at_nearest(const float* base, const std::vector<ResolvedPair>& table, Descriptor& out) {
+  std::uint64_t words[4] = {0, 0, 0, 0};
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    words[i >> 6] |= static_cast<std::uint64_t>(base[table[i].off_x] < base[table[i].off_y]) << (i & 63);
   }
   std::memcpy(out.data(), words, sizeof(words));
 }
@@ -159,13 +172,20 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
     if (fx == 0.0 && fy == 0.0) {
       // Integer pixels (the discretised segment): one table for the whole batch.
       if (!have_integer_table) {
-        resolve(pairs_, A, 0.0, 0.0, step, table);
+        resolve(pairs_, A, 0.0, 0.0, step, table, options_.nearest_on_integer_pixels);
         have_integer_table = true;
       }
-    } else {
-      resolve(pairs_, A, fx, fy, step, table);
-      have_integer_table = false;
+      const float* base = smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx);
+      if (options_.nearest_on_integer_pixels) {
+        describe_at_nearest(base, table, out[i]);
+      } else {
+        describe_at(base, step, table, out[i]);
+      }
+      ok[i] = 1;
+      continue;
     }
+    resolve(pairs_, A, fx, fy, step, table);
+    have_integer_table = false;
     describe_at(smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx), step, table, out[i]);
     ok[i] = 1;
   }

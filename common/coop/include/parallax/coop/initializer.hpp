@@ -59,7 +59,7 @@ struct CoopOptions {
   bool clip_to_parallax_region = false;  ///< exact parallax ≥ φ_min clip of each ray
   vision::BriefOptions brief;         ///< must match the robot's descriptors
   Steering steering = Steering::kAffine;
-  int max_cost = 64;                  ///< accept Hamming ≤ max_cost (of 256 bits)
+  int max_cost = 50;                  ///< accept Hamming ≤ max_cost of 256 bits (ORB-SLAM TH_LOW)
   double uniqueness_ratio = 0.8;      ///< accept best ≤ ratio · second-best (Lowe's 0.8)
   int uniqueness_radius_px = 2;       ///< second-best is searched outside ±radius of the best
   bool subpixel = true;

@@ -34,6 +34,11 @@ struct BriefOptions {
   double smoothing_sigma = 2.0;    ///< Gaussian σ in pixels (≤ 0: no smoothing)
   std::uint32_t seed = 0x9E3779B9u;
   double pair_variance_factor = 1.0 / 25.0;  ///< pair coordinates ~ N(0, factor·S²)
+  /// describe_many*() at integer pixels (the discretised segment) reads the mapped pair
+  /// points at the nearest pixel (as ORB does with its rotated pattern) instead of bilinearly:
+  /// 2 loads per bit instead of 8 multiply-adds. Unmapped (A = I) pairs are integers, so the
+  /// robot's descriptors are the same either way.
+  bool nearest_on_integer_pixels = true;
 };
 
 class Brief {

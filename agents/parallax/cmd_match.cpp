@@ -1,0 +1,313 @@
+// `parallax match`: the cooperative initializer offline on any image pair (seed 000).
+//   parallax match --robot-image A --robot-camera CA --human-image B --human-camera CB
+//                  --features F --out result.json [--draw out.png] [--config coop.pbtxt]
+// Camera files: docs/formats.md (idl/camera.proto); both need known_pose.fixed (T_w_c and its
+// covariance; the robot's is its keyframe pose estimate). Features CSV, one row per feature:
+//   id,u,v,inverse_depth,sigma_inverse_depth[,ox,oy,oz,dx,dy,dz]
+// (optional header line; without the ray, it starts at the robot camera centre through (u, v);
+// with it, o is the anchor and d the direction in world coordinates). Bad input → exit 2
+// naming the file and row; a feature outside image 1 or too close to its border is kept and
+// ends with status invalid_feature.
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "command.hpp"
+#include "parallax/base/errors.hpp"
+#include "parallax/base/log.hpp"
+#include "parallax/config/camera_file.hpp"
+#include "parallax/config/coop_config.hpp"
+#include "parallax/coop/initializer.hpp"
+
+namespace parallax::cli {
+namespace {
+
+struct MatchArgs {
+  std::string robot_image, robot_camera, human_image, human_camera, features, out, draw, config;
+  double min_parallax_deg = -1;
+  std::string mode;
+  double k_sigma = -1;
+  bool parallax_clip = false;
+};
+
+cv::Mat read_gray(const std::string& path, const geometry::CameraIntrinsics& k, const std::string& camera_file) {
+  cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw ConfigError(path, "cannot read the image");
+  if (img.depth() != CV_8U) throw ConfigError(path, "image must be 8-bit (got OpenCV depth " + std::to_string(img.depth()) + ")");
+  if (img.channels() == 3) {
+    cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+  } else if (img.channels() == 4) {
+    cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+  } else if (img.channels() != 1) {
+    throw ConfigError(path, "image must have 1, 3 or 4 channels (got " + std::to_string(img.channels()) + ")");
+  }
+  if (img.cols != k.width || img.rows != k.height) {
+    throw ConfigError(path, "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but " + camera_file +
+                                " says intrinsics " + std::to_string(k.width) + "x" + std::to_string(k.height));
+  }
+  return img;
+}
+
+PoseWithCovariance fixed_pose(const config::CameraSpec& spec, const std::string& file) {
+  if (!spec.known_pose || spec.known_pose->source != config::KnownPoseSpec::Source::kFixed) {
+    throw ConfigError(file, "known_pose.fixed is required by `parallax match` (the camera's T_w_c)");
+  }
+  return {spec.known_pose->T_w_c, spec.known_pose->cov};
+}
+
+double parse_number(const std::string& s, const std::string& file, int row, const char* column) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  while (used < s.size() && std::isspace(static_cast<unsigned char>(s[used]))) ++used;
+  if (used != s.size() || s.empty()) {
+    throw ConfigError(file + ": row " + std::to_string(row) + ": column " + column + " is not a number ('" + s + "')");
+  }
+  return v;
+}
+
+std::vector<KeyframeFeature> read_features(const std::string& path, const geometry::Camera& cam1,
+                                           const geometry::SE3& T_w_c1) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path, "cannot read the features file");
+  static const char* kCols[] = {"id", "u", "v", "inverse_depth", "sigma_inverse_depth", "ox", "oy", "oz", "dx", "dy", "dz"};
+  std::vector<KeyframeFeature> out;
+  std::set<long long> ids;
+  std::string line;
+  int row = 0;
+  while (std::getline(in, line)) {
+    ++row;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (row == 1 && !cells.empty() && cells[0].find_first_of("0123456789") == std::string::npos) continue;  // header
+    auto err = [&](const std::string& what) { return ConfigError(path + ": row " + std::to_string(row) + ": " + what); };
+    if (cells.size() != 5 && cells.size() != 11) {
+      throw err("expected 5 columns (id,u,v,inverse_depth,sigma_inverse_depth) or 11 (+ox,oy,oz,dx,dy,dz), got " +
+                std::to_string(cells.size()));
+    }
+    double v[11];
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      v[i] = parse_number(cells[i], path, row, kCols[i]);
+      if (!std::isfinite(v[i])) throw err(std::string("column ") + kCols[i] + " is not finite");
+    }
+    if (v[0] != std::floor(v[0])) throw err("id must be an integer");
+    if (!ids.insert(static_cast<long long>(v[0])).second) throw err("duplicate id " + cells[0]);
+    if (!(v[4] >= 0)) throw err("sigma_inverse_depth must be >= 0");
+    KeyframeFeature f;
+    f.id = static_cast<FeatureId>(v[0]);
+    f.uv = Vec2(v[1], v[2]);
+    Vec3 o = T_w_c1.translation(), d;
+    if (cells.size() == 11) {
+      o = Vec3(v[5], v[6], v[7]);
+      d = Vec3(v[8], v[9], v[10]);
+      if (!(d.norm() > 0)) throw err("ray direction (dx,dy,dz) is zero");
+    } else {
+      Vec3 r;
+      if (!cam1.unproject(f.uv, r)) r = Vec3::UnitZ();  // outside the model: rejected later (outside image 1)
+      d = T_w_c1.rotation() * r;
+    }
+    d.normalize();
+    f.inverse_depth << o, std::atan2(d.x(), d.z()), std::atan2(-d.y(), std::hypot(d.x(), d.z())), v[3];
+    f.inverse_depth_cov(5, 5) = v[4] * v[4];
+    out.push_back(f);
+  }
+  if (out.empty()) throw ConfigError(path, "no features");
+  return out;
+}
+
+nlohmann::json vec(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  nlohmann::json j = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) j.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json(nullptr));
+  return j;
+}
+
+/// Project the polytope's edges into a camera (sampled, in front only) and draw them.
+void draw_region(cv::Mat& canvas, int x_off, const geometry::Camera& cam, const geometry::SE3& T_w_c,
+                 const coop::ViewDiagnostics& v, const cv::Scalar& colour) {
+  const geometry::SE3 T_c_w = T_w_c.inverse();
+  for (const auto& [a, b] : v.edges) {
+    std::vector<cv::Point> pts;
+    for (int k = 0; k <= 40; ++k) {
+      const Vec3 p = v.vertices[a] + (v.vertices[b] - v.vertices[a]) * (k / 40.0);
+      Vec2 uv;
+      if (cam.project(T_c_w * p, uv) && std::abs(uv.x()) < 1e5 && std::abs(uv.y()) < 1e5) {
+        pts.emplace_back(static_cast<int>(std::lround(uv.x())) + x_off, static_cast<int>(std::lround(uv.y())));
+      } else if (pts.size() > 1) {
+        cv::polylines(canvas, pts, false, colour, 1, cv::LINE_AA);
+        pts.clear();
+      } else {
+        pts.clear();
+      }
+    }
+    if (pts.size() > 1) cv::polylines(canvas, pts, false, colour, 1, cv::LINE_AA);
+  }
+}
+
+int run_match(const MatchArgs& a) {
+  const config::CameraSpec rc = config::load_camera_file(a.robot_camera);
+  const config::CameraSpec hc = config::load_camera_file(a.human_camera);
+  coop::CoopOptions options = a.config.empty() ? coop::CoopOptions{} : config::load_coop_config(a.config);
+  if (a.min_parallax_deg > 0) options.min_parallax_rad = a.min_parallax_deg * M_PI / 180.0;
+  if (a.k_sigma > 0) options.k_sigma = a.k_sigma;
+  if (a.parallax_clip) options.clip_to_parallax_region = true;
+  if (a.mode == "polytope") options.search_mode = coop::SearchMode::kPolytope;
+  if (a.mode == "covariance") options.search_mode = coop::SearchMode::kCovariance;
+  if (a.mode == "final") options.search_mode = coop::SearchMode::kFinal;
+  if (auto e = options.validate(); !e.empty()) throw ConfigError("options: " + e);
+
+  RobotKeyframe robot;
+  robot.intrinsics = rc.intrinsics;
+  robot.pose = fixed_pose(rc, a.robot_camera);
+  robot.image = read_gray(a.robot_image, rc.intrinsics, a.robot_camera);
+  HumanKeyframe human;
+  human.intrinsics = hc.intrinsics;
+  human.pose = fixed_pose(hc, a.human_camera);
+  human.image = read_gray(a.human_image, hc.intrinsics, a.human_camera);
+  const geometry::Camera cam1(rc.intrinsics), cam2(hc.intrinsics);
+  robot.features = read_features(a.features, cam1, robot.pose.T_w_c);
+
+  // Descriptors: features outside image 1 or too close to its border get none and are
+  // marked invalid (their uv is moved to NaN so the initializer rejects them).
+  std::vector<std::string> reason(robot.features.size());
+  for (std::size_t i = 0; i < robot.features.size(); ++i) {
+    if (!cam1.in_image(robot.features[i].uv)) reason[i] = "outside image 1";
+  }
+  for (std::size_t i : coop::describe_features(robot, options.brief)) {
+    if (reason[i].empty()) reason[i] = "BRIEF patch leaves image 1";
+  }
+  for (std::size_t i = 0; i < robot.features.size(); ++i) {
+    if (!reason[i].empty()) robot.features[i].uv = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+
+  coop::CoopDiagnostics d;
+  const LandmarkUpdate u = coop::initialize(robot, human, options, &d);
+
+  nlohmann::json j;
+  j["robot_image"] = a.robot_image;
+  j["human_image"] = a.human_image;
+  j["options"] = {{"min_parallax_deg", options.min_parallax_rad * 180 / M_PI},
+                  {"search_mode", coop::to_string(options.search_mode)},
+                  {"steering", coop::to_string(options.steering)},
+                  {"k_sigma", options.k_sigma},
+                  {"epsilon_px", options.epsilon_px},
+                  {"clip_to_parallax_region", options.clip_to_parallax_region},
+                  {"max_cost", options.max_cost},
+                  {"uniqueness_ratio", options.uniqueness_ratio}};
+  const auto& v = d.views.at(0);
+  nlohmann::json verts = nlohmann::json::array();
+  for (const auto& p : v.vertices) verts.push_back(vec(p));
+  nlohmann::json edges = nlohmann::json::array();
+  for (const auto& [e0, e1] : v.edges) edges.push_back({e0, e1});
+  j["common_region"] = {{"empty", v.empty}, {"d_max", v.d_max}, {"volume", v.volume}, {"vertices", verts}, {"edges", edges}};
+  nlohmann::json feats = nlohmann::json::array();
+  for (std::size_t i = 0; i < u.matches.size(); ++i) {
+    const auto& m = u.matches[i];
+    const auto& fd = d.features[i];
+    nlohmann::json f;
+    f["id"] = m.feature_id;
+    f["status"] = to_string(m.status);
+    if (!reason[i].empty()) f["reason"] = reason[i];
+    f["u"] = std::isfinite(robot.features[i].uv.x()) ? nlohmann::json(robot.features[i].uv.x()) : nlohmann::json(nullptr);
+    f["v"] = std::isfinite(robot.features[i].uv.y()) ? nlohmann::json(robot.features[i].uv.y()) : nlohmann::json(nullptr);
+    if (fd.has_segment) {
+      f["segment"] = {{"near", vec(fd.uv_near)}, {"far", vec(fd.uv_far)}, {"pixels", fd.pixels}, {"candidates", fd.candidates}};
+    }
+    if (fd.best_cost >= 0) {
+      f["best_pixel"] = vec(fd.best_px);
+      f["cost"] = fd.best_cost;
+      f["second_cost"] = fd.second_cost;
+    }
+    if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax || m.status == MatchStatus::kBehindCamera) {
+      f["match"] = vec(m.uv_second);
+      f["xyz"] = vec(m.p_w);
+      f["covariance"] = vec(Eigen::Map<const Eigen::Matrix<double, 9, 1>>(m.p_w_cov.data()));
+      f["parallax_deg"] = m.parallax_rad * 180 / M_PI;
+    }
+    feats.push_back(f);
+  }
+  j["features"] = feats;
+  nlohmann::json counts;
+  for (int k = 0; k < kMatchStatusCount; ++k) counts[to_string(static_cast<MatchStatus>(k))] = d.status_counts[k];
+  j["counts"] = counts;
+  j["search_pixels"] = {{"total", d.total_pixels}, {"image2", static_cast<long long>(hc.intrinsics.width) * hc.intrinsics.height}};
+  j["timings_ms"] = {{"region", d.timings.region_ms}, {"smoothing", d.timings.smoothing_ms},
+                     {"segments", d.timings.segments_ms}, {"matching", d.timings.matching_ms},
+                     {"triangulation", d.timings.triangulation_ms}, {"total", d.timings.total_ms}};
+  std::ofstream out(a.out);
+  if (!out) throw std::runtime_error(a.out + ": cannot write");
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error(a.out + ": write failed");
+  log().info("match: {} features, {} initialized; common region {} ({} vertices); {} ms", u.matches.size(),
+             d.status_counts[0], v.empty ? "empty" : "non-empty", v.vertices.size(), d.timings.total_ms);
+
+  if (!a.draw.empty()) {
+    const int w1 = robot.image.cols, w2 = human.image.cols;
+    cv::Mat canvas(std::max(robot.image.rows, human.image.rows), w1 + w2, CV_8UC3, cv::Scalar(0, 0, 0));
+    cv::Mat left, right;
+    cv::cvtColor(robot.image, left, cv::COLOR_GRAY2BGR);
+    cv::cvtColor(human.image, right, cv::COLOR_GRAY2BGR);
+    left.copyTo(canvas(cv::Rect(0, 0, w1, left.rows)));
+    right.copyTo(canvas(cv::Rect(w1, 0, w2, right.rows)));
+    if (!v.empty) {
+      draw_region(canvas, 0, cam1, robot.pose.T_w_c, v, cv::Scalar(255, 160, 0));
+      draw_region(canvas, w1, cam2, human.pose.T_w_c, v, cv::Scalar(255, 160, 0));
+    }
+    auto pt = [](const Vec2& p, int off) { return cv::Point(static_cast<int>(std::lround(p.x())) + off, static_cast<int>(std::lround(p.y()))); };
+    for (std::size_t i = 0; i < u.matches.size(); ++i) {
+      const auto& m = u.matches[i];
+      const auto& fd = d.features[i];
+      const Vec2& uv1 = robot.features[i].uv;
+      if (!uv1.allFinite()) continue;
+      if (fd.has_segment && fd.uv_near.allFinite() && fd.uv_far.allFinite() && fd.uv_near.cwiseAbs().maxCoeff() < 1e5 &&
+          fd.uv_far.cwiseAbs().maxCoeff() < 1e5) {
+        cv::line(canvas, pt(fd.uv_near, w1), pt(fd.uv_far, w1), cv::Scalar(0, 200, 255), 1, cv::LINE_AA);
+      }
+      if (m.status == MatchStatus::kInitialized) {
+        cv::circle(canvas, pt(uv1, 0), 3, cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
+        cv::circle(canvas, pt(m.uv_second, w1), 3, cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
+        cv::line(canvas, pt(uv1, 0), pt(m.uv_second, w1), cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
+      } else {
+        cv::circle(canvas, pt(uv1, 0), 3, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+      }
+    }
+    if (!cv::imwrite(a.draw, canvas)) throw std::runtime_error(a.draw + ": cannot write the image");
+  }
+  return kExitOk;
+}
+
+const CommandRegistrar kMatch{Command{
+    "match",
+    "Cooperative initializer on an image pair: common region, search segments, steered BRIEF, triangulation",
+    [](CLI::App& sub) -> std::function<int()> {
+      auto args = std::make_shared<MatchArgs>();
+      sub.add_option("--robot-image", args->robot_image, "robot keyframe image")->required();
+      sub.add_option("--robot-camera", args->robot_camera, "robot camera file (known_pose.fixed = keyframe pose)")->required();
+      sub.add_option("--human-image", args->human_image, "second-view image")->required();
+      sub.add_option("--human-camera", args->human_camera, "second camera file (known_pose.fixed + covariance)")->required();
+      sub.add_option("--features", args->features, "CSV id,u,v,inverse_depth,sigma_inverse_depth[,ox,oy,oz,dx,dy,dz]")->required();
+      sub.add_option("--out", args->out, "result JSON")->required();
+      sub.add_option("--draw", args->draw, "side-by-side picture (common region, segments, matches)");
+      sub.add_option("--config", args->config, "CoopConfig text file (idl/coop.proto)");
+      sub.add_option("--min-parallax-deg", args->min_parallax_deg, "phi_min (overrides --config)");
+      sub.add_option("--mode", args->mode, "search space: final, polytope or covariance")
+          ->check(CLI::IsMember({"final", "polytope", "covariance"}));
+      sub.add_option("--k-sigma", args->k_sigma, "covariance interval rho +- k sigma");
+      sub.add_flag("--parallax-clip", args->parallax_clip, "clip each ray to the exact parallax >= phi_min region");
+      return [args]() { return run_match(*args); };
+    }}};
+
+}  // namespace
+}  // namespace parallax::cli

@@ -1,0 +1,6 @@
+# Cooperative initializer pipeline vs ORB + brute force on the same synthetic pair.
+if(TARGET parallax_sim AND TARGET parallax_config)
+  parallax_benchmark(bench_coop SOURCES bench_coop.cpp
+    LINKS parallax::coop parallax::sim parallax::config opencv_features2d opencv_imgproc)
+  target_include_directories(bench_coop PRIVATE ${PARALLAX_SOURCE_DIR}/tests/coop)
+endif()
