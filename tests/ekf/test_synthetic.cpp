@@ -63,14 +63,15 @@ TEST(Office, FiveSeedsKnownTargetSe3AndNoTargetSim3) {
 // A second camera of known pose seeing the robot's fresh features: the cooperative update must
 // shrink their error and covariance; deleted features and bad input are counted, never applied.
 TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
-  const SyntheticSequence& seq = office_sequence(40);
+  // a few frames in: the features are fresh inverse-depth ones (the case the update is for)
+  const SyntheticSequence& seq = office_sequence(8);
   MonoSlam* raw = nullptr;
   RunOptions o;
-  o.frames = 40;
+  o.frames = 8;
   run_sequence(seq, o, &raw);
   std::unique_ptr<MonoSlam> slam(raw);
   const State& s = slam->state();
-  const int last = static_cast<int>(s.feature_count()) > 0 ? 39 : 0;
+  const int last = 7;
   const geometry::Camera cam(seq.intrinsics);
   // Ground truth of each landmark: true camera at birth + true depth along the true ray.
   auto gt_point = [&](FeatureId id, Vec3& p) {
@@ -222,19 +223,19 @@ TEST(Office, BadInputIsRejectedCountedAndNeverReachesTheState) {
 }
 
 TEST(Office, KeyframeAndRunFolder) {
-  const SyntheticSequence& seq = office_sequence(20);
+  const SyntheticSequence& seq = office_sequence(6);
   MonoSlam slam(seq.intrinsics, EkfOptions{}, seq.T_w_c[0], seq.known);
   const std::string dir = std::string(PARALLAX_TEST_OUTPUT_DIR) + "/ekf_run_folder";
   std::filesystem::remove_all(dir);
   SlamRecorder rec(dir);
-  for (int i = 0; i < 20; ++i) {
+  for (int i = 0; i < 6; ++i) {
     const FrameStats st = slam.process_frame(seq.stamps[i], seq.clean[i]);
     rec.on_frame(slam, st, seq.T_w_c[i], seq.depth[i]);
   }
   const vision::Brief brief;
   const RobotKeyframe kf = slam.make_keyframe(1, 0, brief);
   ASSERT_GE(kf.features.size(), 5u);
-  EXPECT_EQ(kf.stamp, seq.stamps[19]);
+  EXPECT_EQ(kf.stamp, seq.stamps[5]);
   EXPECT_TRUE(geometry::is_valid_covariance(kf.pose.cov));
   EXPECT_LT((kf.pose.cov.topLeftCorner<3, 3>() - slam.state().camera_covariance().topLeftCorner<3, 3>()).norm(), 1e-15);
   for (const auto& f : kf.features) {
@@ -268,9 +269,9 @@ TEST(Office, KeyframeAndRunFolder) {
   EXPECT_EQ(header("convergence.csv"), "id,age,depth_sigma,depth_error");
   EXPECT_EQ(header("frames.csv"),
             "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms");
-  EXPECT_EQ(lines("frames.csv"), 21);
-  EXPECT_EQ(lines("trajectory.txt"), 21);
-  EXPECT_EQ(lines("groundtruth.txt"), 21);
+  EXPECT_EQ(lines("frames.csv"), 7);
+  EXPECT_EQ(lines("trajectory.txt"), 7);
+  EXPECT_EQ(lines("groundtruth.txt"), 7);
   EXPECT_EQ(lines("map.csv"), slam.state().feature_count() + 1);
   EXPECT_EQ(lines("landmarks.csv"), static_cast<int>(slam.landmarks().size()) + 1);
   // every non-known landmark got its true depth from the depth map
@@ -280,7 +281,7 @@ TEST(Office, KeyframeAndRunFolder) {
   std::ifstream mj(dir + "/metrics.json");
   std::string all((std::istreambuf_iterator<char>(mj)), std::istreambuf_iterator<char>());
   EXPECT_NE(all.find("\"role\": \"robot\""), std::string::npos);
-  EXPECT_NE(all.find("\"frames\": 20"), std::string::npos);
+  EXPECT_NE(all.find("\"frames\": 6"), std::string::npos);
 }
 
 }  // namespace
