@@ -19,45 +19,55 @@ namespace {
 // χ² quantiles for the ANEES bounds of N = 5 runs × 3 dof: χ²(15) at 2.5 % and 97.5 %.
 constexpr double kChi2_15_lo = 6.262, kChi2_15_hi = 27.488;
 
-TEST(Office, FiveSeedsKnownTargetSe3AndNoTargetSim3) {
+struct SeedRuns {
+  std::vector<double> nees_sum;
+};
+
+void five_seeds(bool known, SeedRuns& out) {
   const SyntheticSequence& seq = office_sequence(-1);
   ASSERT_GE(seq.clean.size(), 600u);
   ASSERT_GE(seq.known.size(), 3u) << "the known target must be in the first frame";
   std::printf("office: %zu frames, %.2f m travelled, rendered in %.1f s, %zu target points\n", seq.clean.size(),
               seq.distance, seq.render_seconds, seq.known.size());
-  std::vector<double> nees_sum(seq.clean.size(), 0.0);
-  for (int mode = 0; mode < 2; ++mode) {
-    const bool known = mode == 0;
-    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-      RunOptions o;
-      o.seed = seed;
-      o.known_target = known;
-
-      const RunResult r = run_sequence(seq, o);
-      std::printf("  %s seed %llu: rmse %.4f m (%.2f %% of %.2f m)%s, mean NEES %.2f, max err %.3f m, %.1f features in view, "
-                  "%.2f ms/frame (predict %.2f, search %.2f, update %.2f, map %.2f)\n",
-                  known ? "known target, SE(3)" : "no target,    Sim(3)", static_cast<unsigned long long>(seed), r.rmse,
-                  100 * r.rmse / seq.distance, seq.distance, known ? "" : (" scale " + std::to_string(r.scale)).c_str(),
-                  r.mean_nees, r.max_position_error, r.mean_features_in_view, r.ekf_ms_per_frame, r.predict_ms,
-                  r.search_ms, r.update_ms, r.map_ms);
-      EXPECT_FALSE(r.diverged) << "seed " << seed;
-      ASSERT_EQ(r.estimate.size(), seq.clean.size()) << "seed " << seed;
-      EXPECT_LE(r.rmse, 0.02 * seq.distance) << "seed " << seed << (known ? " (SE(3))" : " (Sim(3))");
-      EXPECT_GE(r.mean_features_in_view, 20.0);
-      if (known) {
-        for (std::size_t i = 0; i < r.nees_position.size(); ++i) nees_sum[i] += r.nees_position[i];
-      }
-    }
+  out.nees_sum.assign(seq.clean.size(), 0.0);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    RunOptions o;
+    o.seed = seed;
+    o.known_target = known;
+    const RunResult r = run_sequence(seq, o);
+    std::printf("  %s seed %llu: rmse %.4f m (%.2f %% of %.2f m)%s, mean NEES %.2f, max err %.3f m, %.1f features in view, "
+                "%.2f ms/frame (predict %.2f, search %.2f, update %.2f, map %.2f)\n",
+                known ? "known target, SE(3)" : "no target,    Sim(3)", static_cast<unsigned long long>(seed), r.rmse,
+                100 * r.rmse / seq.distance, seq.distance, known ? "" : (" scale " + std::to_string(r.scale)).c_str(),
+                r.mean_nees, r.max_position_error, r.mean_features_in_view, r.ekf_ms_per_frame, r.predict_ms,
+                r.search_ms, r.update_ms, r.map_ms);
+    EXPECT_FALSE(r.diverged) << "seed " << seed;
+    ASSERT_EQ(r.estimate.size(), seq.clean.size()) << "seed " << seed;
+    EXPECT_LE(r.rmse, 0.02 * seq.distance) << "seed " << seed << (known ? " (SE(3))" : " (Sim(3))");
+    EXPECT_GE(r.mean_features_in_view, 20.0);
+    for (std::size_t i = 0; i < r.nees_position.size(); ++i) out.nees_sum[i] += r.nees_position[i];
   }
+}
+
+TEST(Office, FiveSeedsKnownTargetSe3AndConsistency) {
+  SeedRuns runs;
+  five_seeds(true, runs);
   // Average NEES over the 5 runs per frame, then over the run (Bar-Shalom ANEES): inside the
   // two-sided 95 % bounds of χ²(3·5)/5.
   double anees = 0;
-  for (double v : nees_sum) anees += v / 5.0;
-  anees /= nees_sum.size();
+  for (double v : runs.nees_sum) anees += v / 5.0;
+  anees /= runs.nees_sum.size();
   std::printf("  camera position ANEES over 5 runs: %.2f (95 %% bounds [%.2f, %.2f])\n", anees, kChi2_15_lo / 5,
               kChi2_15_hi / 5);
   EXPECT_GE(anees, kChi2_15_lo / 5);
   EXPECT_LE(anees, kChi2_15_hi / 5);
+}
+
+// Without the target the scale is unobservable (set by the ρ0 prior) and drifts; evaluated with
+// one Sim(3) alignment over the whole run.
+TEST(Office, FiveSeedsNoTargetSim3) {
+  SeedRuns runs;
+  five_seeds(false, runs);
 }
 
 // A second camera of known pose seeing the robot's fresh features: the cooperative update must
