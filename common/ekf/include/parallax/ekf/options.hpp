@@ -55,7 +55,9 @@ struct EkfOptions {
 
   // --- initialisation -----------------------------------------------------------------------
   /// Undelayed inverse depth: ρ0 and σ_ρ (1/m). Civera's code: 1, 1. For indoor scenes
-  /// 1–6 m, ρ0 = 0.5, σ_ρ = 0.5 (95 % interval depth ∈ [0.67 m, ∞)) works (tests/ekf).
+  /// 1–6 m we use ρ0 = 0.5, σ_ρ = 0.5 (2 m; 95 % interval depth ∈ [0.5 m, ∞) for ρ ≤ 2):
+  /// tests/ekf (office.pbtxt, known target) gives 0.08–0.13 % RMSE with it. Without a target
+  /// this prior alone sets the scale, which then drifts (Sim(3) RMSE 1.6–3.9 %, see README).
   double init_rho = 0.5;
   double init_sigma_rho = 0.5;
   double linearity_threshold = 0.1;  ///< convert inverse depth → XYZ when L < this
