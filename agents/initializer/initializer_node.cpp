@@ -34,7 +34,15 @@ InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutd
       robot_reader_(participant_, robot_topic_, dds::robot_keyframe_qos()),
       // Deeper reader history than the writers' transient-local depth: a burst of human
       // keyframes (deterministic mode) is never overwritten before it is taken.
-      human_reader_(participant_, human_topic_, dds::human_keyframe_qos().history_keep_last(256)) {
+      human_reader_(participant_, human_topic_, dds::human_keyframe_qos().history_keep_last(256),
+                    [this](const dds::StatusEvent& e) {
+                      // Cyclone 0.10 leaves the instance "alive" when a lease expires: the
+                      // liveliness event is the signal that a human process is gone.
+                      if (e.kind == dds::StatusKind::kLivelinessChanged && e.change < 0) {
+                        std::lock_guard lock(lost_mu_);
+                        lost_writers_.push_back(e.handle);
+                      }
+                    }) {
   if (!options_.out_dir.empty()) {
     std::filesystem::create_directories(options_.out_dir);
     matches_csv_.open(options_.out_dir / "matches.csv");
@@ -65,6 +73,7 @@ void InitializerNode::take_human_keyframes() {
         log().warn("rejected a human keyframe (human {} seq {}): {}", s.data->human_id, s.data->seq, decoded.reason());
         continue;
       }
+      human_writers_[s.info.publication_handle] = decoded.value().human_id;
       if (!service_.add_human_keyframe(std::move(decoded.value()))) ++duplicates_;
     }
   }
@@ -96,6 +105,22 @@ void InitializerNode::take_robot_keyframes() {
     }
   }
   max_backlog_ = std::max(max_backlog_, pending_.size());
+}
+
+void InitializerNode::drop_vanished_humans() {
+  std::vector<dds_instance_handle_t> lost;
+  {
+    std::lock_guard lock(lost_mu_);
+    lost.swap(lost_writers_);
+  }
+  for (const auto h : lost) {
+    auto it = human_writers_.find(h);
+    if (it == human_writers_.end()) continue;  // a robot's writer, or a human never heard from
+    log().warn("human {} lost liveliness (process gone): dropping its {} keyframes", it->second,
+               service_.history_size(it->second));
+    service_.drop_human(it->second);
+    human_writers_.erase(it);
+  }
 }
 
 bool InitializerNode::ready(const Pending& p) const {
@@ -145,8 +170,9 @@ void InitializerNode::serve(Pending& p) {
     const SecondView* v = m.view_index >= 0 && m.view_index < static_cast<int>(update.views.size())
                               ? &update.views[static_cast<std::size_t>(m.view_index)]
                               : nullptr;
-    matches_csv_ << update.robot_id << ',' << update.keyframe_seq << ',' << (v ? std::to_string(v->agent_id) : "nan")
-                 << ',' << (v ? std::to_string(v->seq) : "nan") << ',' << m.feature_id << ',' << to_string(m.status);
+    // Unmatched features have no second view: its ids are written as -1.
+    matches_csv_ << update.robot_id << ',' << update.keyframe_seq << ',' << (v ? v->agent_id : -1) << ','
+                 << (v ? v->seq : -1) << ',' << m.feature_id << ',' << to_string(m.status);
     if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax ||
         m.status == MatchStatus::kBehindCamera) {
       matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.0f},{:.4f},{:.6f},{:.6f},{:.6f}\n", m.uv_second.x(), m.uv_second.y(),
@@ -156,8 +182,15 @@ void InitializerNode::serve(Pending& p) {
     }
   }
   features_matched_ += matched;
-  log().debug("robot {} keyframe {}: {} features, {} initialized, {} views, {:.2f} ms", update.robot_id,
-              update.keyframe_seq, update.matches.size(), matched, update.views.size(), service_ms_.back());
+  const auto& tm = diag.timings;
+  log().debug(
+      "robot {} keyframe {}: {} features, {} initialized, {} views, {:.2f} ms (selection {:.2f}, region {:.2f}, "
+      "segments {:.2f}, smoothing {:.2f}, matching {:.2f}, triangulation {:.2f})",
+      update.robot_id, update.keyframe_seq, update.matches.size(), matched, update.views.size(), service_ms_.back(),
+      service_.counters().last_selection_ms, tm.region_ms, tm.segments_ms, tm.smoothing_ms, tm.matching_ms,
+      tm.triangulation_ms);
+  selection_ms_.push_back(service_.counters().last_selection_ms);
+  matching_ms_.push_back(tm.total_ms);
 }
 
 int InitializerNode::run() {
@@ -176,6 +209,7 @@ int InitializerNode::run() {
   while (!shutdown_.requested()) {
     ws.wait(std::chrono::milliseconds(pending_.empty() ? 200 : 10));
     take_human_keyframes();
+    drop_vanished_humans();
     take_robot_keyframes();
     while (!pending_.empty() && !shutdown_.requested()) {
       if (!ready(pending_.front())) break;
@@ -238,6 +272,9 @@ void InitializerNode::write_metrics() const {
   j["service_ms"] = agent::summarize(service_ms_);
   j["receipt_to_publish_ms"] = agent::summarize(wait_ms_);
   j["service_ms_samples"] = service_ms_;
+  j["selection_ms"] = agent::summarize(selection_ms_);
+  j["coop_initialize_ms"] = agent::summarize(matching_ms_);
+  j["duration_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   j["cpu_s"] = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;

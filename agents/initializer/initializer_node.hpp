@@ -15,6 +15,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 
 #include "parallax/agent/initializer_service.hpp"
@@ -48,6 +49,7 @@ class InitializerNode {
     std::chrono::steady_clock::time_point received;
   };
   void take_human_keyframes();
+  void drop_vanished_humans();
   void take_robot_keyframes();
   bool ready(const Pending& p) const;
   void serve(Pending& p);
@@ -62,6 +64,11 @@ class InitializerNode {
   dds::Topic<parallax_RobotKeyframe> robot_topic_;
   dds::Topic<parallax_HumanKeyframe> human_topic_;
   dds::Topic<parallax_LandmarkUpdate> update_topic_;
+  // Liveliness events arrive on a Cyclone thread; the loop drains them (declared before the
+  // reader whose listener fills them).
+  std::mutex lost_mu_;
+  std::vector<dds_instance_handle_t> lost_writers_;
+  std::map<dds_instance_handle_t, AgentId> human_writers_;  ///< publication handle → human id
   dds::Reader<parallax_RobotKeyframe> robot_reader_;
   dds::Reader<parallax_HumanKeyframe> human_reader_;
   struct RobotLink {
@@ -79,6 +86,8 @@ class InitializerNode {
   std::size_t max_backlog_ = 0;
   std::vector<double> service_ms_;  ///< per robot keyframe: coop processing time
   std::vector<double> wait_ms_;     ///< per robot keyframe: time from receipt to publish
+  std::vector<double> selection_ms_, matching_ms_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   std::ofstream matches_csv_;
 };
 

@@ -2,6 +2,8 @@
 #include "initializer_node.hpp"
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
+#include "parallax/base/log.hpp"
+#include "parallax/config/scenario.hpp"
 
 int main(int argc, char** argv) {
   using namespace parallax;
@@ -9,8 +11,13 @@ int main(int argc, char** argv) {
                "and returns landmark updates to each robot"};
   agent::CommonArgs args;
   agent::add_common_options(app, args, false);
+  std::string scenario;
+  app.add_option("--scenario", scenario, "Scenario file (optional: only checked and named in the log; the service "
+                                         "needs no world)")
+      ->check(CLI::ExistingFile);
   return agent::run_agent_main(argc, argv, app, args, "initializer", false, [&] {
     const agent::AgentConfig cfg = agent::load_agent_config(args.config);
+    if (!scenario.empty()) log().info("scenario {}", config::load_scenario(scenario).scenario.name);
     dds::ShutdownSignal shutdown;
     initializer::NodeOptions o;
     o.id = args.id;

@@ -1,6 +1,7 @@
 #include "parallax/agent/initializer_service.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <stdexcept>
 
 namespace parallax::initializer {
@@ -50,6 +51,7 @@ std::size_t InitializerService::history_size(AgentId human_id) const {
 
 LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics) {
   ++counters_.robot_keyframes;
+  const auto t0 = std::chrono::steady_clock::now();
   struct Candidate {
     const HumanKeyframe* kf;
     double score;
@@ -70,6 +72,7 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
     return a.kf->human_id < b.kf->human_id;
   });
   if (static_cast<int>(candidates.size()) > options_.max_views) candidates.resize(options_.max_views);
+  counters_.last_selection_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   LandmarkUpdate update;
   if (candidates.empty()) {

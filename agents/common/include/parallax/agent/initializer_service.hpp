@@ -35,6 +35,7 @@ struct ServiceCounters {
   long long updates = 0;
   long long no_candidate = 0;  ///< robot keyframes without any human view with a common region
   std::array<long long, kMatchStatusCount> status{};
+  double last_selection_ms = 0.0;  ///< scoring the candidate views of the last keyframe
 };
 
 class InitializerService {
