@@ -161,7 +161,9 @@ TEST(LaunchPlan, StartsServicesFirstAndSoloTwins) {
   bool seen_robot = false;
   for (const auto& a : plan.agents) {
     if (a.stage == AgentStage::kRobot) seen_robot = true;
-    if (a.stage == AgentStage::kService) EXPECT_FALSE(seen_robot) << "services must come before robots";
+    if (a.stage == AgentStage::kService) {
+      EXPECT_FALSE(seen_robot) << "services must come before robots";
+    }
     robots += a.role == "robot";
     humans += a.role == "human";
     init += a.role == "initializer";
@@ -170,7 +172,9 @@ TEST(LaunchPlan, StartsServicesFirstAndSoloTwins) {
     const auto dom = std::find(a.argv.begin(), a.argv.end(), "--domain");
     ASSERT_NE(dom, a.argv.end());
     EXPECT_EQ(*(dom + 1), "42");
-    if (a.mode == "solo") EXPECT_NE(std::find(a.argv.begin(), a.argv.end(), "--solo"), a.argv.end());
+    if (a.mode == "solo") {
+      EXPECT_NE(std::find(a.argv.begin(), a.argv.end(), "--solo"), a.argv.end());
+    }
   }
   EXPECT_EQ(init, 1);
   EXPECT_EQ(humans, 1);
