@@ -39,16 +39,16 @@ std::string ProgressDisplay::line(const std::string& name) const {
   const std::string role = s.contains("role") ? s["role"].get<std::string>() : "";
   if (role == "robot") {
     const long long frames = num("frames"), total = num("total_frames");
-    os << " frame " << std::setw(5) << frames;
+    os << std::right << " frame " << std::setw(5) << frames;
     if (total > 0) os << "/" << std::setw(5) << std::left << total << std::right;
     os << "  features " << std::setw(3) << num("features") << "  keyframes sent " << std::setw(4) << num("keyframes_sent")
        << "  updates applied " << std::setw(4) << num("updates_applied");
     if (s.contains("fps") && s["fps"].is_number()) os << "  " << std::fixed << std::setprecision(1) << s["fps"].get<double>() << " fps";
   } else if (role == "human") {
-    os << " frame " << std::setw(5) << num("frames") << "  keyframes sent " << std::setw(4) << num("keyframes_sent")
+    os << std::right << " frame " << std::setw(5) << num("frames") << "  keyframes sent " << std::setw(4) << num("keyframes_sent")
        << "  " << std::fixed << std::setprecision(1) << (num("bytes_sent") / 1e6) << " MB sent";
   } else if (role == "initializer") {
-    os << " robot keyframes " << std::setw(4) << num("keyframes_received") << "  human keyframes " << std::setw(4)
+    os << std::right << " robot keyframes " << std::setw(4) << num("keyframes_received") << "  human keyframes " << std::setw(4)
        << num("human_keyframes") << "  updates sent " << std::setw(4) << num("updates_sent") << "  matched "
        << std::setw(5) << num("features_matched") << "  rejected msgs " << num("messages_rejected");
   }
