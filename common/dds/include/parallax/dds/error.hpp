@@ -3,8 +3,8 @@
 ///
 /// Cyclone's C API returns a dds_return_t (< 0: error code) or a dds_entity_t (< 0: error
 /// code, > 0: handle). check() passes non-negative values through and turns negative ones
-/// into a DdsError carrying dds_strretcode(rc). Library code never calls DDS_FATAL, exit()
-/// or abort(); the error goes up to main() (exit 1), except configuration problems, which
+/// into a DdsError carrying dds_strretcode(rc). Library code never calls DDS_FATAL nor ends
+/// the process itself; the error goes up to main() (exit code 1), except configuration problems, which
 /// are parallax::ConfigError (exit 2, see config.hpp).
 #include <dds/dds.h>
 
