@@ -97,14 +97,18 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
   {  // landmarks.csv and convergence.csv: every landmark ever created
     auto f = open_out((dir / "landmarks.csv").string());
     auto c = open_out((dir / "convergence.csv").string());
-    f << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth\n";
+    f << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth,gt_x,"
+         "gt_y,gt_z\n";
     c << "id,age,depth_sigma,depth_error\n";
     for (const auto& r : records) {
       const double gt = r.gt_depth ? *r.gt_depth : std::nan("");
       f << r.id << ',' << r.birth_frame << ',' << num(r.birth_uv.x(), "%.3f") << ',' << num(r.birth_uv.y(), "%.3f")
         << ',' << frame_or_nan(r.deleted_frame) << ','
         << (r.converged_frame < 0 ? std::string("nan") : std::to_string(r.converged_frame - r.birth_frame)) << ','
-        << frame_or_nan(r.coop_frame) << ',' << num(r.depth) << ',' << num(r.depth_sigma) << ',' << num(gt) << '\n';
+        << frame_or_nan(r.coop_frame) << ',' << num(r.depth) << ',' << num(r.depth_sigma) << ',' << num(gt);
+      const auto gp = gt_points_.find(r.id);
+      const Vec3 g = gp != gt_points_.end() ? gp->second : Vec3::Constant(std::nan(""));
+      f << ',' << num(g.x(), "%.9g") << ',' << num(g.y(), "%.9g") << ',' << num(g.z(), "%.9g") << '\n';
       for (std::size_t age = 0; age < r.history.size(); ++age) {
         c << r.id << ',' << age << ',' << num(r.history[age].second) << ',' << num(r.history[age].first - gt) << '\n';
       }
