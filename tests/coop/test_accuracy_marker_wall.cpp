@@ -76,3 +76,32 @@ TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
     }
   }
 }
+
+// A service smooths each human image once and passes it in: the result must be identical to
+// smoothing inside initialize(); a smoothed image of the wrong size is refused.
+TEST(Initializer, PreSmoothedViewsGiveTheSameUpdate) {
+  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  coop::CoopOptions o;
+  test::SimPairOptions so;
+  so.max_features = 30;
+  so.rel_sigma = 0.3;
+  so.robot_frame = so.human_frame = 150;
+  so.seed = 250;
+  const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+  const std::vector<HumanKeyframe> views{p.human};
+  const LandmarkUpdate a = coop::initialize(p.robot, views, o);
+  const vision::Brief brief(o.brief);
+  const LandmarkUpdate b = coop::initialize(p.robot, views, {brief.smooth(p.human.image)}, o);
+  ASSERT_EQ(a.matches.size(), b.matches.size());
+  int initialized = 0;
+  for (std::size_t i = 0; i < a.matches.size(); ++i) {
+    EXPECT_EQ(a.matches[i].status, b.matches[i].status) << i;
+    EXPECT_EQ(a.matches[i].uv_second, b.matches[i].uv_second) << i;
+    EXPECT_EQ(a.matches[i].p_w, b.matches[i].p_w) << i;
+    initialized += a.matches[i].status == MatchStatus::kInitialized;
+  }
+  EXPECT_GT(initialized, 10);
+  EXPECT_THROW(coop::initialize(p.robot, views, {cv::Mat(10, 10, CV_8UC1)}, o), std::invalid_argument);
+  EXPECT_THROW(coop::initialize(p.robot, views, {cv::Mat(), cv::Mat()}, o), std::invalid_argument);
+}

@@ -6,7 +6,8 @@
 
 namespace parallax::initializer {
 
-InitializerService::InitializerService(ServiceOptions options) : options_(std::move(options)) {
+InitializerService::InitializerService(ServiceOptions options)
+    : options_(std::move(options)), brief_(options_.coop.brief) {
   if (auto err = options_.coop.validate(); !err.empty()) throw std::invalid_argument("coop." + err);
   if (options_.history_per_human < 1) throw std::invalid_argument("history_per_human must be ≥ 1");
   if (options_.max_views < 1) throw std::invalid_argument("max_views must be ≥ 1");
@@ -15,14 +16,15 @@ InitializerService::InitializerService(ServiceOptions options) : options_(std::m
 bool InitializerService::add_human_keyframe(HumanKeyframe kf) {
   auto& h = history_[kf.human_id];
   for (const auto& held : h) {
-    if (held.seq == kf.seq) {
+    if (held.kf.seq == kf.seq) {
       ++counters_.human_duplicates;
       return false;
     }
   }
   // Keep the history sorted by seq (out-of-order arrival is harmless).
-  auto pos = std::upper_bound(h.begin(), h.end(), kf.seq, [](KeyframeSeq s, const HumanKeyframe& x) { return s < x.seq; });
-  h.insert(pos, std::move(kf));
+  auto pos = std::upper_bound(h.begin(), h.end(), kf.seq, [](KeyframeSeq s, const Held& x) { return s < x.kf.seq; });
+  cv::Mat smoothed = brief_.smooth(kf.image);
+  h.insert(pos, Held{std::move(kf), std::move(smoothed)});
   while (static_cast<int>(h.size()) > options_.history_per_human) h.pop_front();
   ++counters_.human_keyframes;
   return true;
@@ -33,8 +35,8 @@ void InitializerService::drop_human(AgentId human_id) { history_.erase(human_id)
 std::optional<TimestampNs> InitializerService::latest_stamp(AgentId human_id) const {
   auto it = history_.find(human_id);
   if (it == history_.end() || it->second.empty()) return std::nullopt;
-  TimestampNs latest = it->second.front().stamp;
-  for (const auto& kf : it->second) latest = std::max(latest, kf.stamp);
+  TimestampNs latest = it->second.front().kf.stamp;
+  for (const auto& held : it->second) latest = std::max(latest, held.kf.stamp);
   return latest;
 }
 
@@ -54,15 +56,17 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
   const auto t0 = std::chrono::steady_clock::now();
   struct Candidate {
     const HumanKeyframe* kf;
+    const cv::Mat* smoothed;
     double score;
   };
   std::vector<Candidate> candidates;
   const TimestampNs window = from_seconds(options_.time_window_s);
   for (const auto& [id, h] : history_) {
-    for (const auto& hk : h) {
+    for (const auto& held : h) {
+      const HumanKeyframe& hk = held.kf;
       if (options_.time_window_s > 0 && (hk.stamp > kf.stamp || hk.stamp < kf.stamp - window)) continue;
       const double s = coop::view_score(kf, hk.intrinsics, hk.pose.T_w_c, options_.coop);
-      if (s > 0) candidates.push_back({&hk, s});
+      if (s > 0) candidates.push_back({&hk, &held.smoothed, s});
     }
   }
   // Best score first; ties by newest stamp, then human id (deterministic order).
@@ -88,9 +92,13 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
     if (diagnostics) *diagnostics = coop::CoopDiagnostics{};
   } else {
     std::vector<HumanKeyframe> views;
+    std::vector<cv::Mat> smoothed;
     views.reserve(candidates.size());
-    for (const auto& c : candidates) views.push_back(*c.kf);
-    update = coop::initialize(kf, views, options_.coop, diagnostics);
+    for (const auto& c : candidates) {
+      views.push_back(*c.kf);
+      smoothed.push_back(*c.smoothed);
+    }
+    update = coop::initialize(kf, views, smoothed, options_.coop, diagnostics);
   }
   update.stamp = now_ns;
   for (const auto& m : update.matches) ++counters_.status[static_cast<int>(m.status)];

@@ -407,7 +407,17 @@ std::vector<std::size_t> describe_features(RobotKeyframe& robot, const vision::B
 
 LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views, const CoopOptions& options,
                           CoopDiagnostics* diagnostics) {
+  return initialize(robot, views, std::vector<cv::Mat>{}, options, diagnostics);
+}
+
+LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views,
+                          const std::vector<cv::Mat>& smoothed, const CoopOptions& options,
+                          CoopDiagnostics* diagnostics) {
   const auto t_total = Clock::now();
+  if (!smoothed.empty() && smoothed.size() != views.size()) {
+    throw std::invalid_argument("initialize: " + std::to_string(smoothed.size()) + " smoothed images for " +
+                                std::to_string(views.size()) + " views");
+  }
   if (auto err = options.validate(); !err.empty()) throw std::invalid_argument("CoopOptions: " + err);
   const geometry::Camera cam1(robot.intrinsics);
   const vision::Brief brief(options.brief);
@@ -455,7 +465,13 @@ LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKey
 
   // Smooth each non-empty view's image once.
   t0 = Clock::now();
-  for (int v : diag.view_order) prepared[v].smoothed = brief.smooth(views[v].image);
+  for (int v : diag.view_order) {
+    const cv::Mat* given = smoothed.empty() ? nullptr : &smoothed[static_cast<std::size_t>(v)];
+    if (given && !given->empty() && given->size() != views[v].image.size()) {
+      throw std::invalid_argument("initialize: smoothed image " + std::to_string(v) + " has the wrong size");
+    }
+    prepared[v].smoothed = given && !given->empty() ? *given : brief.smooth(views[v].image);
+  }
   diag.timings.smoothing_ms = ms_since(t0);
 
   FeatureMatcher matcher(robot, cam1, options, brief, diag.timings);

@@ -10,7 +10,8 @@
 /// kOutsideCommonRegion (the seed's objective 1: no matching is computed at all).
 ///
 /// Idempotent: a human keyframe (human_id, seq) already held is ignored; the node drops
-/// duplicated robot keyframes before they get here.
+/// duplicated robot keyframes before they get here. Each human image is smoothed for BRIEF
+/// once, when it arrives, not once per robot keyframe it is matched against.
 #include <deque>
 #include <map>
 #include <optional>
@@ -18,6 +19,7 @@
 
 #include "parallax/coop/initializer.hpp"
 #include "parallax/types/keyframe.hpp"
+#include "parallax/vision/brief.hpp"
 
 namespace parallax::initializer {
 
@@ -60,7 +62,12 @@ class InitializerService {
 
  private:
   ServiceOptions options_;
-  std::map<AgentId, std::deque<HumanKeyframe>> history_;
+  struct Held {
+    HumanKeyframe kf;
+    cv::Mat smoothed;  ///< the BRIEF-smoothed image, computed once on arrival
+  };
+  std::map<AgentId, std::deque<Held>> history_;
+  vision::Brief brief_;
   ServiceCounters counters_;
 };
 

@@ -133,6 +133,12 @@ std::vector<std::size_t> describe_features(RobotKeyframe& robot, const vision::B
 /// single feature is a per-feature kInvalidFeature, never an exception).
 LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views, const CoopOptions& options,
                           CoopDiagnostics* diagnostics = nullptr);
+/// Same, with each view's image already smoothed by vision::Brief(options.brief).smooth()
+/// (smoothed[v] for views[v]; an empty Mat is smoothed here). A service that answers many
+/// robot keyframes against the same human keyframes smooths each human image once.
+LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views,
+                          const std::vector<cv::Mat>& smoothed, const CoopOptions& options,
+                          CoopDiagnostics* diagnostics = nullptr);
 LandmarkUpdate initialize(const RobotKeyframe& robot, const HumanKeyframe& view, const CoopOptions& options,
                           CoopDiagnostics* diagnostics = nullptr);
 
