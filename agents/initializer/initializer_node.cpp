@@ -164,12 +164,16 @@ void InitializerNode::serve(Pending& p) {
   service_ms_.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
   wait_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - p.received).count());
   int matched = 0;
-  for (const auto& m : update.matches) {
+  for (std::size_t i = 0; i < update.matches.size(); ++i) {
+    const LandmarkMatch& m = update.matches[i];
     if (m.status == MatchStatus::kInitialized) ++matched;
     if (!matches_csv_) continue;
-    const SecondView* v = m.view_index >= 0 && m.view_index < static_cast<int>(update.views.size())
-                              ? &update.views[static_cast<std::size_t>(m.view_index)]
-                              : nullptr;
+    // The view that decided the feature's status (the matched one, or the one where it got
+    // furthest), so the evaluator can judge rejections too; none when no view was tried.
+    const int vi = m.view_index >= 0 ? m.view_index
+                                     : (i < diag.features.size() ? diag.features[i].view_index : -1);
+    const SecondView* v =
+        vi >= 0 && vi < static_cast<int>(update.views.size()) ? &update.views[static_cast<std::size_t>(vi)] : nullptr;
     // Unmatched features have no second view: its ids are written as -1.
     matches_csv_ << update.robot_id << ',' << update.keyframe_seq << ',' << (v ? v->agent_id : -1) << ','
                  << (v ? v->seq : -1) << ',' << m.feature_id << ',' << to_string(m.status);

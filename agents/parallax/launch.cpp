@@ -60,7 +60,9 @@ LaunchPlan make_plan(const config::ScenarioFile& scenario, const LaunchSettings&
   }
   for (const auto& a : agents) {
     if (a.role != AgentRole::kHuman) continue;
-    PlannedAgent h{a.name, "human", a.id, "", a.name, AgentStage::kService, {}};
+    // Folders are named <role>-<id> (docs/run_folder.md), whatever the scenario calls the agent.
+    const std::string dir = "human-" + std::to_string(a.id);
+    PlannedAgent h{dir, "human", a.id, "", dir, AgentStage::kService, {}};
     h.argv = common("parallax-human", h.dir);
     h.argv.insert(h.argv.begin() + 1, {"--id", std::to_string(a.id), "--image-encoding", s.image_encoding});
     if (s.max_frames > 0) h.argv.insert(h.argv.end(), {"--frames", std::to_string(s.max_frames)});
@@ -70,8 +72,8 @@ LaunchPlan make_plan(const config::ScenarioFile& scenario, const LaunchSettings&
     if (a.role != AgentRole::kRobot) continue;
     for (int solo = 0; solo <= (s.solo ? 1 : 0); ++solo) {
       const bool cooperative = solo == 0 && has_human;
-      PlannedAgent r{solo ? a.name + "-solo" : a.name, "robot", a.id, cooperative ? "coop" : "solo",
-                     solo ? a.name + "-solo" : a.name, AgentStage::kRobot, {}};
+      const std::string dir = "robot-" + std::to_string(a.id) + (solo ? "-solo" : "");
+      PlannedAgent r{dir, "robot", a.id, cooperative ? "coop" : "solo", dir, AgentStage::kRobot, {}};
       r.argv = common("parallax-robot", r.dir);
       r.argv.insert(r.argv.begin() + 1, {"--id", std::to_string(a.id)});
       if (!cooperative) r.argv.push_back("--solo");

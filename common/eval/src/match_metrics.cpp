@@ -57,6 +57,10 @@ JoinReport join_match_truth(MatchFile& file, const MatchTruth& truth) {
       continue;
     }
     if (file.has_pixel_truth) continue;  // the file carried its own gt_u2, gt_v2
+    if (row.human_id < 0) {  // no second view was tried for this feature: nothing to match
+      row.gt_uv2 = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
     const auto pose = truth.second_poses.find({row.human_id, row.human_seq});
     const auto cam = cameras.find(row.human_id);
     if (pose == truth.second_poses.end()) ++rep.missing_pose;
