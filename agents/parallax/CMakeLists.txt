@@ -8,12 +8,9 @@ target_link_libraries(parallax_launcher PUBLIC parallax::config parallax::base n
 parallax_target_defaults(parallax_launcher)
 
 file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-set(_links CLI11::CLI11 parallax::base parallax_launcher)
-foreach(lib geometry types sim config dataset vision ekf coop eval dds report proto)
-  if(TARGET parallax_${lib})
-    list(APPEND _links parallax::${lib})
-  endif()
-endforeach()
+set(_links CLI11::CLI11 parallax::base parallax_launcher parallax::geometry parallax::types parallax::sim
+    parallax::config parallax::dataset parallax::vision parallax::ekf parallax::coop parallax::eval parallax::dds
+    parallax::report parallax::proto)
 parallax_executable(parallax SOURCES main.cpp ${_cmd_sources} LINKS ${_links})
 target_compile_definitions(parallax PRIVATE
   PARALLAX_SOURCE_DIR="${PARALLAX_SOURCE_DIR}"
