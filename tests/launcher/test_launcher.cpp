@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -67,7 +68,10 @@ TEST(ProcessGroup, TerminateAllEscalatesToSigkill) {
 
 TEST(ProcessGroup, ChildrenDieWithTheLauncher) {
   // A stand-in launcher process starts a long-running child, reports its pid, then is
-  // SIGKILLed (no chance to clean up): PR_SET_PDEATHSIG must still stop the child.
+  // SIGKILLed (no chance to clean up): PR_SET_PDEATHSIG must still stop the child. The test
+  // makes itself the subreaper, so the orphan is re-parented here (and not to whatever init
+  // this machine runs, which might reap or kill it for its own reasons).
+  ASSERT_EQ(prctl(PR_SET_CHILD_SUBREAPER, 1), 0);
   int fds[2];
   ASSERT_EQ(pipe(fds), 0);
   const pid_t launcher = fork();
@@ -96,6 +100,8 @@ TEST(ProcessGroup, ChildrenDieWithTheLauncher) {
   }
   EXPECT_TRUE(gone) << "child " << child << " outlived its launcher";
   if (!gone) kill(child, SIGKILL);
+  waitpid(child, &status, 0);  // the orphan is ours to reap
+  prctl(PR_SET_CHILD_SUBREAPER, 0);
 }
 
 TEST(ProcessGroup, MissingExecutableIsReportedAsExit127) {
