@@ -1,1 +1,1 @@
-parallax_gtest(launcher SOURCES test_launcher.cpp LINKS parallax_launcher parallax::config)
+parallax_gtest(launcher SOURCES test_launcher.cpp test_agent_config.cpp LINKS parallax_launcher parallax::config parallax::agent)

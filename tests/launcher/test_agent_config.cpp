@@ -1,0 +1,61 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "parallax/agent/agent_config.hpp"
+#include "parallax/base/errors.hpp"
+
+namespace parallax::agent {
+namespace {
+
+std::string write_tmp(const std::string& name, const std::string& text) {
+  const auto dir = std::filesystem::path(PARALLAX_TEST_OUTPUT_DIR) / "agent_config";
+  std::filesystem::create_directories(dir);
+  const auto p = dir / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+std::string error_of(const std::string& path) {
+  try {
+    load_agent_config(path);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
+  const AgentConfig c = load_agent_config(std::string(PARALLAX_SOURCE_DIR) + "/deploy/config/agents.pbtxt");
+  EXPECT_EQ(c.robot.keyframe_every_frames, 10);
+  EXPECT_EQ(c.robot.deterministic_lag_frames, 5);
+  EXPECT_EQ(c.human.image.encoding, ImageEncoding::kRaw);
+  EXPECT_FALSE(c.human.keyframe_period_set);
+  EXPECT_EQ(c.initializer.history_per_human, 16);
+  EXPECT_EQ(c.initializer.max_views, 2);
+}
+
+TEST(AgentConfig, ValuesAreRead) {
+  const auto p = write_tmp("ok.pbtxt", "robot { keyframe_every_frames: 4 }\nhuman { keyframe_period_s: 0.25 encoding: JPEG }\n"
+                                       "initializer { max_views: 1 }\n");
+  const AgentConfig c = load_agent_config(p);
+  EXPECT_EQ(c.robot.keyframe_every_frames, 4);
+  EXPECT_TRUE(c.human.keyframe_period_set);
+  EXPECT_DOUBLE_EQ(c.human.keyframe_period_s, 0.25);
+  EXPECT_EQ(c.human.image.encoding, ImageEncoding::kJpeg);
+  EXPECT_EQ(c.initializer.max_views, 1);
+}
+
+TEST(AgentConfig, ErrorsNameFileLineColumnOrField) {
+  const auto typo = write_tmp("typo.pbtxt", "robot {\n  keyframe_every_frame: 3\n}\n");
+  EXPECT_NE(error_of(typo).find(typo + ":2:3:"), std::string::npos) << error_of(typo);
+  const auto zero = write_tmp("zero.pbtxt", "robot { keyframe_every_frames: 0 }\n");
+  EXPECT_NE(error_of(zero).find("robot.keyframe_every_frames"), std::string::npos) << error_of(zero);
+  const auto missing = write_tmp("missing.pbtxt", "coop_config: \"no_such_file.pbtxt\"\n");
+  EXPECT_NE(error_of(missing).find("coop_config"), std::string::npos) << error_of(missing);
+  EXPECT_NE(error_of("/nonexistent/agents.pbtxt").find("/nonexistent/agents.pbtxt"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace parallax::agent
