@@ -15,11 +15,6 @@ namespace parallax::initializer {
 namespace {
 constexpr dds_attach_t kTokenRobot = 1, kTokenHuman = 2, kTokenShutdown = 3;
 
-/// Rejection reasons are counted by their field name (the text up to the first ':').
-std::string reason_key(const std::string& reason) {
-  const auto colon = reason.find(':');
-  return colon == std::string::npos ? reason : reason.substr(0, colon);
-}
 }  // namespace
 
 InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutdown)
@@ -69,7 +64,7 @@ void InitializerNode::take_human_keyframes() {
       auto decoded = dds::from_msg(*s.data);
       if (!decoded.ok()) {
         ++rejected_total_;
-        ++rejected_[std::string("human_keyframe.") + reason_key(decoded.reason())];
+        ++rejected_[std::string("human_keyframe.") + agent::rejection_key(decoded.reason())];
         log().warn("rejected a human keyframe (human {} seq {}): {}", s.data->human_id, s.data->seq, decoded.reason());
         continue;
       }
@@ -88,7 +83,7 @@ void InitializerNode::take_robot_keyframes() {
       auto decoded = dds::from_msg(*s.data);
       if (!decoded.ok()) {
         ++rejected_total_;
-        ++rejected_[std::string("robot_keyframe.") + reason_key(decoded.reason())];
+        ++rejected_[std::string("robot_keyframe.") + agent::rejection_key(decoded.reason())];
         log().warn("rejected a robot keyframe (robot {} seq {}): {}", s.data->robot_id, s.data->seq, decoded.reason());
         continue;
       }

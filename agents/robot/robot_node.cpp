@@ -13,10 +13,6 @@ namespace parallax::robot {
 
 namespace {
 constexpr dds_attach_t kTokenUpdate = 1, kTokenShutdown = 2;
-std::string reason_key(const std::string& reason) {
-  const auto colon = reason.find(':');
-  return colon == std::string::npos ? reason : reason.substr(0, colon);
-}
 }  // namespace
 
 struct RobotNode::Dds {
@@ -69,7 +65,7 @@ void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
       auto decoded = dds::from_msg(*s.data);
       if (!decoded.ok()) {
         ++updates_rejected_;
-        ++rejected_["landmark_update." + reason_key(decoded.reason())];
+        ++rejected_["landmark_update." + agent::rejection_key(decoded.reason())];
         log().warn("rejected a landmark update (keyframe {}): {}", s.data->keyframe_seq, decoded.reason());
         continue;
       }
@@ -172,7 +168,7 @@ int RobotNode::run() {
     if (recorder) recorder->on_frame(slam_, stats, frame->T_w_c, frame->depth);
     if (!stats.accepted) {
       ++rejected_frames;
-      ++rejected_["frame." + reason_key(stats.reject_reason)];
+      ++rejected_["frame." + agent::rejection_key(stats.reject_reason)];
       log().warn("frame {} rejected: {}", frame->index, stats.reject_reason);
       continue;
     }

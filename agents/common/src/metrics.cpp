@@ -27,6 +27,11 @@ nlohmann::json summarize(std::vector<double> v) {
   return j;
 }
 
+std::string rejection_key(const std::string& reason) {
+  const auto colon = reason.find(':');
+  return colon == std::string::npos ? reason : reason.substr(0, colon);
+}
+
 void write_json(const std::filesystem::path& path, const nlohmann::json& j) {
   const auto tmp = path.string() + ".tmp";
   {
