@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "parallax/agent/metrics.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/coop/draw.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/topics.hpp"
 
@@ -181,6 +184,9 @@ void InitializerNode::serve(Pending& p) {
     }
   }
   features_matched_ += matched;
+  if (matched > picture_.initialized && !p.kf.image.empty() && !options_.out_dir.empty()) {
+    keep_picture(p.kf, update, diag);
+  }
   const auto& tm = diag.timings;
   log().debug(
       "robot {} keyframe {}: {} features, {} initialized, {} views, {:.2f} ms (selection {:.2f}, region {:.2f}, "
@@ -190,6 +196,35 @@ void InitializerNode::serve(Pending& p) {
       tm.triangulation_ms);
   selection_ms_.push_back(service_.counters().last_selection_ms);
   matching_ms_.push_back(tm.total_ms);
+}
+
+void InitializerNode::keep_picture(const RobotKeyframe& kf, const LandmarkUpdate& update,
+                                   const coop::CoopDiagnostics& diag) {
+  const int view = coop::best_view(update);
+  if (view < 0) return;
+  const SecondView& sv = update.views[static_cast<std::size_t>(view)];
+  const HumanKeyframe* human = service_.find(sv.agent_id, sv.seq);
+  if (!human) return;
+  int initialized = 0;
+  for (const auto& m : update.matches) initialized += m.status == MatchStatus::kInitialized && m.view_index == view;
+  if (initialized <= picture_.initialized) return;
+  const std::string caption =
+      fmt::format("robot {} keyframe {}  |  human {} keyframe {}  |  {} of {} features initialized in this view",
+                  kf.robot_id, kf.seq, sv.agent_id, sv.seq, initialized, kf.features.size());
+  try {
+    const cv::Mat canvas = coop::draw_match(kf, *human, view, update, diag, caption);
+    // Written beside, then renamed: a reader (the report) never sees half a file.
+    const auto tmp = options_.out_dir / "match.png.tmp.png";
+    if (!cv::imwrite(tmp.string(), canvas, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+      log().warn("cannot write {}", tmp.string());
+      return;
+    }
+    std::filesystem::rename(tmp, options_.out_dir / "match.png");
+  } catch (const std::exception& e) {
+    log().warn("match picture for robot {} keyframe {} not drawn: {}", kf.robot_id, kf.seq, e.what());
+    return;
+  }
+  picture_ = Picture{initialized, kf.robot_id, sv.agent_id, kf.seq, sv.seq};
 }
 
 int InitializerNode::run() {
@@ -258,6 +293,10 @@ void InitializerNode::write_metrics() const {
   nlohmann::json status = nlohmann::json::object();
   for (int s = 0; s < kMatchStatusCount; ++s) status[to_string(static_cast<MatchStatus>(s))] = c.status[s];
   j["matches_by_status"] = status;
+  if (picture_.initialized > 0) {
+    j["match_picture"] = {{"file", "match.png"},     {"robot_id", picture_.robot},     {"keyframe_seq", picture_.keyframe},
+                          {"human_id", picture_.human}, {"human_seq", picture_.human_seq}, {"initialized", picture_.initialized}};
+  }
   nlohmann::json per_robot = nlohmann::json::object();
   long long bytes = 0;
   nlohmann::json bytes_sent = nlohmann::json::object();

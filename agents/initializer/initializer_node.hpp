@@ -8,6 +8,8 @@
 /// (dds::robot_partition(id)), keyed by robot id — each robot reads only its own.
 /// Malformed samples are rejected with the reason logged and counted; the service goes on.
 /// A human whose writer lost liveliness (process gone) is dropped from the history.
+/// With an output folder, match.png shows the best-matched robot keyframe that carried its
+/// image (coop::draw_match; robots attach it to every keyframe_image_every-th keyframe).
 /// Deterministic mode: a robot keyframe at time t waits (bounded) until every known human has
 /// delivered keyframes up to t, so the candidate set — and the result — repeats run to run.
 #include <chrono>
@@ -32,7 +34,7 @@ struct NodeOptions {
   ServiceOptions service;
   bool deterministic = false;
   double deterministic_wait_s = 5.0;  ///< bound of the wait for human coverage
-  std::filesystem::path out_dir;      ///< metrics.json, matches.csv; empty: none
+  std::filesystem::path out_dir;      ///< metrics.json, matches.csv, match.png; empty: none
   bool status_stdout = false;
 };
 
@@ -55,6 +57,7 @@ class InitializerNode {
   void serve(Pending& p);
   dds::Writer<parallax_LandmarkUpdate>& update_writer(AgentId robot);
   void write_metrics() const;
+  void keep_picture(const RobotKeyframe& kf, const LandmarkUpdate& update, const coop::CoopDiagnostics& diag);
 
   NodeOptions options_;
   dds::ShutdownSignal& shutdown_;
@@ -89,6 +92,14 @@ class InitializerNode {
   std::vector<double> selection_ms_, matching_ms_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   std::ofstream matches_csv_;
+  /// match.png: the robot keyframe (among those carrying their image) with the most features
+  /// initialized so far, drawn against the view that initialized most of them.
+  struct Picture {
+    int initialized = 0;
+    AgentId robot = 0, human = 0;
+    KeyframeSeq keyframe = 0, human_seq = 0;
+  };
+  Picture picture_;
 };
 
 }  // namespace parallax::initializer

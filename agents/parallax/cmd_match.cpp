@@ -22,6 +22,7 @@
 #include "parallax/base/log.hpp"
 #include "parallax/config/camera_file.hpp"
 #include "parallax/config/coop_config.hpp"
+#include "parallax/coop/draw.hpp"
 #include "parallax/coop/initializer.hpp"
 
 namespace parallax::cli {
@@ -134,28 +135,6 @@ nlohmann::json vec(const Eigen::Ref<const Eigen::VectorXd>& v) {
   return j;
 }
 
-/// Project the polytope's edges into a camera (sampled, in front only) and draw them.
-void draw_region(cv::Mat& canvas, int x_off, const geometry::Camera& cam, const geometry::SE3& T_w_c,
-                 const coop::ViewDiagnostics& v, const cv::Scalar& colour) {
-  const geometry::SE3 T_c_w = T_w_c.inverse();
-  for (const auto& [a, b] : v.edges) {
-    std::vector<cv::Point> pts;
-    for (int k = 0; k <= 40; ++k) {
-      const Vec3 p = v.vertices[a] + (v.vertices[b] - v.vertices[a]) * (k / 40.0);
-      Vec2 uv;
-      if (cam.project(T_c_w * p, uv) && std::abs(uv.x()) < 1e5 && std::abs(uv.y()) < 1e5) {
-        pts.emplace_back(static_cast<int>(std::lround(uv.x())) + x_off, static_cast<int>(std::lround(uv.y())));
-      } else if (pts.size() > 1) {
-        cv::polylines(canvas, pts, false, colour, 1, cv::LINE_AA);
-        pts.clear();
-      } else {
-        pts.clear();
-      }
-    }
-    if (pts.size() > 1) cv::polylines(canvas, pts, false, colour, 1, cv::LINE_AA);
-  }
-}
-
 int run_match(const MatchArgs& a) {
   const config::CameraSpec rc = config::load_camera_file(a.robot_camera);
   const config::CameraSpec hc = config::load_camera_file(a.human_camera);
@@ -176,7 +155,7 @@ int run_match(const MatchArgs& a) {
   human.intrinsics = hc.intrinsics;
   human.pose = fixed_pose(hc, a.human_camera);
   human.image = read_gray(a.human_image, hc.intrinsics, a.human_camera);
-  const geometry::Camera cam1(rc.intrinsics), cam2(hc.intrinsics);
+  const geometry::Camera cam1(rc.intrinsics);
   robot.features = read_features(a.features, cam1, robot.pose.T_w_c);
 
   // Descriptors: features outside image 1 or too close to its border get none and are
@@ -254,35 +233,7 @@ int run_match(const MatchArgs& a) {
              d.status_counts[0], v.empty ? "empty" : "non-empty", v.vertices.size(), d.timings.total_ms);
 
   if (!a.draw.empty()) {
-    const int w1 = robot.image.cols, w2 = human.image.cols;
-    cv::Mat canvas(std::max(robot.image.rows, human.image.rows), w1 + w2, CV_8UC3, cv::Scalar(0, 0, 0));
-    cv::Mat left, right;
-    cv::cvtColor(robot.image, left, cv::COLOR_GRAY2BGR);
-    cv::cvtColor(human.image, right, cv::COLOR_GRAY2BGR);
-    left.copyTo(canvas(cv::Rect(0, 0, w1, left.rows)));
-    right.copyTo(canvas(cv::Rect(w1, 0, w2, right.rows)));
-    if (!v.empty) {
-      draw_region(canvas, 0, cam1, robot.pose.T_w_c, v, cv::Scalar(255, 160, 0));
-      draw_region(canvas, w1, cam2, human.pose.T_w_c, v, cv::Scalar(255, 160, 0));
-    }
-    auto pt = [](const Vec2& p, int off) { return cv::Point(static_cast<int>(std::lround(p.x())) + off, static_cast<int>(std::lround(p.y()))); };
-    for (std::size_t i = 0; i < u.matches.size(); ++i) {
-      const auto& m = u.matches[i];
-      const auto& fd = d.features[i];
-      const Vec2& uv1 = robot.features[i].uv;
-      if (!uv1.allFinite()) continue;
-      if (fd.has_segment && fd.uv_near.allFinite() && fd.uv_far.allFinite() && fd.uv_near.cwiseAbs().maxCoeff() < 1e5 &&
-          fd.uv_far.cwiseAbs().maxCoeff() < 1e5) {
-        cv::line(canvas, pt(fd.uv_near, w1), pt(fd.uv_far, w1), cv::Scalar(0, 200, 255), 1, cv::LINE_AA);
-      }
-      if (m.status == MatchStatus::kInitialized) {
-        cv::circle(canvas, pt(uv1, 0), 3, cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
-        cv::circle(canvas, pt(m.uv_second, w1), 3, cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
-        cv::line(canvas, pt(uv1, 0), pt(m.uv_second, w1), cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
-      } else {
-        cv::circle(canvas, pt(uv1, 0), 3, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
-      }
-    }
+    const cv::Mat canvas = coop::draw_match(robot, human, 0, u, d);
     if (!cv::imwrite(a.draw, canvas)) throw std::runtime_error(a.draw + ": cannot write the image");
   }
   return kExitOk;

@@ -100,7 +100,8 @@ void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
 void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
   if (!dds_ || frame_index - last_keyframe_frame_ < options_.keyframe_every_frames) return;
   if (!initializer_matched()) return;  // nobody listens: keyframes would be lost anyway
-  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, options_.keyframe_image);
+  const bool with_image = options_.keyframe_image_every > 0 && next_seq_ % options_.keyframe_image_every == 0;
+  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, with_image);
   if (static_cast<int>(kf.features.size()) < options_.min_keyframe_features) return;
   dds_->keyframe_writer.write(*dds::to_msg(kf));
   awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "parallax/config/scenario.hpp"
+#include "parallax/coop/draw.hpp"
 #include "sim_pair.hpp"
 
 using namespace parallax;
@@ -104,4 +105,67 @@ TEST(Initializer, PreSmoothedViewsGiveTheSameUpdate) {
   EXPECT_GT(initialized, 10);
   EXPECT_THROW(coop::initialize(p.robot, views, {cv::Mat(10, 10, CV_8UC1)}, o), std::invalid_argument);
   EXPECT_THROW(coop::initialize(p.robot, views, {cv::Mat(), cv::Mat()}, o), std::invalid_argument);
+}
+
+namespace {
+/// True if some pixel within `r` px of (x, y) has this BGR colour (±60 per channel: lines
+/// are anti-aliased).
+bool colour_near(const cv::Mat& img, double x, double y, int r, const cv::Vec3b& bgr) {
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const int u = static_cast<int>(std::lround(x)) + dx, v = static_cast<int>(std::lround(y)) + dy;
+      if (u < 0 || v < 0 || u >= img.cols || v >= img.rows) continue;
+      const cv::Vec3b p = img.at<cv::Vec3b>(v, u);
+      if (std::abs(p[0] - bgr[0]) <= 60 && std::abs(p[1] - bgr[1]) <= 60 && std::abs(p[2] - bgr[2]) <= 60) return true;
+    }
+  }
+  return false;
+}
+}  // namespace
+
+// The match picture (parallax match --draw, the initializer's match.png): both images side by
+// side, a green mark at every match in both, red at every other feature, a caption band.
+TEST(Draw, MatchPictureMarksEveryFeatureWhereItIs) {
+  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  coop::CoopOptions o;
+  test::SimPairOptions so;
+  so.max_features = 30;
+  so.robot_frame = so.human_frame = 150;
+  so.seed = 250;
+  const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+  ASSERT_FALSE(p.robot.image.empty());
+  coop::CoopDiagnostics d;
+  const LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
+  ASSERT_EQ(coop::best_view(u), 0);
+  const cv::Mat pic = coop::draw_match(p.robot, p.human, 0, u, d, "caption");
+  const int w1 = p.robot.image.cols;
+  ASSERT_EQ(pic.type(), CV_8UC3);
+  EXPECT_EQ(pic.cols, w1 + p.human.image.cols);
+  EXPECT_EQ(pic.rows, std::max(p.robot.image.rows, p.human.image.rows) + 20);
+  const cv::Vec3b green(0, 255, 0), red(0, 0, 255);
+  int matched = 0, other = 0;
+  for (std::size_t i = 0; i < u.matches.size(); ++i) {
+    const Vec2& uv1 = p.robot.features[i].uv;
+    if (u.matches[i].status == MatchStatus::kInitialized) {
+      ++matched;
+      EXPECT_TRUE(colour_near(pic, uv1.x(), uv1.y(), 4, green)) << i;
+      EXPECT_TRUE(colour_near(pic, u.matches[i].uv_second.x() + w1, u.matches[i].uv_second.y(), 4, green)) << i;
+    } else {
+      ++other;
+      EXPECT_TRUE(colour_near(pic, uv1.x(), uv1.y(), 4, red)) << i;
+    }
+  }
+  EXPECT_GT(matched, 10);
+  // Away from every drawing the robot half is the robot image, in gray.
+  const cv::Vec3b corner = pic.at<cv::Vec3b>(2, 2);
+  EXPECT_EQ(corner[0], p.robot.image.at<std::uint8_t>(2, 2));
+  EXPECT_EQ(corner[1], corner[0]);
+  RobotKeyframe no_image = p.robot;
+  no_image.image = cv::Mat();
+  EXPECT_THROW(coop::draw_match(no_image, p.human, 0, u, d), std::invalid_argument);
+  LandmarkUpdate short_update = u;
+  short_update.matches.pop_back();
+  EXPECT_THROW(coop::draw_match(p.robot, p.human, 0, short_update, d), std::invalid_argument);
+  std::cout << "[ draw ] " << matched << " matched, " << other << " other features marked\n";
 }

@@ -2,6 +2,8 @@
 // parallax-human and parallax-initializer processes over loopback Cyclone DDS
 // (deploy/cyclonedds/loopback.xml), each test on its own domain id, every child reaped.
 #include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
 #include <signal.h>
 #include <unistd.h>
 
@@ -129,6 +131,16 @@ TEST(Agents, OfficeUpdatesArriveAndAreApplied) {
   EXPECT_GT(p.coop.landmarks, 20u);
   EXPECT_GT(p.solo.landmarks, 20u);
   EXPECT_TRUE(fs::exists(office_run() / "report.html"));
+  // The initializer's match picture of the best-matched keyframe that carried its image, and
+  // the report embeds it.
+  const auto init = read_json(office_run() / "initializer" / "metrics.json");
+  ASSERT_TRUE(init.contains("match_picture")) << init.dump();
+  EXPECT_GT(init["match_picture"]["initialized"].get<int>(), 0);
+  const cv::Mat pic = cv::imread((office_run() / "initializer" / "match.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(pic.empty());
+  EXPECT_EQ(pic.cols, 2 * 640);
+  const auto report = read_json(office_run() / "report.json");
+  EXPECT_EQ(report.value("match_image", false), true) << "report.json does not mark the match image";
 }
 
 // Issue 6's accuracy target. NOT met yet (see README "Status"): disabled so that CI stays

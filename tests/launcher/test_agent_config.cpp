@@ -30,6 +30,7 @@ TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
   const AgentConfig c = load_agent_config(std::string(PARALLAX_SOURCE_DIR) + "/deploy/config/agents.pbtxt");
   EXPECT_EQ(c.robot.keyframe_every_frames, 10);
   EXPECT_EQ(c.robot.deterministic_lag_frames, 5);
+  EXPECT_EQ(c.robot.keyframe_image_every, 10);
   EXPECT_EQ(c.human.image.encoding, ImageEncoding::kRaw);
   EXPECT_FALSE(c.human.keyframe_period_set);
   EXPECT_EQ(c.initializer.history_per_human, 16);
@@ -37,10 +38,11 @@ TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
 }
 
 TEST(AgentConfig, ValuesAreRead) {
-  const auto p = write_tmp("ok.pbtxt", "robot { keyframe_every_frames: 4 }\nhuman { keyframe_period_s: 0.25 encoding: JPEG }\n"
+  const auto p = write_tmp("ok.pbtxt", "robot { keyframe_every_frames: 4 keyframe_image_every: 0 }\nhuman { keyframe_period_s: 0.25 encoding: JPEG }\n"
                                        "initializer { max_views: 1 }\n");
   const AgentConfig c = load_agent_config(p);
   EXPECT_EQ(c.robot.keyframe_every_frames, 4);
+  EXPECT_EQ(c.robot.keyframe_image_every, 0);
   EXPECT_TRUE(c.human.keyframe_period_set);
   EXPECT_DOUBLE_EQ(c.human.keyframe_period_s, 0.25);
   EXPECT_EQ(c.human.image.encoding, ImageEncoding::kJpeg);
@@ -52,6 +54,8 @@ TEST(AgentConfig, ErrorsNameFileLineColumnOrField) {
   EXPECT_NE(error_of(typo).find(typo + ":2:3:"), std::string::npos) << error_of(typo);
   const auto zero = write_tmp("zero.pbtxt", "robot { keyframe_every_frames: 0 }\n");
   EXPECT_NE(error_of(zero).find("robot.keyframe_every_frames"), std::string::npos) << error_of(zero);
+  const auto negative = write_tmp("negative.pbtxt", "robot { keyframe_image_every: -1 }\n");
+  EXPECT_NE(error_of(negative).find("robot.keyframe_image_every"), std::string::npos) << error_of(negative);
   const auto missing = write_tmp("missing.pbtxt", "coop_config: \"no_such_file.pbtxt\"\n");
   EXPECT_NE(error_of(missing).find("coop_config"), std::string::npos) << error_of(missing);
   EXPECT_NE(error_of("/nonexistent/agents.pbtxt").find("/nonexistent/agents.pbtxt"), std::string::npos);

@@ -245,7 +245,8 @@ void write_run_folder(const RunFixture& f) {
     cv::Mat img(120, 320, CV_8UC3, cv::Scalar(40, 40, 40));
     cv::rectangle(img, {10, 10}, {150, 110}, {0, 200, 0}, 2);
     cv::line(img, {170, 20}, {300, 100}, {0, 0, 255}, 2);
-    cv::imwrite((f.dir / "match.png").string(), img);
+    // Where parallax-initializer draws it (the report also takes RUN_DIR/match.png first).
+    cv::imwrite((f.dir / "initializer" / "match.png").string(), img);
   }
   write_json(f.dir / "run.json", {{"scenario", "scenarios/two_robots.pbtxt"},
                                   {"started", "2026-12-13T13:00:00Z"},

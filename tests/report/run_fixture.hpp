@@ -20,7 +20,7 @@ struct RunFixture {
   // and outside (truth behind the human).
   int matches_correct = 8, matches_wrong = 2, matches_missed = 3, matches_outside = 2;
   int landmarks_per_robot = 60;       ///< in map.csv / landmarks.csv (match features come first)
-  bool with_match_png = true;
+  bool with_match_png = true;         ///< initializer/match.png
 };
 
 /// Creates (or replaces) `f.dir` with a complete run folder.

@@ -216,6 +216,21 @@ TEST(Report, MissingAndTruncatedFilesAreListedAndTheRestRenders) {
   EXPECT_FALSE(r.match_image());
 }
 
+TEST(Report, MatchPictureNotAPngIsReportedAndTheInitializersIsEmbedded) {
+  test::RunFixture f;
+  f.dir = out_dir("bad_match_png");
+  f.robots = 1;
+  test::write_run_folder(f);
+  std::ofstream(f.dir / "match.png") << "GIF89a not a png";
+  const RunSummary s = evaluate_run(f.dir);
+  const proto::Report r = read_report(s.report_json);
+  EXPECT_TRUE(has_problem(r, "match.png", "not a PNG")) << problems_text(r);
+  EXPECT_TRUE(r.match_image());  // initializer/match.png
+  fs::remove(f.dir / "initializer" / "match.png");
+  const proto::Report r2 = read_report(evaluate_run(f.dir).report_json);
+  EXPECT_FALSE(r2.match_image());
+}
+
 TEST(Report, UnparsableRunJsonFallsBackToFolderNames) {
   test::RunFixture f;
   f.dir = out_dir("bad_run_json");

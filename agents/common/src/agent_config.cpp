@@ -28,9 +28,10 @@ AgentConfig load_agent_config(const std::string& path) {
   require(r.deterministic_lag_frames() >= 0, path, "robot.deterministic_lag_frames", "must be ≥ 0");
   require(r.update_wait_s() > 0, path, "robot.update_wait_s", "must be > 0");
   require(r.initializer_wait_s() >= 0, path, "robot.initializer_wait_s", "must be ≥ 0");
+  require(r.keyframe_image_every() >= 0, path, "robot.keyframe_image_every", "must be ≥ 0 (0: never)");
   cfg.robot.keyframe_every_frames = r.keyframe_every_frames();
   cfg.robot.min_keyframe_features = r.min_keyframe_features();
-  cfg.robot.keyframe_image = r.keyframe_image();
+  cfg.robot.keyframe_image_every = r.keyframe_image_every();
   cfg.robot.deterministic_lag_frames = r.deterministic_lag_frames();
   cfg.robot.update_wait_s = r.update_wait_s();
   cfg.robot.initializer_wait_s = r.initializer_wait_s();

@@ -51,6 +51,15 @@ std::size_t InitializerService::history_size(AgentId human_id) const {
   return it == history_.end() ? 0 : it->second.size();
 }
 
+const HumanKeyframe* InitializerService::find(AgentId human_id, KeyframeSeq seq) const {
+  const auto it = history_.find(human_id);
+  if (it == history_.end()) return nullptr;
+  for (const auto& held : it->second) {
+    if (held.kf.seq == seq) return &held.kf;
+  }
+  return nullptr;
+}
+
 LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics) {
   ++counters_.robot_keyframes;
   const auto t0 = std::chrono::steady_clock::now();

@@ -324,17 +324,25 @@ RunData load_run(const fs::path& run_dir) {
   loader.parse_run_json(run.dir / "run.json");
   if (run.agents.empty()) run.problems.add("run.json", "lists no agents");
   for (auto& a : run.agents) loader.load_agent(a);
-  const fs::path png = run.dir / "match.png";
-  if (fs::exists(png)) {
+  // The match picture: RUN_DIR/match.png if the user put one there, else the one the
+  // initializer drew (initializer folder), the first initializer's when there are several.
+  std::vector<fs::path> pngs{run.dir / "match.png"};
+  for (const auto& a : run.agents) {
+    if (a.entry.role == "initializer") pngs.push_back(run.dir / a.entry.dir / "match.png");
+  }
+  for (const fs::path& png : pngs) {
+    if (!fs::exists(png)) continue;
     std::ifstream in(png, std::ios::binary);
     std::stringstream ss;
     ss << in.rdbuf();
-    run.match_png = ss.str();
     static const std::string kSignature = "\x89PNG\r\n\x1a\n";
-    if (run.match_png.compare(0, kSignature.size(), kSignature) != 0) {
-      run.problems.add("match.png", "not a PNG file; not embedded");
-      run.match_png.clear();
+    const std::string bytes = ss.str();
+    if (bytes.compare(0, kSignature.size(), kSignature) != 0) {
+      run.problems.add(fs::relative(png, run.dir).string(), "not a PNG file; not embedded");
+      continue;
     }
+    run.match_png = bytes;
+    break;
   }
   return run;
 }

@@ -53,6 +53,8 @@ class InitializerService {
   std::optional<TimestampNs> latest_stamp(AgentId human_id) const;
   std::vector<AgentId> humans() const;
   std::size_t history_size(AgentId human_id) const;
+  /// The held human keyframe (human_id, seq), or nullptr (never held, or already dropped).
+  const HumanKeyframe* find(AgentId human_id, KeyframeSeq seq) const;
 
   /// One landmark update for the robot keyframe (exactly one match per feature).
   LandmarkUpdate process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics = nullptr);
