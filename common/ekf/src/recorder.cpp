@@ -1,5 +1,6 @@
 #include "parallax/ekf/recorder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -38,7 +39,29 @@ void write_tum(const std::string& path, const std::vector<std::pair<TimestampNs,
   }
 }
 
+/// Relative depth step between neighbouring pixels taken as an occlusion boundary. A plane
+/// seen at 80° from its normal, 5 m away, with f = 500 px steps by ~1 % per pixel; two
+/// different surfaces differ by far more than 5 %.
+constexpr float kDepthJump = 0.05f;
+
 }  // namespace
+
+bool spans_depth_discontinuity(const cv::Mat& depth, int u, int v, int r) {
+  const int u0 = std::max(u - r, 0), u1 = std::min(u + r, depth.cols - 1);
+  const int v0 = std::max(v - r, 0), v1 = std::min(v + r, depth.rows - 1);
+  for (int y = v0; y <= v1; ++y) {
+    for (int x = u0; x <= u1; ++x) {
+      const float a = depth.at<float>(y, x);
+      if (!(a > 0)) return true;  // background / nothing rendered inside the patch
+      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
+        if (nx > u1 || ny > v1) continue;
+        const float b = depth.at<float>(ny, nx);
+        if (!(b > 0) || std::abs(a - b) > kDepthJump * std::min(a, b)) return true;
+      }
+    }
+  }
+  return false;
+}
 
 SlamRecorder::SlamRecorder(std::string out_dir) : dir_(std::move(out_dir)) {
   std::error_code ec;
@@ -62,6 +85,10 @@ void SlamRecorder::on_frame(MonoSlam& slam, const FrameStats& st, const std::opt
     const double z = depth.at<float>(v, u);
     Vec3 ray;
     if (!(z > 0) || !slam.camera().unproject(rec.birth_uv, ray)) continue;
+    if (spans_depth_discontinuity(depth, u, v, slam.options().patch_size / 2)) {
+      ++gt_undefined_;  // the tracked patch mixes two surfaces: its 3-D point is not defined
+      continue;
+    }
     slam.set_ground_truth_depth(id, z * ray.norm());
     if (T_gt) gt_points_[id] = *T_gt * (z * ray);
   }
@@ -144,6 +171,7 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
     j["features_created"] = k.features_created;
     j["features_deleted"] = k.features_deleted;
     j["features_converted"] = k.features_converted;
+    j["landmarks_gt_undefined"] = gt_undefined_;
     double total_ms = 0;
     for (const auto& st : frames_) total_ms += st.time_ms;
     j["mean_frame_ms"] = frames_.empty() ? 0.0 : total_ms / frames_.size();

@@ -18,6 +18,13 @@
 
 namespace parallax::ekf {
 
+/// True if the (2r+1)² window of the CV_32FC1 z-depth map around (u, v) crosses an occlusion
+/// boundary (neighbouring pixels whose depths differ by > 5 %) or holds no depth: a corner
+/// there is the junction of two surfaces, and "the exact depth at the birth pixel" would pick
+/// one of them arbitrarily. The recorder gives such landmarks no ground truth (gt_* = nan in
+/// landmarks.csv / map.csv) and counts them in metrics.json `landmarks_gt_undefined`.
+bool spans_depth_discontinuity(const cv::Mat& depth, int u, int v, int r);
+
 struct RunSummary {
   std::string agent = "robot";
   std::string mode = "solo";  ///< "solo" or "coop"
@@ -48,6 +55,7 @@ class SlamRecorder {
   std::vector<std::pair<TimestampNs, geometry::SE3>> trajectory_;
   std::vector<std::pair<TimestampNs, geometry::SE3>> groundtruth_;
   std::map<FeatureId, Vec3> gt_points_;
+  long long gt_undefined_ = 0;  ///< landmarks born on an occlusion boundary (no ground truth)
 };
 
 }  // namespace parallax::ekf
