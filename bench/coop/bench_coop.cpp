@@ -5,6 +5,8 @@
 // on both images + brute-force Hamming with cross-check, in the same run. Single thread.
 #include <benchmark/benchmark.h>
 
+#include <map>
+
 #include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 
@@ -44,6 +46,49 @@ void BM_CoopInitialize(benchmark::State& state) {
   state.counters["matching_ms"] = d.timings.matching_ms;
 }
 BENCHMARK(BM_CoopInitialize)->Unit(benchmark::kMillisecond);
+
+// The conditions of a live run: features as uncertain as a robot keyframes them (σ_ρ/ρ =
+// 10 %…100 %, a fresh feature is at 100 %) and the human's reported pose with its covariance
+// (σ 2 cm, 0.01 rad in office.pbtxt), which widens every segment into a band. Args: σ_ρ/ρ in
+// percent, reported pose (0/1), coarse_stride (1: every segment pixel described).
+const test::SimPair& live_pair(int rel_sigma_pct, bool reported) {
+  static std::map<std::pair<int, bool>, test::SimPair> cache;
+  auto it = cache.find({rel_sigma_pct, reported});
+  if (it != cache.end()) return it->second;
+  cv::setNumThreads(1);
+  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  test::SimPairOptions so;
+  so.robot_frame = so.human_frame = 300;
+  so.max_features = 100;
+  so.rel_sigma = rel_sigma_pct / 100.0;
+  so.reported_human_pose = reported;
+  return cache.emplace(std::pair{rel_sigma_pct, reported}, test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief))
+      .first->second;
+}
+
+void BM_CoopInitializeLive(benchmark::State& state) {
+  const test::SimPair& p = live_pair(static_cast<int>(state.range(0)), state.range(1) != 0);
+  coop::CoopOptions o;
+  o.coarse_stride = static_cast<int>(state.range(2));
+  coop::CoopDiagnostics d;
+  for (auto _ : state) {
+    LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
+    benchmark::DoNotOptimize(u);
+  }
+  const test::MatchScore sc = test::score(p, coop::initialize(p.robot, p.human, o), o.min_parallax_rad);
+  state.counters["features"] = static_cast<double>(p.robot.features.size());
+  state.counters["initialized"] = d.status_counts[0];
+  state.counters["precision"] = sc.initialized ? static_cast<double>(sc.correct) / sc.initialized : 0.0;
+  state.counters["recall"] = sc.eligible ? static_cast<double>(sc.eligible_correct) / sc.eligible : 0.0;
+  state.counters["pixels_per_feature"] = static_cast<double>(d.total_pixels) / p.robot.features.size();
+  state.counters["candidates_per_feature"] = static_cast<double>(d.total_candidates) / p.robot.features.size();
+  state.counters["matching_ms"] = d.timings.matching_ms;
+}
+BENCHMARK(BM_CoopInitializeLive)
+    ->ArgsProduct({{10, 30, 100}, {0, 1}, {1, 2, 3}})
+    ->ArgNames({"sigma_pct", "reported", "stride"})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_OrbBruteForce(benchmark::State& state) {
   const test::SimPair& p = pair();

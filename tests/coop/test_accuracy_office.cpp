@@ -149,3 +149,48 @@ TEST(AccuracyOffice, DISABLED_IssueTargets) {
   EXPECT_GE(r.recall, 0.90);
   EXPECT_GT(r.precision, r.orb_precision);
 }
+
+// The coarse-to-fine search (coarse_stride 2, the default) against describing every segment
+// pixel (stride 1), on office pairs with the human's true pose (thin band) and with its
+// reported pose and covariance (band widened to ±10–20 px, where the lattice matters): it
+// must find the same matches — same status and pixel for ≥ 95 % of the features, and no
+// fewer correct matches than 98 % of the exhaustive search's.
+TEST(AccuracyOffice, CoarseToFineFindsWhatTheExhaustiveSearchFinds) {
+  auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+  coop::CoopOptions fine, coarse;
+  fine.coarse_stride = 1;
+  ASSERT_EQ(coarse.coarse_stride, 2);
+  int features = 0, same = 0, correct_fine = 0, correct_coarse = 0;
+  long long cand_fine = 0, cand_coarse = 0;
+  for (std::uint64_t seed : {1u, 4u}) {
+    file.scenario.seed = seed;
+    auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+    for (bool reported : {false, true}) {
+      test::SimPairOptions so;
+      so.robot_frame = so.human_frame = 60 * static_cast<int>(seed) + 300;
+      so.max_features = 100;
+      so.seed = seed * 1000 + 7;
+      so.reported_human_pose = reported;
+      const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, fine.brief);
+      coop::CoopDiagnostics df, dc;
+      const LandmarkUpdate uf = coop::initialize(p.robot, p.human, fine, &df);
+      const LandmarkUpdate uc = coop::initialize(p.robot, p.human, coarse, &dc);
+      for (std::size_t i = 0; i < uf.matches.size(); ++i) {
+        ++features;
+        same += uf.matches[i].status == uc.matches[i].status &&
+                (uf.matches[i].status != MatchStatus::kInitialized ||
+                 (uf.matches[i].uv_second - uc.matches[i].uv_second).norm() < 1e-9);
+      }
+      correct_fine += test::score(p, uf, fine.min_parallax_rad).correct;
+      correct_coarse += test::score(p, uc, coarse.min_parallax_rad).correct;
+      cand_fine += df.total_candidates;
+      cand_coarse += dc.total_candidates;
+    }
+  }
+  std::cout << "[ coarse-to-fine ] same result for " << same << "/" << features << " features; correct matches "
+            << correct_coarse << " (stride 2) vs " << correct_fine << " (stride 1); descriptors computed "
+            << cand_coarse << " vs " << cand_fine << "\n";
+  EXPECT_GE(same, 0.95 * features);
+  EXPECT_GE(correct_coarse, 0.98 * correct_fine);
+  EXPECT_LT(cand_coarse, 0.6 * cand_fine);
+}

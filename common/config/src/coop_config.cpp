@@ -56,6 +56,10 @@ coop::CoopOptions from_proto(const proto::CoopConfig& c, const std::string& file
   o.include_robot_pose_covariance = c.include_robot_pose_covariance();
   if (c.max_pixels_per_feature() < 1) field_error(file, "max_pixels_per_feature", "must be >= 1");
   o.max_pixels_per_feature = c.max_pixels_per_feature();
+  if (c.coarse_stride() < 1 || c.coarse_stride() > 4) field_error(file, "coarse_stride", "must be in [1, 4]");
+  o.coarse_stride = c.coarse_stride();
+  if (c.coarse_margin_bits() < 0) field_error(file, "coarse_margin_bits", "must be >= 0");
+  o.coarse_margin_bits = c.coarse_margin_bits();
   if (auto err = o.validate(); !err.empty()) field_error(file, "coop", err);
   return o;
 }
@@ -97,6 +101,8 @@ std::string coop_config_text(const coop::CoopOptions& o) {
   c.set_pixel_sigma(o.pixel_sigma);
   c.set_include_robot_pose_covariance(o.include_robot_pose_covariance);
   c.set_max_pixels_per_feature(o.max_pixels_per_feature);
+  c.set_coarse_stride(o.coarse_stride);
+  c.set_coarse_margin_bits(o.coarse_margin_bits);
   return to_text(c, true);
 }
 

@@ -135,10 +135,10 @@ class FeatureMatcher {
       const int mid = stretches / 2;
       out.diag.angle_rad = std::atan2(maps[mid](1, 0), maps[mid](0, 0));
     }
-    // Pixels of each stretch (nearest stretch centre), described with its map.
+    // Stretch of each pixel (nearest stretch centre): it is described with that stretch's map.
     descs_.resize(npx);
     ok_.assign(npx, 0);
-    for (int k = 0; k < stretches; ++k) group_[k].clear(), group_idx_[k].clear();
+    costs_.assign(npx, -1);
     group_of_.assign(npx, 0);
     for (std::size_t i = 0; i < npx; ++i) {
       int kb = 0;
@@ -147,27 +147,84 @@ class FeatureMatcher {
         const double d = (seg->pixels[i] - centres[k]).squaredNorm();
         if (d < db) db = d, kb = k;
       }
-      group_[kb].push_back(seg->pixels[i]);
-      group_idx_[kb].push_back(i);
       group_of_[i] = kb;
     }
-    for (int k = 0; k < stretches; ++k) {
-      if (group_[k].empty()) continue;
-      brief_.describe_many_affine(view.smoothed, group_[k], maps[k], gdescs_, gok_);
-      for (std::size_t j = 0; j < group_[k].size(); ++j) {
-        descs_[group_idx_[k][j]] = gdescs_[j];
-        ok_[group_idx_[k][j]] = gok_[j];
+    // Describes the listed pixels (grouped by stretch) and sets their costs.
+    auto evaluate = [&](const std::vector<std::size_t>& which) {
+      for (int k = 0; k < stretches; ++k) group_[k].clear(), group_idx_[k].clear();
+      for (std::size_t i : which) {
+        group_[group_of_[i]].push_back(seg->pixels[i]);
+        group_idx_[group_of_[i]].push_back(i);
       }
+      for (int k = 0; k < stretches; ++k) {
+        if (group_[k].empty()) continue;
+        brief_.describe_many_affine(view.smoothed, group_[k], maps[k], gdescs_, gok_);
+        for (std::size_t j = 0; j < group_[k].size(); ++j) {
+          const std::size_t i = group_idx_[k][j];
+          descs_[i] = gdescs_[j];
+          ok_[i] = gok_[j];
+          if (ok_[i]) {
+            costs_[i] = vision::Brief::distance(f.descriptor, descs_[i]);
+            ++out.diag.candidates;
+          }
+        }
+      }
+    };
+    // Coarse to fine (coarse_stride s > 1): first every s-th pixel — along the segment for a
+    // thin band, on an s×s lattice for a band widened by the pose uncertainty — then every
+    // pixel within s − 1 (Chebyshev) of a coarse pixel whose cost could make it the best or
+    // the second-best that decides uniqueness (≤ max_cost / uniqueness_ratio + margin).
+    const int stride = o_.coarse_stride;
+    if (stride <= 1) {
+      which_.resize(npx);
+      for (std::size_t i = 0; i < npx; ++i) which_[i] = i;
+      evaluate(which_);
+    } else {
+      const Vec2 dir = seg->uv_far - seg->uv_near;
+      const bool thin = !(out.diag.band_px >= stride);
+      const bool x_major = std::abs(dir.x()) >= std::abs(dir.y());
+      auto lattice = [stride](double c) { return static_cast<long>(std::lround(c)) % stride == 0; };
+      which_.clear();
+      for (std::size_t i = 0; i < npx; ++i) {
+        const Vec2& q = seg->pixels[i];
+        const bool coarse = thin ? lattice(x_major ? q.x() : q.y()) : (lattice(q.x()) && lattice(q.y()));
+        if (coarse) which_.push_back(i);
+      }
+      evaluate(which_);
+      // Index of every segment pixel over its bounding box, for the neighbourhoods.
+      int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(), y1 = x1;
+      for (const Vec2& q : seg->pixels) {
+        x0 = std::min(x0, static_cast<int>(q.x())), x1 = std::max(x1, static_cast<int>(q.x()));
+        y0 = std::min(y0, static_cast<int>(q.y())), y1 = std::max(y1, static_cast<int>(q.y()));
+      }
+      const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+      index_.assign(static_cast<std::size_t>(bw) * bh, -1);
+      for (std::size_t i = 0; i < npx; ++i) {
+        index_[static_cast<std::size_t>(static_cast<int>(seg->pixels[i].y()) - y0) * bw +
+               (static_cast<int>(seg->pixels[i].x()) - x0)] = static_cast<int>(i);
+      }
+      const double limit = o_.max_cost / o_.uniqueness_ratio + o_.coarse_margin_bits;
+      refine_.clear();
+      for (std::size_t i : which_) {
+        if (costs_[i] < 0 || costs_[i] > limit) continue;
+        const int cx = static_cast<int>(seg->pixels[i].x()), cy = static_cast<int>(seg->pixels[i].y());
+        for (int y = std::max(cy - stride + 1, y0); y <= std::min(cy + stride - 1, y1); ++y) {
+          for (int x = std::max(cx - stride + 1, x0); x <= std::min(cx + stride - 1, x1); ++x) {
+            const int j = index_[static_cast<std::size_t>(y - y0) * bw + (x - x0)];
+            if (j >= 0 && costs_[static_cast<std::size_t>(j)] < 0 && !ok_[static_cast<std::size_t>(j)]) {
+              ok_[static_cast<std::size_t>(j)] = 2;  // queued (reset by evaluate)
+              refine_.push_back(static_cast<std::size_t>(j));
+            }
+          }
+        }
+      }
+      evaluate(refine_);
     }
     int best = -1, best_i = -1;
-    costs_.assign(npx, -1);
     for (std::size_t i = 0; i < npx; ++i) {
-      if (!ok_[i]) continue;
-      const int c = vision::Brief::distance(f.descriptor, descs_[i]);
-      costs_[i] = c;
-      ++out.diag.candidates;
-      if (best < 0 || c < best) {
-        best = c;
+      if (costs_[i] < 0) continue;
+      if (best < 0 || costs_[i] < best) {
+        best = costs_[i];
         best_i = static_cast<int>(i);
       }
     }
@@ -342,6 +399,8 @@ class FeatureMatcher {
   std::array<std::vector<std::size_t>, 8> group_idx_;
   std::vector<int> group_of_, bins_, profile_, filtered_;
   std::vector<int> costs_;
+  std::vector<std::size_t> which_, refine_;
+  std::vector<int> index_;
 };
 
 int count_in_region(const RobotKeyframe& robot, const Polytope& region, const CoopOptions& o) {
@@ -376,6 +435,8 @@ std::string CoopOptions::validate() const {
   if (uniqueness_radius_px < 0) return "uniqueness_radius_px must be >= 0";
   if (!(pixel_sigma > 0.0) || !std::isfinite(pixel_sigma)) return "pixel_sigma must be > 0";
   if (max_pixels_per_feature < 1) return "max_pixels_per_feature must be >= 1";
+  if (coarse_stride < 1 || coarse_stride > 4) return "coarse_stride must be in [1, 4]";
+  if (coarse_margin_bits < 0) return "coarse_margin_bits must be >= 0";
   return {};
 }
 

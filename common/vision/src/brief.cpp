@@ -71,11 +71,27 @@ void describe_at(const float* base, int step, const std::vector<ResolvedPair>& t
   std::memcpy(out.data(), words, sizeof(words));
 }
 
-/// Nearest-pixel variant (all weights on the top-left texel): 2 loads per pair.
-void describe_at_nearest(const float* base, const std::vector<ResolvedPair>& table, Descriptor& out) {
-  std::uint64_t words[4] = {0, 0, 0, 0};
-  for (std::size_t i = 0; i < table.size(); ++i) {
-    words[i >> 6] |= static_cast<std::uint64_t>(base[table[i].off_x] < base[table[i].off_y]) << (i & 63);
+/// The nearest-pixel table: the two offsets of each pair, packed (8 bytes a pair instead of
+/// 40, so the 256 pairs sit in 2 kB of L1).
+struct NearestTable {
+  std::vector<int> off_x, off_y;
+  void from(const std::vector<ResolvedPair>& t) {
+    off_x.resize(t.size());
+    off_y.resize(t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) off_x[i] = t[i].off_x, off_y[i] = t[i].off_y;
+  }
+};
+
+/// Nearest-pixel variant (all weights on the top-left texel): 2 loads per pair, one 64-bit
+/// accumulator per word so the four words' chains are independent.
+void describe_at_nearest(const float* base, const NearestTable& t, Descriptor& out) {
+  std::uint64_t words[4];
+  const int* ox = t.off_x.data();
+  const int* oy = t.off_y.data();
+  for (int w = 0; w < 4; ++w, ox += 64, oy += 64) {
+    std::uint64_t acc = 0;
+    for (int j = 0; j < 64; ++j) acc |= static_cast<std::uint64_t>(base[ox[j]] < base[oy[j]]) << j;
+    words[w] = acc;
   }
   std::memcpy(out.data(), words, sizeof(words));
 }
@@ -162,6 +178,7 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
   const int r = is_rotation(A) ? radius_ : radius(A);
   const int step = static_cast<int>(smoothed.step1());
   thread_local std::vector<ResolvedPair> table;
+  thread_local NearestTable nearest;
   bool have_integer_table = false;
   for (std::size_t i = 0; i < uvs.size(); ++i) {
     const Vec2& uv = uvs[i];
@@ -173,11 +190,12 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
       // Integer pixels (the discretised segment): one table for the whole batch.
       if (!have_integer_table) {
         resolve(pairs_, A, 0.0, 0.0, step, table, options_.nearest_on_integer_pixels);
+        if (options_.nearest_on_integer_pixels) nearest.from(table);
         have_integer_table = true;
       }
       const float* base = smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx);
       if (options_.nearest_on_integer_pixels) {
-        describe_at_nearest(base, table, out[i]);
+        describe_at_nearest(base, nearest, out[i]);
       } else {
         describe_at(base, step, table, out[i]);
       }

@@ -68,6 +68,11 @@ struct CoopOptions {
   double pixel_sigma = 1.0;           ///< pixel noise for the triangulation covariance (px)
   bool include_robot_pose_covariance = false;
   int max_pixels_per_feature = 20000; ///< safety cap on one segment's pixels
+  /// Coarse-to-fine search along the segment: 1 describes every pixel; s > 1 describes every
+  /// s-th pixel (an s×s lattice in a widened band), then all pixels within s − 1 of the coarse
+  /// pixels with cost ≤ max_cost / uniqueness_ratio + coarse_margin_bits.
+  int coarse_stride = 2;
+  int coarse_margin_bits = 16;
 
   /// Empty when valid; otherwise one sentence naming the offending field.
   std::string validate() const;
