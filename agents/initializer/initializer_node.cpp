@@ -190,10 +190,10 @@ void InitializerNode::serve(Pending& p) {
   const auto& tm = diag.timings;
   log().debug(
       "robot {} keyframe {}: {} features, {} initialized, {} views, {:.2f} ms (selection {:.2f}, region {:.2f}, "
-      "segments {:.2f}, smoothing {:.2f}, matching {:.2f}, triangulation {:.2f})",
+      "segments {:.2f}, smoothing {:.2f}, matching {:.2f}, triangulation {:.2f}); {} segment pixels, {} descriptors",
       update.robot_id, update.keyframe_seq, update.matches.size(), matched, update.views.size(), service_ms_.back(),
       service_.counters().last_selection_ms, tm.region_ms, tm.segments_ms, tm.smoothing_ms, tm.matching_ms,
-      tm.triangulation_ms);
+      tm.triangulation_ms, diag.total_pixels, diag.total_candidates);
   selection_ms_.push_back(service_.counters().last_selection_ms);
   matching_ms_.push_back(tm.total_ms);
 }
