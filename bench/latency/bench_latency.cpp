@@ -90,13 +90,14 @@ struct Rig {
 
   /// Replaces the held human keyframe: a fresh writer, as a new human (the old writer's
   /// liveliness ends, so the initializer drops the old human and its view).
-  void publish_human(HumanKeyframe kf) {
+  AgentId publish_human(HumanKeyframe kf) {
     human_writer.reset();
     kf.human_id = kHuman + static_cast<AgentId>(next_human_seq++);
     kf.seq = 0;
     human_writer = std::make_unique<dds::Writer<parallax_HumanKeyframe>>(participant, human_topic, dds::human_keyframe_qos());
     human_writer->wait_for_readers(1, std::chrono::seconds(10));
     human_writer->write(*dds::to_msg(kf));
+    return kf.human_id;
   }
 
   /// Writes the keyframe under a new seq; the latency (ms) of its update, or < 0 on timeout.
@@ -134,20 +135,21 @@ double percentile(std::vector<double> v, double q) {
 void BM_KeyframeToUpdate(benchmark::State& state) {
   const test::SimPair& p = pair(static_cast<int>(state.range(0)), state.range(1) != 0);
   Rig& r = rig();
-  r.publish_human(p.human);
+  const AgentId human = r.publish_human(p.human);
   LandmarkUpdate first;
-  // Until the initializer holds the human view (the first answers may have no candidate).
+  // Until the initializer answers with this human's view only (the previous benchmark's human
+  // is dropped when its writer's liveliness ends; until then both may be held).
   const auto give_up = Clock::now() + std::chrono::seconds(10);
   while (Clock::now() < give_up) {
     if (r.round_trip(p.robot, &first) < 0) {
       state.SkipWithError("no landmark update within 30 s");
       return;
     }
-    if (!first.views.empty()) break;
+    if (first.views.size() == 1 && first.views[0].agent_id == human) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  if (first.views.empty()) {
-    state.SkipWithError("the initializer never used the human keyframe");
+  if (first.views.size() != 1 || first.views[0].agent_id != human) {
+    state.SkipWithError("the initializer never answered with this benchmark's human keyframe alone");
     return;
   }
   std::vector<double> ms;

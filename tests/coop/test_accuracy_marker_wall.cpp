@@ -8,6 +8,7 @@
 
 #include "parallax/config/scenario.hpp"
 #include "parallax/coop/draw.hpp"
+#include "parallax/geometry/so3.hpp"
 #include "sim_pair.hpp"
 
 using namespace parallax;
@@ -68,11 +69,23 @@ TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
       const double rms_after = after.size() >= 3 ? plane_fit_rms(after) : std::nan("");
       std::cout << "; plane RMS before " << rms_before << " m, after " << rms_after << " m (x"
                 << rms_before / rms_after << "), max 3-D error " << max_err << " m\n";
+      if (reported) {
+        const auto& vd = d.views.at(0);
+        const Vec3 err_before = geometry::so3_log(p.T_w_human_true.rotation() * p.human.pose.T_w_c.rotation().transpose());
+        const Vec3 err_after = geometry::so3_log(p.T_w_human_true.rotation() * u.views.at(0).pose.T_w_c.rotation().transpose());
+        std::cout << "    alignment: " << (vd.aligned ? "applied" : "not applied") << ", " << vd.align_inliers << "/"
+                  << vd.align_matches << " matches, residual " << vd.align_residual_px << " px; rotation error "
+                  << err_before.norm() * 1e3 << " -> " << err_after.norm() * 1e3 << " mrad, position error "
+                  << (p.T_w_human_true.translation() - p.human.pose.T_w_c.translation()).norm() * 1e3 << " -> "
+                  << (p.T_w_human_true.translation() - u.views.at(0).pose.T_w_c.translation()).norm() * 1e3 << " mm\n";
+      }
       // The seed's setting: the second camera's pose is known. With the human's noisy reported
-      // pose (σ 2 cm, 0.01 rad) the numbers are printed for the README, not asserted.
-      if (!reported) {
-        ASSERT_GE(after.size(), 10u) << "too few matches to fit a plane";
-        EXPECT_GE(rms_before / rms_after, 10.0);
+      // pose (σ 2 cm, 0.01 rad) the view alignment (CoopOptions::align_views) must bring it
+      // back to the same order: without it the plane RMS improved only ×3–×5.
+      ASSERT_GE(after.size(), 10u) << "too few matches to fit a plane";
+      EXPECT_GE(rms_before / rms_after, 10.0);
+      if (reported) {
+        EXPECT_TRUE(d.views.at(0).aligned);
       }
     }
   }

@@ -194,3 +194,66 @@ TEST(AccuracyOffice, CoarseToFineFindsWhatTheExhaustiveSearchFinds) {
   EXPECT_GE(correct_coarse, 0.98 * correct_fine);
   EXPECT_LT(cand_coarse, 0.6 * cand_fine);
 }
+
+// View alignment with the human's reported pose (σ 2 cm, 0.01 rad): the pose error estimated
+// from the most certain features' matches shrinks the band for every other feature. Against
+// the same pairs without alignment: where it is applied, the aligned pose reprojects the true
+// points closer than the reported one and fewer than half the descriptors are computed; over
+// all pairs, at least as many correct matches and at most 2 more wrong ones.
+TEST(AccuracyOffice, ViewAlignmentShrinksTheSearchAndKeepsTheMatches) {
+  auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+  coop::CoopOptions plain, aligned;
+  plain.align_views = false;
+  ASSERT_TRUE(aligned.align_views);
+  int correct_plain = 0, correct_aligned = 0, wrong_plain = 0, wrong_aligned = 0, applied = 0;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    file.scenario.seed = seed;
+    auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+    test::SimPairOptions so;
+    so.robot_frame = so.human_frame = 60 * static_cast<int>(seed) + 300;
+    so.max_features = 100;
+    so.seed = seed * 1000 + 11;
+    so.reported_human_pose = true;
+    const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, plain.brief);
+    coop::CoopDiagnostics dp, da;
+    const LandmarkUpdate up = coop::initialize(p.robot, p.human, plain, &dp);
+    const LandmarkUpdate ua = coop::initialize(p.robot, p.human, aligned, &da);
+    const test::MatchScore sp = test::score(p, up, plain.min_parallax_rad), sa = test::score(p, ua, aligned.min_parallax_rad);
+    correct_plain += sp.correct;
+    correct_aligned += sa.correct;
+    wrong_plain += sp.initialized - sp.correct;
+    wrong_aligned += sa.initialized - sa.correct;
+    const auto& vd = da.views.at(0);
+    const long long cand_aligned = da.total_candidates + vd.align_candidates;
+    // Reprojection error of the true points through the reported vs the aligned pose.
+    const geometry::Camera cam2(p.human.intrinsics);
+    double e_rep = 0, e_al = 0;
+    int n = 0;
+    for (const auto& t : p.truth) {
+      Vec2 a, b, c;
+      if (!t.visible2 || !cam2.project(p.human.pose.T_w_c.inverse() * t.p_w, a) ||
+          !cam2.project(ua.views.at(0).pose.T_w_c.inverse() * t.p_w, b) || !cam2.project(p.T_w_human_true.inverse() * t.p_w, c)) {
+        continue;
+      }
+      e_rep += (a - c).norm();
+      e_al += (b - c).norm();
+      ++n;
+    }
+    ASSERT_GT(n, 0);
+    std::cout << "[ alignment ] seed " << seed << ": " << (vd.aligned ? "applied" : "not applied") << " ("
+              << vd.align_inliers << "/" << vd.align_matches << " matches); mean reprojection error of the true points "
+              << e_rep / n << " px reported -> " << e_al / n << " px aligned; correct/wrong " << sp.correct << "/"
+              << sp.initialized - sp.correct << " -> " << sa.correct << "/" << sa.initialized - sa.correct
+              << "; descriptors " << dp.total_candidates << " -> " << cand_aligned << "\n";
+    if (vd.aligned) {
+      ++applied;
+      EXPECT_LT(e_al, e_rep) << "seed " << seed;
+      EXPECT_LT(cand_aligned, dp.total_candidates / 2) << "seed " << seed;
+    } else {
+      EXPECT_EQ(cand_aligned, dp.total_candidates) << "seed " << seed << ": unaligned matches are reused";
+    }
+  }
+  EXPECT_GE(applied, 1);
+  EXPECT_GE(correct_aligned, correct_plain);
+  EXPECT_LE(wrong_aligned, wrong_plain + 2);
+}

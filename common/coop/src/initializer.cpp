@@ -415,6 +415,121 @@ int count_in_region(const RobotKeyframe& robot, const Polytope& region, const Co
   return n;
 }
 
+/// View alignment (beyond the seed): the second camera's reported pose is uncertain, and its
+/// error moves the projections of every feature in image 2 coherently (a rotation error by
+/// nearly the same ~f·δθ everywhere). The most certain robot features (shortest depth
+/// interval) are matched first in the band widened by the full pose covariance; each accepted
+/// match m_i constrains the pose error ξ = [δp; δθ] across its projected ray only —
+/// n_iᵀ(m_i − π(P_i)) = n_iᵀ·J_i·ξ, with P_i the point of the robot ray closest to the human
+/// ray through m_i, n_i the normal of the projected ray there and J_i = ∂π(P_i)/∂ξ (across
+/// the ray, the residual does not depend on the feature's depth). The MAP estimate under the
+/// pose's own prior (its 6×6 covariance), with 3σ outlier rejection and the fit's residual
+/// scale as pixel noise, gives the aligned pose (t = t̂ + δp, R = exp(δθ)·R̂) and its posterior
+/// covariance. Every feature is then matched against the aligned view, in the band of the
+/// remaining uncertainty, and triangulated with it.
+/// When the view is left as it was, the outcomes of the alignment's matches are kept in
+/// `unaligned` (by feature index) so that they are not computed twice.
+void align_view(const RobotKeyframe& robot, FeatureMatcher& matcher, PreparedView& view, const CoopOptions& o,
+                ViewDiagnostics& vd, std::vector<std::optional<Outcome>>& unaligned) {
+  unaligned.assign(robot.features.size(), std::nullopt);
+  using Mat6d = Eigen::Matrix<double, 6, 6>;
+  using Vec6v = Eigen::Matrix<double, 6, 1>;
+  const Mat6d S = view.pose.cov;
+  if (!(S.trace() > 0) || o.pose_band_k <= 0) return;
+  const Vec3 c1 = robot.pose.T_w_c.translation();
+  // Most certain features first.
+  std::vector<std::pair<double, std::size_t>> order;
+  for (std::size_t i = 0; i < robot.features.size(); ++i) {
+    const auto ray = feature_ray(robot.features[i], c1, o.k_sigma);
+    if (!ray) continue;
+    order.emplace_back((ray->t_hi - ray->t_lo) / ray->t_hat, i);
+  }
+  std::sort(order.begin(), order.end());
+  if (static_cast<int>(order.size()) > o.align_features) order.resize(static_cast<std::size_t>(o.align_features));
+
+  struct Row {
+    Eigen::Matrix<double, 1, 6> J;
+    double r;
+  };
+  std::vector<Row> rows;
+  const Mat3 Rt = view.pose.T_w_c.rotation().transpose();
+  const Vec3 c2 = view.pose.T_w_c.translation();
+  for (const auto& [unused, i] : order) {
+    (void)unused;
+    const KeyframeFeature& f = robot.features[i];
+    const Outcome& out = unaligned[i].emplace(matcher.run(f, view));
+    vd.align_candidates += out.diag.candidates;
+    if (out.status != MatchStatus::kInitialized && out.status != MatchStatus::kLowParallax) continue;
+    const auto ray = feature_ray(f, c1, o.k_sigma);
+    Vec3 b;
+    if (!ray || !view.camera.unproject(out.match.uv_second, b)) continue;
+    const Vec3 d2 = view.pose.T_w_c.rotation() * b.normalized();
+    // Closest point of the robot ray to the human ray through the match.
+    const Vec3 w = ray->origin - c2;
+    const double a = ray->dir.dot(ray->dir), bb = ray->dir.dot(d2), c = d2.dot(d2);
+    const double den = a * c - bb * bb;
+    if (!(std::abs(den) > 1e-12)) continue;
+    const double t = (bb * d2.dot(w) - c * ray->dir.dot(w)) / den;
+    if (!(t > 0)) continue;
+    auto project = [&](double tt, Vec2& uv, Mat23* J) { return view.camera.project(Rt * (ray->at(tt) - c2), uv, J); };
+    Vec2 uv, ua, ub;
+    Mat23 Jp;
+    if (!project(t, uv, &Jp) || !project(0.99 * t, ua, nullptr) || !project(1.01 * t, ub, nullptr)) continue;
+    Vec2 dir = ub - ua;
+    if (!(dir.norm() > 1e-9)) continue;
+    dir.normalize();
+    const Vec2 n(-dir.y(), dir.x());
+    Eigen::Matrix<double, 3, 6> dPc;  // ∂P_c / ∂[δp; δθ]
+    dPc.leftCols<3>() = -Rt;
+    dPc.rightCols<3>() = Rt * geometry::skew(ray->at(t) - c2);
+    rows.push_back({n.transpose() * Jp * dPc, n.dot(out.match.uv_second - uv)});
+  }
+  vd.align_matches = static_cast<int>(rows.size());
+  const long long spent = vd.align_candidates;
+  vd.align_candidates = 0;  // reused by the final pass unless the view changes
+  if (static_cast<int>(rows.size()) < o.align_min_matches) return;
+
+  // Prior information; a pose component with (near) zero variance is held fixed.
+  const Eigen::SelfAdjointEigenSolver<Mat6d> es(0.5 * (S + S.transpose()));
+  const double floor = 1e-12 * std::max(es.eigenvalues().maxCoeff(), 1e-300);
+  const Mat6d info_prior = es.eigenvectors() * es.eigenvalues().cwiseMax(floor).cwiseInverse().asDiagonal() *
+                           es.eigenvectors().transpose();
+  std::vector<char> inlier(rows.size(), 1);
+  Vec6v xi = Vec6v::Zero();
+  Mat6d A = info_prior;
+  double sigma = o.pixel_sigma;
+  for (int pass = 0; pass < 3; ++pass) {
+    A = info_prior;
+    Vec6v g = Vec6v::Zero();
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      if (!inlier[k]) continue;
+      A += rows[k].J.transpose() * rows[k].J / (sigma * sigma);
+      g += rows[k].J.transpose() * rows[k].r / (sigma * sigma);
+    }
+    xi = A.ldlt().solve(g);
+    // Residual scale of the fit (robust), never below the pixel noise; 3σ outliers out.
+    std::vector<double> e;
+    for (const auto& row : rows) e.push_back(std::abs(row.r - row.J.dot(xi)));
+    std::vector<double> sorted = e;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    sigma = std::max(o.pixel_sigma, 1.4826 * sorted[sorted.size() / 2]);
+    int kept = 0;
+    for (std::size_t k = 0; k < rows.size(); ++k) kept += (inlier[k] = e[k] <= 3.0 * sigma) ? 1 : 0;
+    vd.align_inliers = kept;
+    if (kept < o.align_min_matches) return;  // no consistent correction: the view stays as reported
+  }
+  const Mat6d cov = A.inverse();
+  unaligned.assign(robot.features.size(), std::nullopt);  // the view changes: match again
+  vd.align_candidates = spent;
+  view.pose.T_w_c = geometry::SE3(geometry::so3_exp(xi.tail<3>()) * view.pose.T_w_c.rotation(),
+                                  view.pose.T_w_c.translation() + xi.head<3>());
+  view.pose.cov = 0.5 * (cov + cov.transpose());
+  vd.aligned = true;
+  vd.rotation_correction = xi.tail<3>();
+  vd.translation_correction = xi.head<3>();
+  vd.align_residual_px = sigma;
+}
+
 }  // namespace
 
 const char* to_string(Steering s) {
@@ -437,6 +552,8 @@ std::string CoopOptions::validate() const {
   if (max_pixels_per_feature < 1) return "max_pixels_per_feature must be >= 1";
   if (coarse_stride < 1 || coarse_stride > 4) return "coarse_stride must be in [1, 4]";
   if (coarse_margin_bits < 0) return "coarse_margin_bits must be >= 0";
+  if (align_features < 1) return "align_features must be >= 1";
+  if (align_min_matches < 3) return "align_min_matches must be >= 3 (three rotation unknowns)";
   return {};
 }
 
@@ -536,12 +653,21 @@ LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKey
   diag.timings.smoothing_ms = ms_since(t0);
 
   FeatureMatcher matcher(robot, cam1, options, brief, diag.timings);
+  std::vector<std::vector<std::optional<Outcome>>> cached(views.size());
+  if (options.align_views) {
+    for (int v : diag.view_order) {
+      align_view(robot, matcher, prepared[v], options, diag.views[v], cached[static_cast<std::size_t>(v)]);
+      update.views[v].pose = prepared[v].pose;  // what the robot's EKF must use with these matches
+    }
+  }
   update.matches.reserve(robot.features.size());
   diag.features.reserve(robot.features.size());
-  for (const auto& f : robot.features) {
+  for (std::size_t fi = 0; fi < robot.features.size(); ++fi) {
+    const KeyframeFeature& f = robot.features[fi];
     std::optional<Outcome> chosen;
     for (int v : diag.view_order) {
-      Outcome o = matcher.run(f, prepared[v]);
+      auto& c = cached[static_cast<std::size_t>(v)];
+      Outcome o = fi < c.size() && c[fi] ? std::move(*c[fi]) : matcher.run(f, prepared[v]);
       o.diag.view_index = v;
       if (o.status == MatchStatus::kInitialized) o.match.view_index = v;
       if (!chosen || progress(o.status) > progress(chosen->status)) chosen = std::move(o);

@@ -73,6 +73,14 @@ struct CoopOptions {
   /// pixels with cost ≤ max_cost / uniqueness_ratio + coarse_margin_bits.
   int coarse_stride = 2;
   int coarse_margin_bits = 16;
+  /// View alignment (beyond the seed; see initializer.cpp align_view): estimate the second
+  /// view's pose error (MAP under its covariance) from the align_features most certain
+  /// features' matches (at least align_min_matches consistent ones), then match and
+  /// triangulate every feature against the aligned view. Only for views with a pose
+  /// covariance; the update carries the aligned pose and its posterior covariance.
+  bool align_views = true;
+  int align_features = 20;
+  int align_min_matches = 8;
 
   /// Empty when valid; otherwise one sentence naming the offending field.
   std::string validate() const;
@@ -106,6 +114,13 @@ struct ViewDiagnostics {
   int features_in_region = 0;
   std::vector<Vec3> vertices;
   std::vector<std::pair<int, int>> edges;
+  // View alignment (CoopOptions::align_views).
+  bool aligned = false;
+  int align_matches = 0, align_inliers = 0;
+  long long align_candidates = 0;  ///< descriptors computed for an applied alignment (else reused: 0)
+  Vec3 rotation_correction = Vec3::Zero();  ///< δθ applied: R = exp(δθ)·R̂
+  Vec3 translation_correction = Vec3::Zero();  ///< δp applied: t = t̂ + δp
+  double align_residual_px = 0.0;           ///< residual scale of the fit
 };
 
 struct CoopTimings {
