@@ -1,0 +1,174 @@
+// `parallax match` on files written from a synthetic marker_wall pair: the JSON answers every
+// feature with the same status as the library on the same inputs, the picture is drawn, and
+// bad input exits 2 naming the file and row.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "parallax/config/camera_file.hpp"
+#include "parallax/config/scenario.hpp"
+#include "sim_pair.hpp"
+
+namespace parallax {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path out_dir(const std::string& name) {
+  const fs::path d = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "cli" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int run(const std::string& args, const fs::path& log) {
+  const std::string cmd = (fs::path(PARALLAX_BIN_DIR) / "parallax").string() + " match " + args + " > " + log.string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+void save_camera(const fs::path& p, const std::string& name, const geometry::CameraIntrinsics& k,
+                 const PoseWithCovariance& pose) {
+  config::CameraSpec spec;
+  spec.name = name;
+  spec.intrinsics = k;
+  config::KnownPoseSpec kp;
+  kp.source = config::KnownPoseSpec::Source::kFixed;
+  kp.T_w_c = pose.T_w_c;
+  kp.cov = pose.cov;
+  spec.known_pose = kp;
+  config::save_camera_file(p.string(), spec);
+}
+
+/// id,u,v,inverse_depth,sigma_inverse_depth,ox,oy,oz,dx,dy,dz — the exact rays of the pair.
+void save_features(const fs::path& p, const RobotKeyframe& kf) {
+  std::ofstream out(p);
+  out << "id,u,v,inverse_depth,sigma_inverse_depth,ox,oy,oz,dx,dy,dz\n";
+  char buf[512];
+  for (const auto& f : kf.features) {
+    const Vec6d& y = f.inverse_depth;
+    const double th = y(3), ph = y(4);
+    const Vec3 d(std::cos(ph) * std::sin(th), -std::sin(ph), std::cos(ph) * std::cos(th));
+    std::snprintf(buf, sizeof buf, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                  static_cast<int>(f.id), f.uv.x(), f.uv.y(), y(5), std::sqrt(f.inverse_depth_cov(5, 5)), y(0), y(1),
+                  y(2), d.x(), d.y(), d.z());
+    out << buf;
+  }
+}
+
+struct Files {
+  fs::path dir, robot_image, robot_camera, human_image, human_camera, features;
+  std::string args(const fs::path& features_file, const fs::path& out, const fs::path& draw = {}) const {
+    std::string a = "--robot-image " + robot_image.string() + " --robot-camera " + robot_camera.string() +
+                    " --human-image " + human_image.string() + " --human-camera " + human_camera.string() +
+                    " --features " + features_file.string() + " --out " + out.string();
+    if (!draw.empty()) a += " --draw " + draw.string();
+    return a;
+  }
+};
+
+Files write_pair(const test::SimPair& p, const std::string& name) {
+  Files f;
+  f.dir = out_dir(name);
+  f.robot_image = f.dir / "robot.png";
+  f.human_image = f.dir / "human.png";
+  f.robot_camera = f.dir / "robot_camera.pbtxt";
+  f.human_camera = f.dir / "human_camera.pbtxt";
+  f.features = f.dir / "features.csv";
+  cv::imwrite(f.robot_image.string(), p.robot.image);
+  cv::imwrite(f.human_image.string(), p.human.image);
+  save_camera(f.robot_camera, "robot", p.robot.intrinsics, p.robot.pose);
+  save_camera(f.human_camera, "human", p.human.intrinsics, p.human.pose);
+  save_features(f.features, p.robot);
+  return f;
+}
+
+test::SimPair marker_wall_pair() {
+  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  test::SimPairOptions so;
+  so.max_features = 30;
+  so.robot_frame = so.human_frame = 150;
+  so.seed = 250;
+  so.keep = [](const Vec3& x) { return std::abs(x.x() - 3.0) < 0.01; };
+  return test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief);
+}
+
+TEST(CliMatch, AnswersEveryFeatureAsTheLibraryDoesAndDraws) {
+  const test::SimPair p = marker_wall_pair();
+  const Files f = write_pair(p, "match_ok");
+  const fs::path json = f.dir / "result.json", png = f.dir / "match.png", log = f.dir / "log.txt";
+  ASSERT_EQ(run(f.args(f.features, json, png), log), 0) << slurp(log);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+
+  const LandmarkUpdate u = coop::initialize(p.robot, p.human, coop::CoopOptions{});
+  ASSERT_EQ(j["features"].size(), u.matches.size());
+  int initialized = 0;
+  for (std::size_t i = 0; i < u.matches.size(); ++i) {
+    const auto& jf = j["features"][i];
+    EXPECT_EQ(jf["id"].get<int>(), u.matches[i].feature_id);
+    EXPECT_EQ(jf["status"].get<std::string>(), to_string(u.matches[i].status)) << "feature " << i;
+    if (u.matches[i].status == MatchStatus::kInitialized) {
+      ++initialized;
+      ASSERT_TRUE(jf.contains("match") && jf.contains("xyz") && jf.contains("covariance") && jf.contains("segment"));
+      EXPECT_NEAR(jf["match"][0].get<double>(), u.matches[i].uv_second.x(), 1e-6);
+      EXPECT_NEAR(jf["xyz"][2].get<double>(), u.matches[i].p_w.z(), 1e-6);
+      EXPECT_EQ(jf["covariance"].size(), 9u);
+    }
+  }
+  EXPECT_GT(initialized, 10);
+  EXPECT_EQ(j["counts"]["initialized"].get<int>(), initialized);
+  EXPECT_FALSE(j["common_region"]["empty"].get<bool>());
+  EXPECT_GE(j["common_region"]["vertices"].size(), 4u);
+  const cv::Mat pic = cv::imread(png.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(pic.empty());
+  EXPECT_EQ(pic.cols, p.robot.image.cols + p.human.image.cols);
+}
+
+TEST(CliMatch, BadInputExitsTwoNamingTheFileAndRow) {
+  const test::SimPair p = marker_wall_pair();
+  const Files f = write_pair(p, "match_bad");
+  const fs::path json = f.dir / "result.json", log = f.dir / "log.txt";
+  auto expect_error = [&](const fs::path& features, const std::string& needle) {
+    EXPECT_EQ(run(f.args(features, json), log), 2) << slurp(log);
+    EXPECT_NE(slurp(log).find(needle), std::string::npos) << "expected '" << needle << "' in: " << slurp(log);
+  };
+  const fs::path nan_sigma = f.dir / "nan_sigma.csv";
+  std::ofstream(nan_sigma) << "id,u,v,inverse_depth,sigma_inverse_depth\n1,320,240,0.5,0.1\n2,300,200,0.5,nan\n";
+  expect_error(nan_sigma, nan_sigma.string() + ": row 3: column sigma_inverse_depth is not finite");
+  const fs::path negative = f.dir / "negative.csv";
+  std::ofstream(negative) << "1,320,240,0.5,-0.1\n";
+  expect_error(negative, negative.string() + ": row 1: sigma_inverse_depth must be >= 0");
+  const fs::path short_row = f.dir / "short.csv";
+  std::ofstream(short_row) << "1,320,240,0.5,0.1\n2,300,200\n";
+  expect_error(short_row, short_row.string() + ": row 2: expected 5 columns");
+  // An image of the wrong size for its camera file.
+  cv::Mat small(100, 100, CV_8UC1, cv::Scalar(7));
+  cv::imwrite((f.dir / "small.png").string(), small);
+  Files wrong_size = f;
+  wrong_size.human_image = f.dir / "small.png";
+  EXPECT_EQ(run(wrong_size.args(f.features, json), log), 2) << slurp(log);
+  EXPECT_NE(slurp(log).find("small.png"), std::string::npos) << slurp(log);
+  // A camera file without a known pose.
+  std::ofstream(f.dir / "no_pose.pbtxt") << "intrinsics { width: 640 height: 480 fx: 500 fy: 500 cx: 319.5 cy: 239.5 }\n";
+  Files no_pose = f;
+  no_pose.human_camera = f.dir / "no_pose.pbtxt";
+  EXPECT_EQ(run(no_pose.args(f.features, json), log), 2) << slurp(log);
+  EXPECT_NE(slurp(log).find("known_pose.fixed"), std::string::npos) << slurp(log);
+}
+
+}  // namespace
+}  // namespace parallax
