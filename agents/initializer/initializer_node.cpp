@@ -100,9 +100,9 @@ void InitializerNode::take_robot_keyframes() {
         continue;
       }
       pending_.push_back({std::move(kf), std::chrono::steady_clock::now()});
+      max_backlog_ = std::max(max_backlog_, pending_.size());
     }
   }
-  max_backlog_ = std::max(max_backlog_, pending_.size());
 }
 
 void InitializerNode::drop_vanished_humans() {
@@ -250,6 +250,7 @@ int InitializerNode::run() {
       serve(pending_.front());
       pending_.pop_front();
       take_human_keyframes();  // keep the human reader drained between (slow) keyframes
+      take_robot_keyframes();  // and the robot reader: pending_ is the true backlog
     }
     auto& st = status_.status();
     st.frames = service_.counters().robot_keyframes;
