@@ -91,7 +91,7 @@ void InitializerNode::take_robot_keyframes() {
         continue;
       }
       RobotKeyframe& kf = decoded.value();
-      auto& link = robots_[kf.robot_id];
+      auto& link = ensure_writer(kf.robot_id);
       const bool queued = std::any_of(pending_.begin(), pending_.end(), [&](const Pending& p) {
         return p.kf.robot_id == kf.robot_id && p.kf.seq == kf.seq;
       });
@@ -136,15 +136,27 @@ bool InitializerNode::ready(const Pending& p) const {
   return true;
 }
 
-dds::Writer<parallax_LandmarkUpdate>& InitializerNode::update_writer(AgentId robot) {
+InitializerNode::RobotLink& InitializerNode::ensure_writer(AgentId robot) {
   auto& link = robots_[robot];
   if (!link.writer) {
     link.publisher = std::make_unique<dds::Publisher>(participant_, std::vector<std::string>{dds::robot_partition(robot)});
     link.writer = std::make_unique<dds::Writer<parallax_LandmarkUpdate>>(*link.publisher, update_topic_,
                                                                           dds::landmark_update_qos());
-    // The update stream is volatile: wait for the robot's reader before the first write.
-    if (!link.writer->wait_for_readers(1, std::chrono::seconds(2))) {
-      log().warn("robot {}: no landmark-update reader matched yet; publishing anyway", robot);
+    link.writer_created = std::chrono::steady_clock::now();
+  }
+  return link;
+}
+
+dds::Writer<parallax_LandmarkUpdate>& InitializerNode::update_writer(AgentId robot) {
+  auto& link = ensure_writer(robot);
+  // The update stream is volatile: the first write waits for the robot's reader, at most 2 s
+  // after the writer was created (discovery has been running since its first keyframe came).
+  if (link.writer->status().matched_readers == 0) {
+    const auto left = std::chrono::seconds(2) - (std::chrono::steady_clock::now() - link.writer_created);
+    if (left <= std::chrono::steady_clock::duration::zero() ||
+        !link.writer->wait_for_readers(1, std::chrono::duration_cast<dds::Duration>(left))) {
+      if (!link.warned_unmatched) log().warn("robot {}: no landmark-update reader matched yet; publishing anyway", robot);
+      link.warned_unmatched = true;
     }
   }
   return *link.writer;

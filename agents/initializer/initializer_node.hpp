@@ -77,10 +77,15 @@ class InitializerNode {
   struct RobotLink {
     std::unique_ptr<dds::Publisher> publisher;
     std::unique_ptr<dds::Writer<parallax_LandmarkUpdate>> writer;
+    std::chrono::steady_clock::time_point writer_created;
+    bool warned_unmatched = false;
     std::set<KeyframeSeq> served;  ///< keyframe seqs answered (duplicates are dropped)
     long long keyframes = 0;
   };
   std::map<AgentId, RobotLink> robots_;
+  /// The robot's update writer, created (without waiting) when its first keyframe is taken,
+  /// so that discovery runs while the keyframe is processed.
+  RobotLink& ensure_writer(AgentId robot);
   std::deque<Pending> pending_;
   std::map<std::string, long long> rejected_;  ///< reason (first words) → count
   long long rejected_total_ = 0;

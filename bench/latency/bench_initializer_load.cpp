@@ -106,9 +106,25 @@ int main(int argc, char** argv) {
     l.sub = std::make_unique<dds::Subscriber>(participant, std::vector<std::string>{dds::robot_partition(l.id)});
     l.reader = std::make_unique<dds::Reader<parallax_LandmarkUpdate>>(*l.sub, update_topic, dds::landmark_update_qos());
   }
-  if (!robot_writer.wait_for_readers(1, std::chrono::seconds(20))) {
-    std::fprintf(stderr, "parallax-initializer did not appear (see %s.log)\n", out.string().c_str());
-    return 1;
+  // Start when the initializer says it is serving (after its id claim), not merely when its
+  // reader exists: keyframes sent before would queue and count as latency.
+  {
+    dds::Topic<parallax_AgentStatus> status_topic(participant, dds::kAgentStatusTopic);
+    dds::Reader<parallax_AgentStatus> status_reader(participant, status_topic, dds::agent_status_qos());
+    const auto give_up = Clock::now() + std::chrono::seconds(20);
+    bool running = false;
+    while (!running && Clock::now() < give_up) {
+      for (auto& s : status_reader.take(16)) {
+        if (!s.info.valid_data) continue;
+        auto st = dds::from_msg(*s.data);
+        running = running || (st.ok() && st.value().agent_id == 900 && st.value().state == "running");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!running || !robot_writer.wait_for_readers(1, std::chrono::seconds(5))) {
+      std::fprintf(stderr, "parallax-initializer did not start serving (see %s.log)\n", out.string().c_str());
+      return 1;
+    }
   }
   for (auto& w : human_writers) w->wait_for_readers(1, std::chrono::seconds(10));
 
