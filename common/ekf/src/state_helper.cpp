@@ -200,7 +200,8 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   const Eigen::MatrixXd Pyy = s.P_.block(f.offset, f.offset, k, k);
   Eigen::VectorXd y_i = y_hat;
   Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, k);
-  Eigen::VectorXd innov_lin(2);
+  // fixed size: a VectorXd(2) here trips GCC 12's false -Warray-bounds with AVX (GCC PR 106247)
+  Vec2 innov_lin = Vec2::Zero();
   Mat2 S;
   Eigen::Matrix<double, Eigen::Dynamic, 2> Kf(k, 2);  // gain of the feature block
   bool ok = false;
@@ -232,7 +233,7 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   const int n = s.dim();
   const Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
   Eigen::LLT<Mat2> llt(S);
-  const Eigen::VectorXd dx = PHt * llt.solve(Vec2(innov_lin));
+  const Eigen::VectorXd dx = PHt * llt.solve(innov_lin);
   Eigen::MatrixXd Mt = PHt.transpose();
   llt.matrixL().solveInPlace(Mt);
   if (!dx.allFinite() || !Mt.allFinite()) return res;
