@@ -48,3 +48,18 @@ function(parallax_executable name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
   parallax_target_defaults(${name})
 endfunction()
+
+# parallax_gcc_pr106247_workaround(<source> ...): GCC ≥ 12 with AVX (-march=x86-64-v3 and up)
+# reports a false -Warray-bounds inside Eigen's packet loads for small fixed-size vectors
+# (e.g. comma initialisers `v << vec3, a, b`; GCC PR 106247, Eigen issue 2506), an error with
+# -Werror. For the listed sources of the calling directory only, and only with such a compiler
+# and ISA, -Warray-bounds is turned off; every other warning (and every other file) is unchanged.
+function(parallax_gcc_pr106247_workaround)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU" OR CMAKE_CXX_COMPILER_VERSION VERSION_LESS 12)
+    return()
+  endif()
+  if(NOT PARALLAX_ISA OR PARALLAX_ISA MATCHES "^x86-64(-v2)?$")
+    return()
+  endif()
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+endfunction()

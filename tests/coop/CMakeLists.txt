@@ -13,3 +13,6 @@ if(_accuracy_tests)
   endif()
 endif()
 parallax_gtest(coop SOURCES ${_coop_tests} LINKS ${_coop_test_links})
+# GCC 12 false -Warray-bounds (PR 106247) with AVX: Eigen comma initialisers of Vec3s (in sim_pair.hpp and
+# test_triangulation.cpp).
+parallax_gcc_pr106247_workaround(test_accuracy_office.cpp test_accuracy_marker_wall.cpp test_triangulation.cpp)

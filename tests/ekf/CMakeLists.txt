@@ -9,3 +9,5 @@ parallax_gtest(ekf SOURCES ${_ekf_tests} synthetic_sequence.cpp LINKS ${_links})
 if(TARGET parallax_config)
   target_compile_definitions(test_ekf PRIVATE PARALLAX_EKF_TEST_HAVE_CONFIG=1)
 endif()
+# GCC 12 false -Warray-bounds (PR 106247) with AVX: Eigen comma initialisers of Vec3s (test_models.cpp).
+parallax_gcc_pr106247_workaround(test_models.cpp)
