@@ -80,25 +80,34 @@ bool StateHelper::update(State& s, const std::vector<FeatureMeasurement>& zs) {
   }
   const int n = s.dim();
   const int rows = 2 * m;
+  // P Hᵀ (n × 2m): each measurement's H touches only the camera pose columns [0, 7) and its
+  // feature's 6 (or 3) columns, so each 2-column block costs n·(7 + k)·2, not n²·2. The blocks
+  // have a fixed inner size: lazy (coefficient-based) products, no GEMM dispatch per block.
   Eigen::MatrixXd PHt(n, rows);
   for (int j = 0; j < m; ++j) {
     const auto& z = zs[j];
     const auto& f = s.features_[z.feature];
-    const int k = f.size();
     auto col = PHt.middleCols<2>(2 * j);
-    col.noalias() = s.P_.middleCols(f.offset, k) * z.H_f.leftCols(k).transpose();
-    if (z.has_camera) col.noalias() += s.P_.leftCols<7>() * z.H_c.transpose();
+    if (f.size() == kInverseDepthSize) {
+      col.noalias() = s.P_.middleCols<kInverseDepthSize>(f.offset).lazyProduct(z.H_f.transpose());
+    } else {
+      col.noalias() = s.P_.middleCols<kXyzSize>(f.offset).lazyProduct(z.H_f.leftCols<kXyzSize>().transpose());
+    }
+    if (z.has_camera) col.noalias() += s.P_.leftCols<7>().lazyProduct(z.H_c.transpose());
   }
-  // S = H (P Hᵀ) + R, block row by block row.
+  // S = H (P Hᵀ) + R, block row by block row (again only the non-zero columns of H).
   Eigen::MatrixXd S(rows, rows);
   Eigen::VectorXd nu(rows);
   for (int j = 0; j < m; ++j) {
     const auto& z = zs[j];
     const auto& f = s.features_[z.feature];
-    const int k = f.size();
     auto Srow = S.middleRows<2>(2 * j);
-    Srow.noalias() = z.H_f.leftCols(k) * PHt.middleRows(f.offset, k);
-    if (z.has_camera) Srow.noalias() += z.H_c * PHt.topRows<7>();
+    if (f.size() == kInverseDepthSize) {
+      Srow.noalias() = z.H_f.lazyProduct(PHt.middleRows<kInverseDepthSize>(f.offset));
+    } else {
+      Srow.noalias() = z.H_f.leftCols<kXyzSize>().lazyProduct(PHt.middleRows<kXyzSize>(f.offset));
+    }
+    if (z.has_camera) Srow.noalias() += z.H_c.lazyProduct(PHt.topRows<7>());
     S.block<2, 2>(2 * j, 2 * j) += z.R;
     nu.segment<2>(2 * j) = z.residual;
   }
@@ -107,12 +116,14 @@ bool StateHelper::update(State& s, const std::vector<FeatureMeasurement>& zs) {
   if (llt.info() != Eigen::Success) return false;
   const Eigen::VectorXd dx = PHt * llt.solve(nu);
   if (!dx.allFinite()) return false;
-  // M ᵀ = L⁻¹ (PHᵀ)ᵀ, P ← P − M Mᵀ on the lower triangle, then mirrored.
-  Eigen::MatrixXd Mt = PHt.transpose();
-  llt.matrixL().solveInPlace(Mt);
-  if (!Mt.allFinite()) return false;
+  // M = PHᵀ L⁻ᵀ (triangular solve from the right, in place: no transposed copy), so that
+  // K S Kᵀ = PHᵀ S⁻¹ H P = M Mᵀ; P ← P − M Mᵀ on the lower triangle only (n² m / 2
+  // multiply-adds), mirrored once.
+  Eigen::MatrixXd& M = PHt;
+  llt.matrixU().solveInPlace<Eigen::OnTheRight>(M);
+  if (!M.allFinite()) return false;
   s.x_ += dx;
-  s.P_.selfadjointView<Eigen::Lower>().rankUpdate(Mt.transpose(), -1.0);
+  s.P_.selfadjointView<Eigen::Lower>().rankUpdate(M, -1.0);
   s.P_.triangularView<Eigen::StrictlyUpper>() = s.P_.transpose();
   normalize_quaternion(s);
   return true;
