@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -66,6 +68,149 @@ double ncc(const cv::Mat& a, const cv::Mat& b) {
   return sab / std::sqrt(saa * sbb);
 }
 
+namespace {
+
+/// Zero-mean NCC (TM_CCOEFF_NORMED) of a template against the windows of one image region,
+/// from exact sums: with N = size², score = (N ΣTI − ΣT ΣI) / sqrt((N ΣT² − (ΣT)²)(N ΣI² − (ΣI)²)).
+/// ΣI and ΣI² come from integral images of the region; ΣTI is accumulated one template pixel
+/// times a run of windows per step (vectorises), in float when every partial sum is an integer
+/// below 2²⁴ (size² · 255² < 2²⁴, i.e. patches up to 15×15), else in double (below 2⁵³): either
+/// way exact, so the order of summation does not matter. The scores are
+/// therefore exact up to the final division, and evaluated only where asked (inside the
+/// innovation ellipse, which is ~π/4 of its box), where OpenCV's matchTemplate pays an FFT over
+/// the whole box per call.
+class RegionNcc {
+ public:
+  /// Region of `gray` with top-left (x0, y0), w × h pixels (inside the image); window (i, j) has
+  /// its top-left at region pixel (j, i).
+  RegionNcc(const cv::Mat& gray, int x0, int y0, int w, int h, const cv::Mat& templ)
+      : size_(templ.rows), w_(w), n_(static_cast<std::int64_t>(templ.rows) * templ.rows),
+        use_float_(n_ * 255 * 255 < (std::int64_t{1} << 24)) {
+    const auto area = static_cast<std::size_t>(w) * h;
+    if (use_float_) {
+      // rows padded by kLanes so a window row can be read as kLanes floats (the template's
+      // padding lanes are 0)
+      imgf_.assign(static_cast<std::size_t>(w + kLanes) * h, 0.0f);
+      tf_.assign(static_cast<std::size_t>(kLanes) * size_, 0.0f);
+    } else {
+      imgd_.resize(area);
+      td_.resize(static_cast<std::size_t>(n_));
+    }
+    sum_.assign(static_cast<std::size_t>(w + 1) * (h + 1), 0);
+    sq_.assign(sum_.size(), 0);
+    for (int r = 0; r < h; ++r) {
+      const uchar* row = gray.ptr<uchar>(y0 + r) + x0;
+      std::int64_t rs = 0, rq = 0;
+      for (int c = 0; c < w; ++c) {
+        const std::int64_t v = row[c];
+        if (use_float_) {
+          imgf_[r * (w + kLanes) + c] = static_cast<float>(v);
+        } else {
+          imgd_[r * w + c] = static_cast<double>(v);
+        }
+        rs += v;
+        rq += v * v;
+        sum_[(r + 1) * (w + 1) + c + 1] = sum_[r * (w + 1) + c + 1] + rs;
+        sq_[(r + 1) * (w + 1) + c + 1] = sq_[r * (w + 1) + c + 1] + rq;
+      }
+    }
+    std::int64_t st = 0, stt = 0;
+    for (int i = 0; i < size_; ++i) {
+      const uchar* row = templ.ptr<uchar>(i);
+      for (int j = 0; j < size_; ++j) {
+        if (use_float_) {
+          tf_[i * kLanes + j] = row[j];
+        } else {
+          td_[i * size_ + j] = row[j];
+        }
+        st += row[j];
+        stt += row[j] * row[j];
+      }
+    }
+    st_ = st;
+    den_t_ = static_cast<double>(n_ * stt - st * st);
+  }
+
+  /// NCC of window (i, j); −1 if the window or the template is flat.
+  double at(int i, int j) const {
+    if (use_float_) return score(i, j, dot_lanes(imgf_.data() + i * (w_ + kLanes) + j, w_ + kLanes));
+    return score(i, j, dot(imgd_.data() + i * w_ + j, w_, td_.data(), size_));
+  }
+
+  /// at(i, j + q) for q in [0, len) into out.
+  void run(int i, int j, int len, double* out) const {
+    if (use_float_) {
+      const float* img = imgf_.data() + i * (w_ + kLanes) + j;
+      for (int q = 0; q < len; ++q) out[q] = score(i, j + q, dot_lanes(img + q, w_ + kLanes));
+    } else {
+      accd_.assign(static_cast<std::size_t>(len), 0.0);
+      accumulate(imgd_.data() + i * w_ + j, w_, td_.data(), size_, len, accd_.data());
+      for (int q = 0; q < len; ++q) out[q] = score(i, j + q, accd_[q]);
+    }
+  }
+
+ private:
+  static constexpr int kLanes = 16;  ///< ≥ the float path's largest patch (15)
+
+  /// ΣTI of one window, template rows zero-padded to kLanes: fixed-length inner loops that
+  /// vectorise (two 8-float AVX registers per row).
+  float dot_lanes(const float* img, int stride) const {
+    float acc[kLanes] = {};
+    for (int a = 0; a < size_; ++a) {
+      const float* p = img + a * stride;
+      const float* t = tf_.data() + a * kLanes;
+      for (int k = 0; k < kLanes; ++k) acc[k] += t[k] * p[k];
+    }
+    float sum = 0;
+    for (int k = 0; k < kLanes; ++k) sum += acc[k];
+    return sum;
+  }
+
+  template <typename T>
+  static T dot(const T* img, int w, const T* t, int size) {
+    T sti = 0;
+    for (int a = 0; a < size; ++a) {
+      for (int b = 0; b < size; ++b) sti += t[a * size + b] * img[a * w + b];
+    }
+    return sti;
+  }
+  /// acc[q] += Σ_ab t(a, b) img(a, b + q), q < len (restrict parameters: no aliasing checks).
+  template <typename T>
+  static void accumulate(const T* __restrict img, int w, const T* __restrict t, int size, int len, T* __restrict acc) {
+    for (int a = 0; a < size; ++a) {
+      for (int b = 0; b < size; ++b) {
+        const T tb = t[a * size + b];
+        const T* __restrict p = img + a * w + b;
+        for (int q = 0; q < len; ++q) acc[q] += tb * p[q];
+      }
+    }
+  }
+
+  double score(int i, int j, double sti_d) const {
+    const int W = w_ + 1;
+    auto box = [&](const std::vector<std::int64_t>& I) {
+      return I[(i + size_) * W + j + size_] - I[i * W + j + size_] - I[(i + size_) * W + j] + I[i * W + j];
+    };
+    const std::int64_t si = box(sum_), sii = box(sq_);
+    const auto sti = static_cast<std::int64_t>(sti_d);
+    const double den_i = static_cast<double>(n_ * sii - si * si);
+    if (!(den_t_ > 0) || !(den_i > 0)) return -1.0;
+    return static_cast<double>(n_ * sti - st_ * si) / std::sqrt(den_t_ * den_i);
+  }
+
+  int size_, w_;
+  std::int64_t n_;
+  bool use_float_;
+  std::int64_t st_ = 0;
+  double den_t_ = 0;
+  std::vector<float> imgf_, tf_;
+  std::vector<double> imgd_, td_;
+  std::vector<std::int64_t> sum_, sq_;  ///< integral images, (w+1)×(h+1)
+  mutable std::vector<double> accd_;
+};
+
+}  // namespace
+
 SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec2& centre, const Mat2& S,
                             double chi2, double min_score, int max_half_extent) {
   SearchResult res;
@@ -81,20 +226,30 @@ SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec
   const int v0 = std::max(h, static_cast<int>(std::ceil(centre.y() - hv)));
   const int v1 = std::min(gray.rows - 1 - h, static_cast<int>(std::floor(centre.y() + hv)));
   if (u1 < u0 || v1 < v0) return res;
-  const cv::Mat roi = gray(cv::Rect(u0 - h, v0 - h, u1 - u0 + size, v1 - v0 + size));
-  cv::Mat score;
-  cv::matchTemplate(roi, templ, score, cv::TM_CCOEFF_NORMED);  // (v1−v0+1) × (u1−u0+1)
+  const int rows = v1 - v0 + 1, cols = u1 - u0 + 1;
+  // region: every window of the box; score(i, j) is pixel (u0 + j, v0 + i)
+  const RegionNcc ncc(gray, u0 - h, v0 - h, cols + size - 1, rows + size - 1, templ);
+  auto score = [&](int i, int j) { return ncc.at(i, j); };
   const Mat2 S_inv = S.inverse();
   double best = -2.0;
   int bi = -1, bj = -1;
-  for (int i = 0; i < score.rows; ++i) {
+  std::vector<double> row_scores(cols);
+  for (int i = 0; i < rows; ++i) {
     const double dv = v0 + i - centre.y();
-    for (int j = 0; j < score.cols; ++j) {
+    // the ellipse cuts each pixel row in one run of columns [ja, jb]
+    int ja = -1, jb = -2;
+    for (int j = 0; j < cols; ++j) {
       const double du = u0 + j - centre.x();
       const double m2 = du * du * S_inv(0, 0) + 2 * du * dv * S_inv(0, 1) + dv * dv * S_inv(1, 1);
       if (m2 > chi2) continue;
-      ++res.candidates;
-      const float s = score.at<float>(i, j);
+      if (ja < 0) ja = j;
+      jb = j;
+    }
+    if (ja < 0) continue;
+    res.candidates += jb - ja + 1;
+    ncc.run(i, ja, jb - ja + 1, row_scores.data());
+    for (int j = ja; j <= jb; ++j) {
+      const double s = row_scores[j - ja];
       if (std::isfinite(s) && s > best) {
         best = s;
         bi = i;
@@ -105,19 +260,16 @@ SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec
   if (bi < 0) return res;
   res.score = best;
   res.uv = Vec2(u0 + bj, v0 + bi);
-  // sub-pixel: 1-D parabola through the neighbours along each axis
+  // sub-pixel: 1-D parabola through the neighbours along each axis (neighbours inside the
+  // ellipse's bounding box, whether or not inside the ellipse)
   auto refine = [](double l, double c, double r) {
     const double den = l - 2 * c + r;
     if (!(std::abs(den) > 1e-12)) return 0.0;
     const double d = 0.5 * (l - r) / den;
     return std::clamp(d, -0.5, 0.5);
   };
-  if (bj > 0 && bj + 1 < score.cols) {
-    res.uv.x() += refine(score.at<float>(bi, bj - 1), best, score.at<float>(bi, bj + 1));
-  }
-  if (bi > 0 && bi + 1 < score.rows) {
-    res.uv.y() += refine(score.at<float>(bi - 1, bj), best, score.at<float>(bi + 1, bj));
-  }
+  if (bj > 0 && bj + 1 < cols) res.uv.x() += refine(score(bi, bj - 1), best, score(bi, bj + 1));
+  if (bi > 0 && bi + 1 < rows) res.uv.y() += refine(score(bi - 1, bj), best, score(bi + 1, bj));
   res.found = best >= min_score;
   return res;
 }

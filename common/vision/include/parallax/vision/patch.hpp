@@ -33,6 +33,8 @@ struct SearchResult {
 /// Best NCC match of `templ` (size×size, CV_8UC1) at integer pixels x inside the ellipse
 /// (x − centre)ᵀ S⁻¹ (x − centre) ≤ chi2 and inside the image (patch fully inside), with the
 /// ellipse's bounding box clipped to ±max_half_extent px. found iff the best score ≥ min_score.
+/// Scores are TM_CCOEFF_NORMED computed from exact integer sums at the ellipse's pixels only
+/// (plus the best one's four neighbours for the sub-pixel parabola); a flat window scores −1.
 SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec2& centre, const Mat2& S,
                             double chi2, double min_score, int max_half_extent = 64);
 
