@@ -81,22 +81,27 @@ bool StateHelper::update(State& s, const std::vector<FeatureMeasurement>& zs) {
   const int n = s.dim();
   const int rows = 2 * m;
   // P Hᵀ (n × 2m): each measurement's H touches only the camera pose columns [0, 7) and its
-  // feature's 6 (or 3) columns, so each 2-column block costs n·(7 + k)·2, not n²·2. The blocks
-  // have a fixed inner size: lazy (coefficient-based) products, no GEMM dispatch per block.
-  Eigen::MatrixXd PHt(n, rows);
+  // feature's 6 (or 3) columns, so each 2-column block costs n·(7 + k)·2, not n²·2.
+  const auto grow = [](std::vector<double>& v, std::size_t size) {
+    if (v.size() < size) v.resize(size);
+  };
+  grow(s.scratch_pht_, static_cast<std::size_t>(n) * rows);
+  grow(s.scratch_s_, static_cast<std::size_t>(rows) * rows);
+  Eigen::Map<Eigen::MatrixXd> PHt(s.scratch_pht_.data(), n, rows);
+  Eigen::Matrix<double, Eigen::Dynamic, 7> Hc(rows, 7);  // stacked camera blocks (0 if none)
   for (int j = 0; j < m; ++j) {
     const auto& z = zs[j];
     const auto& f = s.features_[z.feature];
+    // the feature's columns of P: two axpys of length n per non-zero column of H_f
     auto col = PHt.middleCols<2>(2 * j);
-    if (f.size() == kInverseDepthSize) {
-      col.noalias() = s.P_.middleCols<kInverseDepthSize>(f.offset).lazyProduct(z.H_f.transpose());
-    } else {
-      col.noalias() = s.P_.middleCols<kXyzSize>(f.offset).lazyProduct(z.H_f.leftCols<kXyzSize>().transpose());
-    }
-    if (z.has_camera) col.noalias() += s.P_.leftCols<7>().lazyProduct(z.H_c.transpose());
+    col.noalias() = s.P_.col(f.offset) * z.H_f.col(0).transpose();
+    for (int c = 1; c < f.size(); ++c) col.noalias() += s.P_.col(f.offset + c) * z.H_f.col(c).transpose();
+    Hc.middleRows<2>(2 * j) = z.has_camera ? z.H_c : Mat27::Zero();
   }
+  // the camera pose columns, shared by every measurement: one n × 7 × 2m product
+  PHt.noalias() += s.P_.leftCols<7>() * Hc.transpose();
   // S = H (P Hᵀ) + R, block row by block row (again only the non-zero columns of H).
-  Eigen::MatrixXd S(rows, rows);
+  Eigen::Map<Eigen::MatrixXd> S(s.scratch_s_.data(), rows, rows);
   Eigen::VectorXd nu(rows);
   for (int j = 0; j < m; ++j) {
     const auto& z = zs[j];
@@ -107,19 +112,21 @@ bool StateHelper::update(State& s, const std::vector<FeatureMeasurement>& zs) {
     } else {
       Srow.noalias() = z.H_f.leftCols<kXyzSize>().lazyProduct(PHt.middleRows<kXyzSize>(f.offset));
     }
-    if (z.has_camera) Srow.noalias() += z.H_c.lazyProduct(PHt.topRows<7>());
     S.block<2, 2>(2 * j, 2 * j) += z.R;
     nu.segment<2>(2 * j) = z.residual;
   }
-  S = 0.5 * (S + S.transpose()).eval();
-  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  S.noalias() += Hc * PHt.topRows<7>();
+  for (int c = 0; c < rows; ++c) {  // symmetrise into the lower triangle (all the LLT reads)
+    for (int r = c + 1; r < rows; ++r) S(r, c) = 0.5 * (S(r, c) + S(c, r));
+  }
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(S);  // in place: S becomes L
   if (llt.info() != Eigen::Success) return false;
   const Eigen::VectorXd dx = PHt * llt.solve(nu);
   if (!dx.allFinite()) return false;
   // M = PHᵀ L⁻ᵀ (triangular solve from the right, in place: no transposed copy), so that
   // K S Kᵀ = PHᵀ S⁻¹ H P = M Mᵀ; P ← P − M Mᵀ on the lower triangle only (n² m / 2
   // multiply-adds), mirrored once.
-  Eigen::MatrixXd& M = PHt;
+  auto& M = PHt;
   llt.matrixU().solveInPlace<Eigen::OnTheRight>(M);
   if (!M.allFinite()) return false;
   s.x_ += dx;

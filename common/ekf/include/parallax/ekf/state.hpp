@@ -68,6 +68,9 @@ class State {
   Eigen::VectorXd x_;
   Eigen::MatrixXd P_;
   std::vector<FeatureBlock> features_;
+  /// StateHelper::update's work space (P Hᵀ, S), kept between updates: a fresh ~1 MB buffer per
+  /// update costs its page faults (~0.3 ms at 100 features), as much as forming P Hᵀ itself.
+  std::vector<double> scratch_pht_, scratch_s_;
 };
 
 /// One 2-D image measurement of one feature, linearised: z − h(x̂) ≈ H_c δ[r; q] + H_f δy.
