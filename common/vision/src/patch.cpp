@@ -7,6 +7,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 namespace parallax::vision {
 
 bool extract_patch(const cv::Mat& gray, const Vec2& uv, int size, cv::Mat& patch) {
@@ -72,10 +76,9 @@ namespace {
 
 /// Zero-mean NCC (TM_CCOEFF_NORMED) of a template against the windows of one image region,
 /// from exact sums: with N = size², score = (N ΣTI − ΣT ΣI) / sqrt((N ΣT² − (ΣT)²)(N ΣI² − (ΣI)²)).
-/// ΣI and ΣI² come from integral images of the region; ΣTI is accumulated one template pixel
-/// times a run of windows per step (vectorises), in float when every partial sum is an integer
-/// below 2²⁴ (size² · 255² < 2²⁴, i.e. patches up to 15×15), else in double (below 2⁵³): either
-/// way exact, so the order of summation does not matter. The scores are
+/// ΣI and ΣI² come from integral images of the region; ΣTI per window in int16 × int16 → int32
+/// lanes for patches up to 16×16, else in double (every partial sum an integer below 2⁵³):
+/// either way exact, so the order of summation does not matter. The scores are
 /// therefore exact up to the final division, and evaluated only where asked (inside the
 /// innovation ellipse, which is ~π/4 of its box), where OpenCV's matchTemplate pays an FFT over
 /// the whole box per call.
@@ -85,13 +88,13 @@ class RegionNcc {
   /// its top-left at region pixel (j, i).
   RegionNcc(const cv::Mat& gray, int x0, int y0, int w, int h, const cv::Mat& templ)
       : size_(templ.rows), w_(w), n_(static_cast<std::int64_t>(templ.rows) * templ.rows),
-        use_float_(n_ * 255 * 255 < (std::int64_t{1} << 24)) {
+        small_(templ.rows <= kLanes) {
     const auto area = static_cast<std::size_t>(w) * h;
-    if (use_float_) {
-      // rows padded by kLanes so a window row can be read as kLanes floats (the template's
+    if (small_) {
+      // rows padded by kLanes so a window row can be read as kLanes values (the template's
       // padding lanes are 0)
-      imgf_.assign(static_cast<std::size_t>(w + kLanes) * h, 0.0f);
-      tf_.assign(static_cast<std::size_t>(kLanes) * size_, 0.0f);
+      img16_.assign(static_cast<std::size_t>(w + kLanes) * h, 0);
+      t16_.assign(static_cast<std::size_t>(kLanes) * size_, 0);
     } else {
       imgd_.resize(area);
       td_.resize(static_cast<std::size_t>(n_));
@@ -103,8 +106,8 @@ class RegionNcc {
       std::int64_t rs = 0, rq = 0;
       for (int c = 0; c < w; ++c) {
         const std::int64_t v = row[c];
-        if (use_float_) {
-          imgf_[r * (w + kLanes) + c] = static_cast<float>(v);
+        if (small_) {
+          img16_[r * (w + kLanes) + c] = static_cast<std::int16_t>(v);
         } else {
           imgd_[r * w + c] = static_cast<double>(v);
         }
@@ -118,8 +121,8 @@ class RegionNcc {
     for (int i = 0; i < size_; ++i) {
       const uchar* row = templ.ptr<uchar>(i);
       for (int j = 0; j < size_; ++j) {
-        if (use_float_) {
-          tf_[i * kLanes + j] = row[j];
+        if (small_) {
+          t16_[i * kLanes + j] = row[j];
         } else {
           td_[i * size_ + j] = row[j];
         }
@@ -133,14 +136,14 @@ class RegionNcc {
 
   /// NCC of window (i, j); −1 if the window or the template is flat.
   double at(int i, int j) const {
-    if (use_float_) return score(i, j, dot_lanes(imgf_.data() + i * (w_ + kLanes) + j, w_ + kLanes));
+    if (small_) return score(i, j, dot_lanes(img16_.data() + i * (w_ + kLanes) + j, w_ + kLanes));
     return score(i, j, dot(imgd_.data() + i * w_ + j, w_, td_.data(), size_));
   }
 
   /// at(i, j + q) for q in [0, len) into out.
   void run(int i, int j, int len, double* out) const {
-    if (use_float_) {
-      const float* img = imgf_.data() + i * (w_ + kLanes) + j;
+    if (small_) {
+      const std::int16_t* img = img16_.data() + i * (w_ + kLanes) + j;
       for (int q = 0; q < len; ++q) out[q] = score(i, j + q, dot_lanes(img + q, w_ + kLanes));
     } else {
       accd_.assign(static_cast<std::size_t>(len), 0.0);
@@ -150,20 +153,31 @@ class RegionNcc {
   }
 
  private:
-  static constexpr int kLanes = 16;  ///< ≥ the float path's largest patch (15)
+  static constexpr int kLanes = 16;  ///< largest patch of the int16 path
 
-  /// ΣTI of one window, template rows zero-padded to kLanes: fixed-length inner loops that
-  /// vectorise (two 8-float AVX registers per row).
-  float dot_lanes(const float* img, int stride) const {
-    float acc[kLanes] = {};
+  /// ΣTI of one window, int16 pixels, template rows zero-padded to kLanes (exact: each int32
+  /// lane sums ≤ 2·16 products of ≤ 255²). With AVX2 one pmaddwd per template row.
+  std::int32_t dot_lanes(const std::int16_t* img, int stride) const {
+#if defined(__AVX2__)
+    __m256i acc = _mm256_setzero_si256();
     for (int a = 0; a < size_; ++a) {
-      const float* p = img + a * stride;
-      const float* t = tf_.data() + a * kLanes;
-      for (int k = 0; k < kLanes; ++k) acc[k] += t[k] * p[k];
+      const __m256i p = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(img + a * stride));
+      const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t16_.data() + a * kLanes));
+      acc = _mm256_add_epi32(acc, _mm256_madd_epi16(p, t));
     }
-    float sum = 0;
-    for (int k = 0; k < kLanes; ++k) sum += acc[k];
+    __m128i h = _mm_add_epi32(_mm256_castsi256_si128(acc), _mm256_extracti128_si256(acc, 1));
+    h = _mm_add_epi32(h, _mm_shuffle_epi32(h, 0x4E));
+    h = _mm_add_epi32(h, _mm_shuffle_epi32(h, 0xB1));
+    return _mm_cvtsi128_si32(h);
+#else
+    std::int32_t sum = 0;
+    for (int a = 0; a < size_; ++a) {
+      const std::int16_t* p = img + a * stride;
+      const std::int16_t* t = t16_.data() + a * kLanes;
+      for (int k = 0; k < kLanes; ++k) sum += static_cast<std::int32_t>(t[k]) * p[k];
+    }
     return sum;
+#endif
   }
 
   template <typename T>
@@ -200,10 +214,10 @@ class RegionNcc {
 
   int size_, w_;
   std::int64_t n_;
-  bool use_float_;
+  bool small_;  ///< patch ≤ kLanes: int16 path, else double
   std::int64_t st_ = 0;
   double den_t_ = 0;
-  std::vector<float> imgf_, tf_;
+  std::vector<std::int16_t> img16_, t16_;
   std::vector<double> imgd_, td_;
   std::vector<std::int64_t> sum_, sq_;  ///< integral images, (w+1)×(h+1)
   mutable std::vector<double> accd_;
