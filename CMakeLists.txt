@@ -19,7 +19,8 @@ option(PARALLAX_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
 # any machine of the level). x86-64-v3 = AVX2 + FMA (+ BMI2, POPCNT): Eigen's GEMM kernels run
 # ~2× faster than with SSE only, which the EKF update needs (README, "EKF per-frame cost").
 # This VM and CI have it. For an older CPU (SSE4.2/POPCNT only), configure with
-# -DPARALLAX_ISA=x86-64-v2; the v3 binaries die with SIGILL there (docs/DEVELOPING.md).
+# -DPARALLAX_ISA=x86-64-v2; the executables check at start-up and say so (agents/common
+# isa_check.hpp), tests and benchmarks die with SIGILL (docs/DEVELOPING.md, "Target ISA").
 set(PARALLAX_ISA "x86-64-v3" CACHE STRING "ISA level passed as -march= (x86-64-v3: AVX2+FMA; x86-64-v2 for older CPUs; never 'native')")
 set(PARALLAX_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
 

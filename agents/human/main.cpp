@@ -3,6 +3,7 @@
 #include "human_node.hpp"
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
+#include "parallax/agent/isa_check.hpp"
 #include "parallax/agent/sources.hpp"
 
 int main(int argc, char** argv) {

@@ -2,6 +2,7 @@
 #include "initializer_node.hpp"
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
+#include "parallax/agent/isa_check.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/config/scenario.hpp"
 

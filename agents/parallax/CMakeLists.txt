@@ -12,6 +12,8 @@ set(_links CLI11::CLI11 parallax::base parallax_launcher parallax::geometry para
     parallax::config parallax::dataset parallax::vision parallax::ekf parallax::coop parallax::eval parallax::dds
     parallax::report parallax::proto)
 parallax_executable(parallax SOURCES main.cpp ${_cmd_sources} LINKS ${_links})
+# header-only start-up ISA check (parallax/agent/isa_check.hpp); the CLI does not link parallax::agent
+target_include_directories(parallax PRIVATE ${PARALLAX_SOURCE_DIR}/agents/common/include)
 target_compile_definitions(parallax PRIVATE
   PARALLAX_SOURCE_DIR="${PARALLAX_SOURCE_DIR}"
   PARALLAX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")

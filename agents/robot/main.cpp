@@ -1,6 +1,7 @@
 // parallax-robot: the robot agent (thin main; see robot_node.hpp).
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
+#include "parallax/agent/isa_check.hpp"
 #include "parallax/agent/sources.hpp"
 #include "parallax/base/log.hpp"
 #include "robot_node.hpp"
