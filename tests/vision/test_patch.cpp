@@ -61,59 +61,65 @@ TEST(Patch, SearchMatchesOpenCvMatchTemplate) {
   const cv::Mat img = random_texture(320, 240, 21);
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> pu(40, 280), pv(40, 200), off(-3, 3), sig(1.5, 6);
-  int compared = 0;
-  for (int trial = 0; trial < 40; ++trial) {
-    const Vec2 truth(std::round(pu(rng)), std::round(pv(rng)));
-    cv::Mat templ;
-    ASSERT_TRUE(extract_patch(img, truth, 11, templ));
-    cv::Mat noise(img.size(), CV_16SC1), noisy;
-    cv::randn(noise, 0, 2);
-    img.convertTo(noisy, CV_16SC1);
-    noisy += noise;
-    noisy.convertTo(noisy, CV_8UC1);  // saturating
-    const double su = sig(rng), sv = sig(rng);
-    Mat2 S;
-    S << su * su, 0.3 * su * sv, 0.3 * su * sv, sv * sv;
-    const Vec2 centre = truth + Vec2(off(rng), off(rng));
-    const SearchResult r = search_ellipse(noisy, templ, centre, S, 5.99, 0.5, 40);
-    // reference: matchTemplate over the same bounding box, best inside the ellipse
-    const int h = 5;
-    const double hu = std::sqrt(5.99 * S(0, 0)), hv = std::sqrt(5.99 * S(1, 1));
-    const int u0 = static_cast<int>(std::ceil(centre.x() - hu)), u1 = static_cast<int>(std::floor(centre.x() + hu));
-    const int v0 = static_cast<int>(std::ceil(centre.y() - hv)), v1 = static_cast<int>(std::floor(centre.y() + hv));
-    cv::Mat score;
-    cv::matchTemplate(noisy(cv::Rect(u0 - h, v0 - h, u1 - u0 + 11, v1 - v0 + 11)), templ, score, cv::TM_CCOEFF_NORMED);
-    const Mat2 Si = S.inverse();
-    double best = -2;
-    int bi = -1, bj = -1, candidates = 0;
-    for (int i = 0; i < score.rows; ++i) {
-      for (int j = 0; j < score.cols; ++j) {
-        const Vec2 d(u0 + j - centre.x(), v0 + i - centre.y());
-        if (d.dot(Si * d) > 5.99) continue;
-        ++candidates;
-        if (score.at<float>(i, j) > best) {
-          best = score.at<float>(i, j);
-          bi = i;
-          bj = j;
+  // 11×11 runs the int16 path, 17×17 the double one
+  for (const int size : {11, 17}) {
+    int compared = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+      const Vec2 truth(std::round(pu(rng)), std::round(pv(rng)));
+      cv::Mat templ;
+      ASSERT_TRUE(extract_patch(img, truth, size, templ));
+      cv::Mat noise(img.size(), CV_16SC1), noisy;
+      cv::randn(noise, 0, 2);
+      img.convertTo(noisy, CV_16SC1);
+      noisy += noise;
+      noisy.convertTo(noisy, CV_8UC1);  // saturating
+      const double su = sig(rng), sv = sig(rng);
+      Mat2 S;
+      S << su * su, 0.3 * su * sv, 0.3 * su * sv, sv * sv;
+      const Vec2 centre = truth + Vec2(off(rng), off(rng));
+      const SearchResult r = search_ellipse(noisy, templ, centre, S, 5.99, 0.5, 40);
+      // reference: matchTemplate over the same bounding box, best inside the ellipse
+      const int h = size / 2;
+      const double hu = std::sqrt(5.99 * S(0, 0)), hv = std::sqrt(5.99 * S(1, 1));
+      const int u0 = static_cast<int>(std::ceil(centre.x() - hu)), u1 = static_cast<int>(std::floor(centre.x() + hu));
+      const int v0 = static_cast<int>(std::ceil(centre.y() - hv)), v1 = static_cast<int>(std::floor(centre.y() + hv));
+      cv::Mat score;
+      cv::matchTemplate(noisy(cv::Rect(u0 - h, v0 - h, u1 - u0 + size, v1 - v0 + size)), templ, score,
+                        cv::TM_CCOEFF_NORMED);
+      const Mat2 Si = S.inverse();
+      double best = -2;
+      int bi = -1, bj = -1, candidates = 0;
+      for (int i = 0; i < score.rows; ++i) {
+        for (int j = 0; j < score.cols; ++j) {
+          const Vec2 d(u0 + j - centre.x(), v0 + i - centre.y());
+          if (d.dot(Si * d) > 5.99) continue;
+          ++candidates;
+          if (score.at<float>(i, j) > best) {
+            best = score.at<float>(i, j);
+            bi = i;
+            bj = j;
+          }
         }
       }
+      ASSERT_GE(bi, 0);
+      EXPECT_EQ(r.candidates, candidates);
+      EXPECT_NEAR(r.score, best, 1e-4);
+      if (best < 0.9) continue;  // near-ties between positions could flip the arg max
+      ++compared;
+      Vec2 uv(u0 + bj, v0 + bi);
+      auto refine = [](double l, double c, double rr) {
+        const double den = l - 2 * c + rr;
+        return std::abs(den) > 1e-12 ? std::clamp(0.5 * (l - rr) / den, -0.5, 0.5) : 0.0;
+      };
+      if (bj > 0 && bj + 1 < score.cols)
+        uv.x() += refine(score.at<float>(bi, bj - 1), best, score.at<float>(bi, bj + 1));
+      if (bi > 0 && bi + 1 < score.rows)
+        uv.y() += refine(score.at<float>(bi - 1, bj), best, score.at<float>(bi + 1, bj));
+      EXPECT_NEAR((r.uv - uv).norm(), 0.0, 1e-3) << "size " << size << " trial " << trial;
+      EXPECT_TRUE(r.found);
     }
-    ASSERT_GE(bi, 0);
-    EXPECT_EQ(r.candidates, candidates);
-    EXPECT_NEAR(r.score, best, 1e-4);
-    if (best < 0.9) continue;  // near-ties between positions could flip the arg max
-    ++compared;
-    Vec2 uv(u0 + bj, v0 + bi);
-    auto refine = [](double l, double c, double rr) {
-      const double den = l - 2 * c + rr;
-      return std::abs(den) > 1e-12 ? std::clamp(0.5 * (l - rr) / den, -0.5, 0.5) : 0.0;
-    };
-    if (bj > 0 && bj + 1 < score.cols) uv.x() += refine(score.at<float>(bi, bj - 1), best, score.at<float>(bi, bj + 1));
-    if (bi > 0 && bi + 1 < score.rows) uv.y() += refine(score.at<float>(bi - 1, bj), best, score.at<float>(bi + 1, bj));
-    EXPECT_NEAR((r.uv - uv).norm(), 0.0, 1e-3) << "trial " << trial;
-    EXPECT_TRUE(r.found);
+    EXPECT_GT(compared, 20) << "size " << size;
   }
-  EXPECT_GT(compared, 20);
 }
 
 TEST(Patch, SubPixelShiftIsRecovered) {
