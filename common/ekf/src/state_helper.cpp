@@ -80,39 +80,57 @@ bool StateHelper::update(State& s, const std::vector<FeatureMeasurement>& zs) {
   }
   const int n = s.dim();
   const int rows = 2 * m;
-  Eigen::MatrixXd PHt(n, rows);
+  // P Hᵀ (n × 2m): each measurement's H touches only the camera pose columns [0, 7) and its
+  // feature's 6 (or 3) columns, so each 2-column block costs n·(7 + k)·2, not n²·2.
+  const auto grow = [](std::vector<double>& v, std::size_t size) {
+    if (v.size() < size) v.resize(size);
+  };
+  grow(s.scratch_pht_, static_cast<std::size_t>(n) * rows);
+  grow(s.scratch_s_, static_cast<std::size_t>(rows) * rows);
+  Eigen::Map<Eigen::MatrixXd> PHt(s.scratch_pht_.data(), n, rows);
+  Eigen::Matrix<double, Eigen::Dynamic, 7> Hc(rows, 7);  // stacked camera blocks (0 if none)
   for (int j = 0; j < m; ++j) {
     const auto& z = zs[j];
     const auto& f = s.features_[z.feature];
-    const int k = f.size();
+    // the feature's columns of P: two axpys of length n per non-zero column of H_f
     auto col = PHt.middleCols<2>(2 * j);
-    col.noalias() = s.P_.middleCols(f.offset, k) * z.H_f.leftCols(k).transpose();
-    if (z.has_camera) col.noalias() += s.P_.leftCols<7>() * z.H_c.transpose();
+    col.noalias() = s.P_.col(f.offset) * z.H_f.col(0).transpose();
+    for (int c = 1; c < f.size(); ++c) col.noalias() += s.P_.col(f.offset + c) * z.H_f.col(c).transpose();
+    Hc.middleRows<2>(2 * j) = z.has_camera ? z.H_c : Mat27::Zero();
   }
-  // S = H (P Hᵀ) + R, block row by block row.
-  Eigen::MatrixXd S(rows, rows);
+  // the camera pose columns, shared by every measurement: one n × 7 × 2m product
+  PHt.noalias() += s.P_.leftCols<7>() * Hc.transpose();
+  // S = H (P Hᵀ) + R, block row by block row (again only the non-zero columns of H).
+  Eigen::Map<Eigen::MatrixXd> S(s.scratch_s_.data(), rows, rows);
   Eigen::VectorXd nu(rows);
   for (int j = 0; j < m; ++j) {
     const auto& z = zs[j];
     const auto& f = s.features_[z.feature];
-    const int k = f.size();
     auto Srow = S.middleRows<2>(2 * j);
-    Srow.noalias() = z.H_f.leftCols(k) * PHt.middleRows(f.offset, k);
-    if (z.has_camera) Srow.noalias() += z.H_c * PHt.topRows<7>();
+    if (f.size() == kInverseDepthSize) {
+      Srow.noalias() = z.H_f.lazyProduct(PHt.middleRows<kInverseDepthSize>(f.offset));
+    } else {
+      Srow.noalias() = z.H_f.leftCols<kXyzSize>().lazyProduct(PHt.middleRows<kXyzSize>(f.offset));
+    }
     S.block<2, 2>(2 * j, 2 * j) += z.R;
     nu.segment<2>(2 * j) = z.residual;
   }
-  S = 0.5 * (S + S.transpose()).eval();
-  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  S.noalias() += Hc * PHt.topRows<7>();
+  for (int c = 0; c < rows; ++c) {  // symmetrise into the lower triangle (all the LLT reads)
+    for (int r = c + 1; r < rows; ++r) S(r, c) = 0.5 * (S(r, c) + S(c, r));
+  }
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(S);  // in place: S becomes L
   if (llt.info() != Eigen::Success) return false;
   const Eigen::VectorXd dx = PHt * llt.solve(nu);
   if (!dx.allFinite()) return false;
-  // M ᵀ = L⁻¹ (PHᵀ)ᵀ, P ← P − M Mᵀ on the lower triangle, then mirrored.
-  Eigen::MatrixXd Mt = PHt.transpose();
-  llt.matrixL().solveInPlace(Mt);
-  if (!Mt.allFinite()) return false;
+  // M = PHᵀ L⁻ᵀ (triangular solve from the right, in place: no transposed copy), so that
+  // K S Kᵀ = PHᵀ S⁻¹ H P = M Mᵀ; P ← P − M Mᵀ on the lower triangle only (n² m / 2
+  // multiply-adds), mirrored once.
+  auto& M = PHt;
+  llt.matrixU().solveInPlace<Eigen::OnTheRight>(M);
+  if (!M.allFinite()) return false;
   s.x_ += dx;
-  s.P_.selfadjointView<Eigen::Lower>().rankUpdate(Mt.transpose(), -1.0);
+  s.P_.selfadjointView<Eigen::Lower>().rankUpdate(M, -1.0);
   s.P_.triangularView<Eigen::StrictlyUpper>() = s.P_.transpose();
   normalize_quaternion(s);
   return true;
@@ -200,7 +218,8 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   const Eigen::MatrixXd Pyy = s.P_.block(f.offset, f.offset, k, k);
   Eigen::VectorXd y_i = y_hat;
   Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, k);
-  Eigen::VectorXd innov_lin(2);
+  // fixed size: a VectorXd(2) here trips GCC 12's false -Warray-bounds with AVX (GCC PR 106247)
+  Vec2 innov_lin = Vec2::Zero();
   Mat2 S;
   Eigen::Matrix<double, Eigen::Dynamic, 2> Kf(k, 2);  // gain of the feature block
   bool ok = false;
@@ -232,7 +251,7 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   const int n = s.dim();
   const Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
   Eigen::LLT<Mat2> llt(S);
-  const Eigen::VectorXd dx = PHt * llt.solve(Vec2(innov_lin));
+  const Eigen::VectorXd dx = PHt * llt.solve(innov_lin);
   Eigen::MatrixXd Mt = PHt.transpose();
   llt.matrixL().solveInPlace(Mt);
   if (!dx.allFinite() || !Mt.allFinite()) return res;
