@@ -104,7 +104,14 @@ inline SimPair make_sim_pair(const sim::Scenario& scenario, const std::shared_pt
     KeyframeFeature f;
     f.id = static_cast<FeatureId>(p.robot.features.size());
     f.uv = uv;
-    f.inverse_depth << c1, std::atan2(m.x(), m.z()), std::atan2(-m.y(), std::hypot(m.x(), m.z())), rho_est;
+    // Element by element: the comma initializer trips GCC 12's false -Warray-bounds with AVX
+    // (PR 106247) in every file that includes this header.
+    f.inverse_depth(0) = c1.x();
+    f.inverse_depth(1) = c1.y();
+    f.inverse_depth(2) = c1.z();
+    f.inverse_depth(3) = std::atan2(m.x(), m.z());
+    f.inverse_depth(4) = std::atan2(-m.y(), std::hypot(m.x(), m.z()));
+    f.inverse_depth(5) = rho_est;
     f.inverse_depth_cov(5, 5) = sigma * sigma;
     FeatureTruth t;
     t.p_w = P;
