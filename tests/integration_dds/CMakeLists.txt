@@ -13,3 +13,9 @@ target_include_directories(test_integration_dds PRIVATE ${PARALLAX_SOURCE_DIR}/t
 target_compile_definitions(test_integration_dds PRIVATE
   PARALLAX_DDS_TEST_PUBLISHER="$<TARGET_FILE:dds_test_publisher>")
 add_dependencies(test_integration_dds dds_test_publisher)
+# Both programs generate the same samples from the same seeds (tests/dds/sample_data.hpp) and
+# compare them bit for bit. With FMA (x86-64-v3) GCC's default -ffp-contract=fast fuses
+# multiply-adds per translation unit, so the "same" inline generator can round differently in
+# the two programs (seen: 3 of 200 human keyframes' covariances). Strict IEEE evaluation here.
+target_compile_options(dds_test_publisher PRIVATE -ffp-contract=off)
+target_compile_options(test_integration_dds PRIVATE -ffp-contract=off)
