@@ -10,24 +10,14 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 
-#include "parallax/config/scenario.hpp"
-#include "sim_pair.hpp"
+#include "../office_pair.hpp"
 
 using namespace parallax;
 
 namespace {
 
 const test::SimPair& pair() {
-  static const test::SimPair p = [] {
-    cv::setNumThreads(1);
-    const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
-    auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-    test::SimPairOptions so;
-    so.robot_frame = so.human_frame = 300;
-    so.max_features = 100;
-    so.rel_sigma = 0.05;
-    return test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief);
-  }();
+  static const test::SimPair p = bench::office_pair(100, 0.05, false);
   return p;
 }
 
@@ -54,17 +44,8 @@ BENCHMARK(BM_CoopInitialize)->Unit(benchmark::kMillisecond);
 const test::SimPair& live_pair(int rel_sigma_pct, bool reported) {
   static std::map<std::pair<int, bool>, test::SimPair> cache;
   auto it = cache.find({rel_sigma_pct, reported});
-  if (it != cache.end()) return it->second;
-  cv::setNumThreads(1);
-  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
-  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-  test::SimPairOptions so;
-  so.robot_frame = so.human_frame = 300;
-  so.max_features = 100;
-  so.rel_sigma = rel_sigma_pct / 100.0;
-  so.reported_human_pose = reported;
-  return cache.emplace(std::pair{rel_sigma_pct, reported}, test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief))
-      .first->second;
+  if (it == cache.end()) it = cache.emplace(std::pair{rel_sigma_pct, reported}, bench::office_pair(100, rel_sigma_pct / 100.0, reported)).first;
+  return it->second;
 }
 
 void BM_CoopInitializeLive(benchmark::State& state) {

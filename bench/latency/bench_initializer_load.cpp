@@ -28,12 +28,11 @@
 
 #include <opencv2/core/utility.hpp>
 
-#include "parallax/config/scenario.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
 #include "process_group.hpp"
-#include "sim_pair.hpp"
+#include "../office_pair.hpp"
 
 using namespace parallax;
 using Clock = std::chrono::steady_clock;
@@ -70,15 +69,7 @@ int main(int argc, char** argv) {
   app.add_option("--reported", reported, "1: the humans' noisy reported pose + covariance; 0: true pose")->check(CLI::Range(0, 1));
   CLI11_PARSE(app, argc, argv);
 
-  cv::setNumThreads(1);
-  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
-  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-  test::SimPairOptions so;
-  so.robot_frame = so.human_frame = 300;
-  so.max_features = features;
-  so.rel_sigma = sigma_pct / 100.0;
-  so.reported_human_pose = reported != 0;
-  const test::SimPair pair = test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief);
+  const test::SimPair pair = bench::office_pair(features, sigma_pct / 100.0, reported != 0);
 
   const int domain = 150 + static_cast<int>(getpid() % 60);
   const std::filesystem::path out = std::filesystem::absolute("bench_initializer_load");

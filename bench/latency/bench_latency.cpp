@@ -28,12 +28,11 @@
 
 #include <opencv2/core/utility.hpp>
 
-#include "parallax/config/scenario.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
 #include "process_group.hpp"
-#include "sim_pair.hpp"
+#include "../office_pair.hpp"
 
 namespace parallax {
 namespace {
@@ -44,15 +43,7 @@ constexpr AgentId kRobot = 7, kHuman = 107, kInitializer = 900;
 const test::SimPair& pair(int rel_sigma_pct, bool reported) {
   static std::map<std::pair<int, bool>, test::SimPair> cache;
   if (auto it = cache.find({rel_sigma_pct, reported}); it != cache.end()) return it->second;
-  cv::setNumThreads(1);
-  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
-  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-  test::SimPairOptions so;
-  so.robot_frame = so.human_frame = 300;
-  so.max_features = 100;
-  so.rel_sigma = rel_sigma_pct / 100.0;
-  so.reported_human_pose = reported;
-  test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief);
+  test::SimPair p = bench::office_pair(100, rel_sigma_pct / 100.0, reported);
   p.robot.robot_id = kRobot;
   p.human.stamp = p.robot.stamp;  // the initializer takes any held human keyframe (time_window_s 0)
   return cache.emplace(std::pair{rel_sigma_pct, reported}, std::move(p)).first->second;
