@@ -27,6 +27,9 @@ void expect_same(const coop::CoopOptions& a, const coop::CoopOptions& b) {
   EXPECT_EQ(a.max_pixels_per_feature, b.max_pixels_per_feature);
   EXPECT_EQ(a.coarse_stride, b.coarse_stride);
   EXPECT_EQ(a.coarse_margin_bits, b.coarse_margin_bits);
+  EXPECT_EQ(a.align_views, b.align_views);
+  EXPECT_EQ(a.align_features, b.align_features);
+  EXPECT_EQ(a.align_min_matches, b.align_min_matches);
 }
 
 // An empty file means "the defaults": the schema's defaults must be the library's.
@@ -41,6 +44,9 @@ TEST(CoopConfig, TextRoundTrips) {
   o.coarse_stride = 1;
   o.coarse_margin_bits = 4;
   o.search_mode = coop::SearchMode::kPolytope;
+  o.align_views = false;
+  o.align_features = 7;
+  o.align_min_matches = 5;
   expect_same(parse_coop_config(coop_config_text(o), "round_trip.pbtxt"), o);
 }
 
@@ -51,6 +57,8 @@ TEST(CoopConfig, ErrorsNameTheField) {
   EXPECT_NE(err("coarse_stride: 0").find("coarse_stride"), std::string::npos) << err("coarse_stride: 0");
   EXPECT_NE(err("coarse_stride: 9").find("coarse_stride"), std::string::npos);
   EXPECT_NE(err("coarse_margin_bits: -1").find("coarse_margin_bits"), std::string::npos);
+  EXPECT_NE(err("align_min_matches: 2").find("align_min_matches"), std::string::npos);
+  EXPECT_NE(err("align_features: 0").find("align_features"), std::string::npos);
   EXPECT_NE(err("uniqueness_ratio: 1.5").find("uniqueness_ratio"), std::string::npos);
   EXPECT_NE(err("coarse_strid: 2").find("bad.pbtxt:1:"), std::string::npos) << err("coarse_strid: 2");
 }

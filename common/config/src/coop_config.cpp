@@ -60,6 +60,11 @@ coop::CoopOptions from_proto(const proto::CoopConfig& c, const std::string& file
   o.coarse_stride = c.coarse_stride();
   if (c.coarse_margin_bits() < 0) field_error(file, "coarse_margin_bits", "must be >= 0");
   o.coarse_margin_bits = c.coarse_margin_bits();
+  o.align_views = c.align_views();
+  if (c.align_features() < 1) field_error(file, "align_features", "must be >= 1");
+  o.align_features = c.align_features();
+  if (c.align_min_matches() < 3) field_error(file, "align_min_matches", "must be >= 3");
+  o.align_min_matches = c.align_min_matches();
   if (auto err = o.validate(); !err.empty()) field_error(file, "coop", err);
   return o;
 }
@@ -103,6 +108,9 @@ std::string coop_config_text(const coop::CoopOptions& o) {
   c.set_max_pixels_per_feature(o.max_pixels_per_feature);
   c.set_coarse_stride(o.coarse_stride);
   c.set_coarse_margin_bits(o.coarse_margin_bits);
+  c.set_align_views(o.align_views);
+  c.set_align_features(o.align_features);
+  c.set_align_min_matches(o.align_min_matches);
   return to_text(c, true);
 }
 

@@ -553,7 +553,7 @@ std::string CoopOptions::validate() const {
   if (coarse_stride < 1 || coarse_stride > 4) return "coarse_stride must be in [1, 4]";
   if (coarse_margin_bits < 0) return "coarse_margin_bits must be >= 0";
   if (align_features < 1) return "align_features must be >= 1";
-  if (align_min_matches < 3) return "align_min_matches must be >= 3 (three rotation unknowns)";
+  if (align_min_matches < 3) return "align_min_matches must be >= 3";
   return {};
 }
 
