@@ -26,6 +26,18 @@ double plane_fit_rms(const std::vector<Vec3>& pts) {
   return svd.singularValues()(2) / std::sqrt(static_cast<double>(pts.size()));
 }
 
+/// marker_wall frame 150 for both cameras, 30 robot features (σ_ρ = 0.3 ρ, seed 250).
+test::SimPair frame150_pair(const coop::CoopOptions& o) {
+  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  test::SimPairOptions so;
+  so.max_features = 30;
+  so.rel_sigma = 0.3;
+  so.robot_frame = so.human_frame = 150;
+  so.seed = 250;
+  return test::make_sim_pair(file.scenario, renderer, so, o.brief);
+}
+
 }  // namespace
 
 TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
@@ -94,15 +106,8 @@ TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
 // A service smooths each human image once and passes it in: the result must be identical to
 // smoothing inside initialize(); a smoothed image of the wrong size is refused.
 TEST(Initializer, PreSmoothedViewsGiveTheSameUpdate) {
-  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt");
-  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-  coop::CoopOptions o;
-  test::SimPairOptions so;
-  so.max_features = 30;
-  so.rel_sigma = 0.3;
-  so.robot_frame = so.human_frame = 150;
-  so.seed = 250;
-  const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+  const coop::CoopOptions o;
+  const test::SimPair p = frame150_pair(o);
   const std::vector<HumanKeyframe> views{p.human};
   const LandmarkUpdate a = coop::initialize(p.robot, views, o);
   const vision::Brief brief(o.brief);
@@ -139,14 +144,8 @@ bool colour_near(const cv::Mat& img, double x, double y, int r, const cv::Vec3b&
 // The match picture (parallax match --draw, the initializer's match.png): both images side by
 // side, a green mark at every match in both, red at every other feature, a caption band.
 TEST(Draw, MatchPictureMarksEveryFeatureWhereItIs) {
-  const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt");
-  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-  coop::CoopOptions o;
-  test::SimPairOptions so;
-  so.max_features = 30;
-  so.robot_frame = so.human_frame = 150;
-  so.seed = 250;
-  const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+  const coop::CoopOptions o;
+  const test::SimPair p = frame150_pair(o);
   ASSERT_FALSE(p.robot.image.empty());
   coop::CoopDiagnostics d;
   const LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
