@@ -30,6 +30,7 @@ void expect_same(const coop::CoopOptions& a, const coop::CoopOptions& b) {
   EXPECT_EQ(a.align_views, b.align_views);
   EXPECT_EQ(a.align_features, b.align_features);
   EXPECT_EQ(a.align_min_matches, b.align_min_matches);
+  EXPECT_DOUBLE_EQ(a.half_scale_below, b.half_scale_below);
 }
 
 // An empty file means "the defaults": the schema's defaults must be the library's.
@@ -47,6 +48,7 @@ TEST(CoopConfig, TextRoundTrips) {
   o.align_views = false;
   o.align_features = 7;
   o.align_min_matches = 5;
+  o.half_scale_below = 0.0;
   expect_same(parse_coop_config(coop_config_text(o), "round_trip.pbtxt"), o);
 }
 
@@ -59,6 +61,8 @@ TEST(CoopConfig, ErrorsNameTheField) {
   EXPECT_NE(err("coarse_margin_bits: -1").find("coarse_margin_bits"), std::string::npos);
   EXPECT_NE(err("align_min_matches: 2").find("align_min_matches"), std::string::npos);
   EXPECT_NE(err("align_features: 0").find("align_features"), std::string::npos);
+  EXPECT_NE(err("half_scale_below: -0.1").find("half_scale_below"), std::string::npos);
+  EXPECT_NE(err("half_scale_below: 2").find("half_scale_below"), std::string::npos);
   EXPECT_NE(err("uniqueness_ratio: 1.5").find("uniqueness_ratio"), std::string::npos);
   EXPECT_NE(err("coarse_strid: 2").find("bad.pbtxt:1:"), std::string::npos) << err("coarse_strid: 2");
 }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <iostream>
 
 #include <opencv2/calib3d.hpp>
@@ -72,9 +73,8 @@ struct OfficeResult {
   long long eligible = 0;
 };
 
-OfficeResult run_office() {
+OfficeResult run_office(const coop::CoopOptions& o = {}) {
   auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
-  coop::CoopOptions o;
   Totals ours;
   OrbResult orb_total;
   double orb_ms = 0;
@@ -256,4 +256,81 @@ TEST(AccuracyOffice, ViewAlignmentShrinksTheSearchAndKeepsTheMatches) {
   EXPECT_GE(applied, 1);
   EXPECT_GE(correct_aligned, correct_plain);
   EXPECT_LE(wrong_aligned, wrong_plain + 2);
+}
+
+// The scale selection's premise (CoopOptions::half_scale_below), against ground truth: at the
+// true pixel in image 2, steered by the true local map (from the robot's exact depth map), is
+// the robot's full- or half-resolution descriptor within max_cost? Where the human sees the
+// patch at under half the robot's scale the half-resolution one must win clearly; where the
+// scale is ≥ 0.6 the full-resolution one must.
+TEST(AccuracyOffice, HalfResolutionDescriptorWinsWhereTheViewShrinksThePatch) {
+  auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+  const coop::CoopOptions o;
+  const vision::Brief brief(o.brief);
+  int small_full = 0, small_half = 0, large_full = 0, large_half = 0, small = 0, large = 0;
+  for (std::uint64_t seed : {1u, 3u, 5u}) {
+    file.scenario.seed = seed;
+    auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+    for (int frame : {60 * static_cast<int>(seed), 60 * static_cast<int>(seed) + 300}) {
+      test::SimPairOptions so;
+      so.robot_frame = so.human_frame = frame;
+      so.seed = seed * 1000 + frame;
+      const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+      sim::AgentSimulator rsim(file.scenario, test::find_agent(file.scenario, AgentRole::kRobot), renderer);
+      const cv::Mat depth1 = rsim.frame(frame).depth;
+      const cv::Mat s2 = brief.smooth(p.human.image);
+      const geometry::Camera cam1(p.robot.intrinsics), cam2(p.human.intrinsics);
+      const geometry::SE3 T_h_r = p.T_w_human_true.inverse() * p.robot.pose.T_w_c;
+      // True image-1 → image-2 map: neighbours at ±3 px through their exact depths.
+      auto true_map = [&](const Vec2& uv1, Mat2& A) {
+        auto through = [&](const Vec2& q, Vec2& out) {
+          const float z = depth1.at<float>(static_cast<int>(std::lround(q.y())), static_cast<int>(std::lround(q.x())));
+          Vec3 r;
+          return z > 0 && cam1.unproject(q, r) && cam2.project(T_h_r * Vec3(double(z) * r), out);
+        };
+        Vec2 a, bx, by;
+        if (!through(uv1, a) || !through(uv1 + Vec2(3, 0), bx) || !through(uv1 + Vec2(0, 3), by)) return false;
+        A.col(0) = (bx - a) / 3.0;
+        A.col(1) = (by - a) / 3.0;
+        return A.determinant() > 0;
+      };
+      auto within = [&](const Descriptor& ref, const Vec2& uv2, const Mat2& A) {
+        std::vector<Descriptor> d;
+        std::vector<std::uint8_t> ok;
+        brief.describe_many_affine(s2, {uv2}, A, d, ok);
+        return ok[0] && vision::Brief::distance(ref, d[0]) <= o.max_cost;
+      };
+      for (std::size_t i = 0; i < p.robot.features.size(); ++i) {
+        const auto& f = p.robot.features[i];
+        const auto& t = p.truth[i];
+        Mat2 A;
+        if (!t.visible2 || !f.has_descriptor_half || !true_map(f.uv, A)) continue;
+        const double scale = std::sqrt(A.determinant());
+        const bool full = within(f.descriptor, t.uv2, A), half = within(f.descriptor_half, t.uv2, 2.0 * A);
+        if (scale < 0.5) {
+          ++small, small_full += full, small_half += half;
+        } else if (scale >= 0.6) {
+          ++large, large_full += full, large_half += half;
+        }
+      }
+    }
+  }
+  std::printf("[ office ] true-pixel cost <= %d: scale < 0.5 (%d features): full %d, half %d; scale >= 0.6 (%d): full %d, "
+              "half %d\n", o.max_cost, small, small_full, small_half, large, large_full, large_half);
+  ASSERT_GE(small, 50);
+  ASSERT_GE(large, 50);
+  EXPECT_GE(small_half, 1.5 * small_full);
+  EXPECT_GT(large_full, large_half);
+}
+
+// Scale selection on the office pairs: more features matched correctly than with the
+// full-resolution descriptor only (half_scale_below 0), at no loss of precision.
+TEST(AccuracyOffice, ScaleSelectionRaisesRecall) {
+  coop::CoopOptions off;
+  off.half_scale_below = 0.0;
+  const OfficeResult with = run_office(coop::CoopOptions{}), without = run_office(off);
+  std::printf("[ office ] scale selection: precision %.1f %% -> %.1f %%, recall %.1f %% -> %.1f %%\n",
+              100 * without.precision, 100 * with.precision, 100 * without.recall, 100 * with.recall);
+  EXPECT_GE(with.recall, 1.2 * without.recall);
+  EXPECT_GE(with.precision, without.precision - 0.01);
 }

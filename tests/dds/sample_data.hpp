@@ -72,6 +72,10 @@ inline RobotKeyframe make_robot_keyframe(std::uint64_t seed, int n_features, Age
     f.id = 1000 + 7 * i;
     f.uv = Vec2(640.0 * u(rng), 480.0 * u(rng));
     for (auto& b : f.descriptor) b = static_cast<std::uint8_t>(rng());
+    f.has_descriptor_half = i % 3 != 2;
+    if (f.has_descriptor_half) {
+      for (auto& b : f.descriptor_half) b = static_cast<std::uint8_t>(rng());
+    }
     if (i % 5 == 4) {
       f.parametrization = FeatureParametrization::kXyz;
       f.p_w = Vec3(u(rng), u(rng), 2.0 + u(rng));
@@ -192,7 +196,7 @@ inline std::uint64_t checksum(const RobotKeyframe& kf) {
   Checksum c;
   c.add(kf.robot_id).add(kf.seq).add(kf.stamp).add_intrinsics(kf.intrinsics).add_pose(kf.pose);
   for (const auto& f : kf.features) {
-    c.add(f.id).add_eigen(f.uv).add(f.descriptor).add(f.parametrization);
+    c.add(f.id).add_eigen(f.uv).add(f.descriptor).add(f.has_descriptor_half).add(f.descriptor_half).add(f.parametrization);
     if (f.parametrization == FeatureParametrization::kInverseDepth)
       c.add_eigen(f.inverse_depth).add_eigen(f.inverse_depth_cov);
     else

@@ -68,6 +68,8 @@ TEST(Convert, RobotKeyframeRoundTripIsBitExact) {
     EXPECT_EQ(a.id, b.id);
     EXPECT_TRUE(same(a.uv, b.uv));
     EXPECT_EQ(a.descriptor, b.descriptor);
+    EXPECT_EQ(a.has_descriptor_half, b.has_descriptor_half);
+    EXPECT_EQ(a.descriptor_half, b.descriptor_half);
     ASSERT_EQ(a.parametrization, b.parametrization);
     if (a.parametrization == FeatureParametrization::kInverseDepth) {
       EXPECT_TRUE(same(a.inverse_depth, b.inverse_depth));

@@ -65,6 +65,10 @@ coop::CoopOptions from_proto(const proto::CoopConfig& c, const std::string& file
   o.align_features = c.align_features();
   if (c.align_min_matches() < 3) field_error(file, "align_min_matches", "must be >= 3");
   o.align_min_matches = c.align_min_matches();
+  if (!(c.half_scale_below() >= 0.0 && c.half_scale_below() <= 1.0)) {
+    field_error(file, "half_scale_below", "must be in [0, 1] (got " + fmt_value(c.half_scale_below()) + ")");
+  }
+  o.half_scale_below = c.half_scale_below();
   if (auto err = o.validate(); !err.empty()) field_error(file, "coop", err);
   return o;
 }
@@ -111,6 +115,7 @@ std::string coop_config_text(const coop::CoopOptions& o) {
   c.set_align_views(o.align_views);
   c.set_align_features(o.align_features);
   c.set_align_min_matches(o.align_min_matches);
+  c.set_half_scale_below(o.half_scale_below);
   return to_text(c, true);
 }
 

@@ -119,10 +119,13 @@ class FeatureMatcher {
     const double s_far = std::isfinite(interval->t1) ? 1.0 / interval->t1 : 0.0;
     std::vector<Vec2> centres(stretches);
     std::vector<Mat2> maps(stretches);
+    std::vector<const Descriptor*> refs(stretches, &f.descriptor);
     for (int k = 0; k < stretches; ++k) {
       const double s = s_near + (s_far - s_near) * (k + 0.5) / stretches;
       const double t = s > 1e-9 ? 1.0 / s : 1e9;
-      maps[k] = predicted_map(f.uv, ray->at(t), view);
+      bool half = false;
+      maps[k] = predicted_map(f, ray->at(t), view, half);
+      if (half) refs[k] = &f.descriptor_half;
       if (!view.camera.project(view.pose.T_w_c.inverse() * ray->at(t), centres[k])) centres[k] = Vec2::Constant(1e18);
     }
     if (o_.steering == Steering::kRotation) {
@@ -164,7 +167,7 @@ class FeatureMatcher {
           descs_[i] = gdescs_[j];
           ok_[i] = gok_[j];
           if (ok_[i]) {
-            costs_[i] = vision::Brief::distance(f.descriptor, descs_[i]);
+            costs_[i] = vision::Brief::distance(*refs[k], descs_[i]);
             ++out.diag.candidates;
           }
         }
@@ -233,6 +236,7 @@ class FeatureMatcher {
       return finish(MatchStatus::kOutsideImage2);
     }
     const Mat2 best_map = maps[group_of_[best_i]];
+    const Descriptor& best_ref = *refs[group_of_[best_i]];
     const Vec2 best_px = seg->pixels[best_i];
     // Uniqueness: the second-best is searched outside the best's basin. Pixels are binned by
     // their position along the segment; the cost profile (per-bin minimum, min-filtered over
@@ -289,7 +293,7 @@ class FeatureMatcher {
       return finish(MatchStatus::kAmbiguous);
     }
     Vec2 uv2 = best_px;
-    if (o_.subpixel) uv2 = refine(f.descriptor, view.smoothed, best_px, best_map, best);
+    if (o_.subpixel) uv2 = refine(best_ref, view.smoothed, best_px, best_map, best);
     if (o_.snap_to_segment && !(out.diag.band_px > o_.epsilon_px)) {
       // Known pose: the match lies on the projected ray; drop the across-segment offset.
       double dbest = std::numeric_limits<double>::infinity();
@@ -350,7 +354,12 @@ class FeatureMatcher {
   }
 
   /// Local map image 1 → image 2 at the depth of P_w (see the header); identity on failure.
-  Mat2 predicted_map(const Vec2& uv1, const Vec3& P_w, const PreparedView& view) const {
+  /// When the second view sees the feature at less than half_scale_below of the robot's scale
+  /// (√|det A|) and the feature has a half-resolution descriptor, `half` is set and the map
+  /// returned is from the half-resolution robot image (2·A).
+  Mat2 predicted_map(const KeyframeFeature& f, const Vec3& P_w, const PreparedView& view, bool& half) const {
+    half = false;
+    const Vec2& uv1 = f.uv;
     const double z = (T_c1_w_ * P_w).z();
     constexpr double kStep = 2.0;  // px
     Vec3 r0, rx, ry;
@@ -367,6 +376,10 @@ class FeatureMatcher {
     Mat2 A;
     A.col(0) = (bx - a) / kStep;
     A.col(1) = (by - a) / kStep;
+    if (f.has_descriptor_half && std::sqrt(std::abs(A.determinant())) < o_.half_scale_below) {
+      half = true;
+      A *= 2.0;
+    }
     // Keep the patch reasonable: singular values within [1/4, 4] (else fall back to rotation).
     const Eigen::JacobiSVD<Mat2> svd(A);
     const double smax = svd.singularValues()(0), smin = svd.singularValues()(1);
@@ -554,6 +567,7 @@ std::string CoopOptions::validate() const {
   if (coarse_margin_bits < 0) return "coarse_margin_bits must be >= 0";
   if (align_features < 1) return "align_features must be >= 1";
   if (align_min_matches < 3) return "align_min_matches must be >= 3";
+  if (!(half_scale_below >= 0.0 && half_scale_below <= 1.0)) return "half_scale_below must be in [0, 1]";
   return {};
 }
 
@@ -571,14 +585,17 @@ double view_score(const RobotKeyframe& robot, const geometry::CameraIntrinsics& 
 std::vector<std::size_t> describe_features(RobotKeyframe& robot, const vision::BriefOptions& options) {
   const vision::Brief brief(options);
   const cv::Mat s = brief.smooth(robot.image);
+  const cv::Mat sh = brief.smooth_half(robot.image);
   std::vector<std::size_t> failed;
   for (std::size_t i = 0; i < robot.features.size(); ++i) {
+    KeyframeFeature& f = robot.features[i];
     Descriptor d;
-    if (brief.describe(s, robot.features[i].uv, 0.0, d)) {
-      robot.features[i].descriptor = d;
+    if (brief.describe(s, f.uv, 0.0, d)) {
+      f.descriptor = d;
     } else {
       failed.push_back(i);
     }
+    f.has_descriptor_half = f.uv.allFinite() && brief.describe_half(sh, f.uv, f.descriptor_half);
   }
   return failed;
 }

@@ -286,6 +286,8 @@ void put_feature(const KeyframeFeature& f, parallax_KeyframeFeature& m) {
   m.id = f.id;
   put_vec<2>(f.uv, m.uv);
   std::memcpy(m.descriptor, f.descriptor.data(), sizeof(m.descriptor));
+  m.has_descriptor_half = f.has_descriptor_half;
+  std::memcpy(m.descriptor_half, f.descriptor_half.data(), sizeof(m.descriptor_half));
   switch (f.parametrization) {
     case FeatureParametrization::kInverseDepth:
       m.state._d = parallax_PARAM_INVERSE_DEPTH;
@@ -307,6 +309,8 @@ KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const Where& fiel
   check_finite(m.uv, 2, field.child("uv"));
   f.uv = get_vec<2>(m.uv);
   std::memcpy(f.descriptor.data(), m.descriptor, sizeof(m.descriptor));
+  f.has_descriptor_half = m.has_descriptor_half;
+  std::memcpy(f.descriptor_half.data(), m.descriptor_half, sizeof(m.descriptor_half));
   switch (raw_enum(m.state._d)) {
     case parallax_PARAM_INVERSE_DEPTH:
       f.parametrization = FeatureParametrization::kInverseDepth;

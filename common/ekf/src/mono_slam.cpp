@@ -631,7 +631,7 @@ RobotKeyframe MonoSlam::make_keyframe(AgentId robot_id, KeyframeSeq seq, const v
   kf.intrinsics = camera_.intrinsics();
   kf.pose = pose();
   if (!state_ || last_gray_.empty()) return kf;
-  const cv::Mat smoothed = brief.smooth(last_gray_);
+  const cv::Mat smoothed = brief.smooth(last_gray_), smoothed_half = brief.smooth_half(last_gray_);
   const State& s = *state_;
   for (const auto& tf : tracked_) {
     if (!tf.inlier) continue;
@@ -643,6 +643,7 @@ RobotKeyframe MonoSlam::make_keyframe(AgentId robot_id, KeyframeSeq seq, const v
     f.id = tf.id;
     f.uv = tf.uv;
     if (!brief.describe(smoothed, f.uv, 0.0, f.descriptor)) continue;
+    f.has_descriptor_half = brief.describe_half(smoothed_half, f.uv, f.descriptor_half);
     f.parametrization = FeatureParametrization::kInverseDepth;
     f.inverse_depth = y;
     f.inverse_depth_cov = s.inverse_depth_covariance(i);

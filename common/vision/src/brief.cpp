@@ -133,6 +133,15 @@ cv::Mat Brief::smooth(const cv::Mat& gray) const {
   return f;
 }
 
+cv::Mat Brief::smooth_half(const cv::Mat& gray) const {
+  if (gray.empty() || gray.type() != CV_8UC1) {
+    throw std::invalid_argument("Brief::smooth_half expects a non-empty CV_8UC1 image");
+  }
+  cv::Mat half;
+  cv::pyrDown(gray, half);
+  return smooth(half);
+}
+
 int Brief::radius(const Mat2& A) const {
   // Largest |A·p| over the pair points, + 2 (bilinear neighbour and sub-pixel centre).
   float r = 0;

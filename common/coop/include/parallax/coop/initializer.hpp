@@ -59,6 +59,11 @@ struct CoopOptions {
   bool clip_to_parallax_region = false;  ///< exact parallax ≥ φ_min clip of each ray
   vision::BriefOptions brief;         ///< must match the robot's descriptors
   Steering steering = Steering::kAffine;
+  /// Scale selection: where the predicted map shrinks the robot's patch below this factor
+  /// (√|det A|), the feature's half-resolution descriptor is compared instead, with the map
+  /// 2·A (0 disables). Measured on office pairs with the true local maps (tests/coop): the
+  /// half-resolution descriptor is within max_cost at the true pixel more often below ~0.5.
+  double half_scale_below = 0.5;
   int max_cost = 50;                  ///< accept Hamming ≤ max_cost of 256 bits (ORB-SLAM TH_LOW)
   double uniqueness_ratio = 0.8;      ///< accept best ≤ ratio · second-best (Lowe's 0.8)
   int uniqueness_radius_px = 2;       ///< second-best is searched outside ±radius of the best

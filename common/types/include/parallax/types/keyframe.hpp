@@ -37,6 +37,10 @@ struct KeyframeFeature {
   FeatureId id = 0;
   Vec2 uv = Vec2::Zero();          ///< pixel in the robot keyframe image
   Descriptor descriptor{};         ///< BRIEF at uv in the robot image (unrotated)
+  /// BRIEF at uv/2 in the half-resolution robot image (cv::pyrDown), for a second view that
+  /// sees the feature at less than half the robot's scale (see coop::CoopOptions::half_scale_below).
+  Descriptor descriptor_half{};
+  bool has_descriptor_half = false;
   FeatureParametrization parametrization = FeatureParametrization::kInverseDepth;
   Vec6d inverse_depth = Vec6d::Zero();  ///< (x0, y0, z0, θ, φ, ρ); valid for kInverseDepth
   Mat6 inverse_depth_cov = Mat6::Zero();

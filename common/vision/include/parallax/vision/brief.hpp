@@ -52,6 +52,14 @@ class Brief {
   /// the bilinear samples keep sub-grey-level precision). Throws std::invalid_argument for
   /// an empty or non-CV_8UC1 image.
   cv::Mat smooth(const cv::Mat& gray) const;
+  /// smooth() of the half-resolution image (cv::pyrDown: pixel uv of `gray` is 0.5·uv there),
+  /// for the half-scale descriptor a feature also carries (describe_half()).
+  cv::Mat smooth_half(const cv::Mat& gray) const;
+  /// BRIEF at 0.5·uv of a smooth_half()ed image (unrotated): the feature as a camera that sees
+  /// it at about half the scale would.
+  bool describe_half(const cv::Mat& smoothed_half, const Vec2& uv, Descriptor& out) const {
+    return describe(smoothed_half, 0.5 * uv, 0.0, out);
+  }
 
   /// Steered BRIEF at uv of a smooth()ed image, sampling pairs rotated by angle_rad. false
   /// if the rotated patch leaves the image (or uv / angle is not finite).
