@@ -5,6 +5,7 @@
 // on both images + brute-force Hamming with cross-check, in the same run. Single thread.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <map>
 
 #include <opencv2/core/utility.hpp>
@@ -65,6 +66,19 @@ void BM_CoopInitializeLive(benchmark::State& state) {
   state.counters["pixels_per_feature"] = static_cast<double>(d.total_pixels) / p.robot.features.size();
   state.counters["candidates_per_feature"] = static_cast<double>(d.total_candidates) / p.robot.features.size();
   state.counters["matching_ms"] = d.timings.matching_ms;
+  state.counters["aligned"] = d.views[0].aligned;
+  // Mean band half-width (ε, or ε + k·σ⊥ with a pose covariance) and segment length in image 2.
+  double band = 0, length = 0;
+  int n = 0;
+  for (const auto& fd : d.features) {
+    if (!fd.has_segment) continue;
+    band += fd.band_px;
+    length += (fd.uv_far - fd.uv_near).norm();
+    ++n;
+  }
+  state.counters["band_px"] = band / std::max(n, 1);
+  state.counters["segment_px"] = length / std::max(n, 1);
+  state.counters["align_inliers"] = d.views[0].align_inliers;
 }
 BENCHMARK(BM_CoopInitializeLive)
     ->ArgsProduct({{10, 30, 100}, {0, 1}, {1, 2, 3}})
