@@ -298,6 +298,8 @@ void InitializerNode::write_metrics() const {
   j["human_keyframes"] = c.human_keyframes;
   j["updates_sent"] = c.updates;
   j["no_candidate_view"] = c.no_candidate;
+  j["views_aligned"] = c.alignments;
+  j["views_matched_against_kept_alignment"] = c.aligned_reused;
   j["duplicates_ignored"] = duplicates_ + c.human_duplicates;
   j["messages_rejected"] = rejected_total_;
   j["rejected_by_reason"] = rejected_;

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
     o.keyframe_every_frames = cfg.robot.keyframe_every_frames;
     o.min_keyframe_features = cfg.robot.min_keyframe_features;
     o.keyframe_image_every = cfg.robot.keyframe_image_every;
+    o.keyframe_anchors = cfg.robot.keyframe_anchors;
     o.deterministic_lag_frames = cfg.robot.deterministic_lag_frames;
     o.update_wait_s = cfg.robot.update_wait_s;
     o.initializer_wait_s = cfg.robot.initializer_wait_s;

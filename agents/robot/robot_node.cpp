@@ -1,5 +1,6 @@
 #include "robot_node.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <thread>
 
@@ -101,8 +102,9 @@ void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
   if (!dds_ || frame_index - last_keyframe_frame_ < options_.keyframe_every_frames) return;
   if (!initializer_matched()) return;  // nobody listens: keyframes would be lost anyway
   const bool with_image = options_.keyframe_image_every > 0 && next_seq_ % options_.keyframe_image_every == 0;
-  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, with_image);
-  if (static_cast<int>(kf.features.size()) < options_.min_keyframe_features) return;
+  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, with_image, options_.keyframe_anchors);
+  const auto uncertain = std::count_if(kf.features.begin(), kf.features.end(), [](const KeyframeFeature& f) { return !f.anchor; });
+  if (uncertain < options_.min_keyframe_features) return;
   dds_->keyframe_writer.write(*dds::to_msg(kf));
   awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};
   ++next_seq_;

@@ -35,6 +35,7 @@ struct NodeOptions {
   int keyframe_every_frames = 10;   ///< at most one keyframe per this many frames
   int min_keyframe_features = 3;    ///< uncertain features needed to publish a keyframe
   int keyframe_image_every = 10;    ///< attach the image to every N-th keyframe (display only); 0: never
+  int keyframe_anchors = 20;        ///< converged features added for the view alignment; 0: none
   int deterministic_lag_frames = 5;
   double update_wait_s = 3.0;       ///< bound of the deterministic wait for one update
   double initializer_wait_s = 10.0; ///< deterministic: wait this long for an initializer at start

@@ -11,6 +11,7 @@
 #include <opencv2/features2d.hpp>
 
 #include "parallax/config/scenario.hpp"
+#include "parallax/geometry/so3.hpp"
 #include "sim_pair.hpp"
 
 using namespace parallax;
@@ -140,9 +141,12 @@ TEST(AccuracyOffice, SearchSpaceAndOrbComparison) {
 }
 
 // The issue's targets (precision ≥ 98 % within 2 px, recall ≥ 90 %). NOT MET yet: the office
-// robot (0.3 m) and human (1.6 m, looking down) see the floor and boxes under a strong
-// perspective change that the affine-steered BRIEF does not absorb (measured: precision ~89 %,
-// recall ~34 %). Disabled so the suite stays green; run with --gtest_also_run_disabled_tests.
+// robot (0.3 m) and human (1.6 m, looking down) see the boxes and walls under a strong
+// perspective change that affine-steered BRIEF with scale selection does not fully absorb
+// (measured: precision 93.2 %, recall 56.6 %; with the true local maps the better of the two
+// descriptors is within max_cost at the true pixel for 76 % of the eligible features, README
+// "Cooperative matching"). Disabled so the suite stays green; run with
+// --gtest_also_run_disabled_tests.
 TEST(AccuracyOffice, DISABLED_IssueTargets) {
   const OfficeResult r = run_office();
   EXPECT_GE(r.precision, 0.98);
@@ -333,4 +337,62 @@ TEST(AccuracyOffice, ScaleSelectionRaisesRecall) {
               100 * without.precision, 100 * with.precision, 100 * without.recall, 100 * with.recall);
   EXPECT_GE(with.recall, 1.2 * without.recall);
   EXPECT_GE(with.precision, without.precision - 0.01);
+}
+
+// Anchors (KeyframeFeature::anchor): a robot keyframe with only 6 uncertain features cannot
+// align the human's reported pose (align_min_matches 8); with 40 converged map features added
+// as anchors (all of them taking part: align_features 40) it can. Anchors are answered kAnchor (never initialized), and the uncertain
+// features are then matched in a narrower band against a pose closer to the truth.
+TEST(AccuracyOffice, AnchorsAlignASmallKeyframe) {
+  auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  test::SimPairOptions so;
+  so.robot_frame = so.human_frame = 300;
+  so.max_features = 46;
+  so.reported_human_pose = true;
+  coop::CoopOptions o;
+  o.align_features = 40;
+  const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+  ASSERT_EQ(p.robot.features.size(), 46u);
+  RobotKeyframe small = p.robot, anchored = p.robot;
+  small.features.resize(6);
+  const Vec3 c1 = p.robot.pose.T_w_c.translation();
+  for (std::size_t i = 6; i < anchored.features.size(); ++i) {
+    KeyframeFeature& f = anchored.features[i];
+    const double rho = 1.0 / (p.truth[i].p_w - c1).norm();
+    f.inverse_depth(5) = rho * (1.0 + 0.01 * (static_cast<double>(i % 5) - 2.0));  // within 2 %
+    f.inverse_depth_cov.setZero();
+    f.inverse_depth_cov(5, 5) = (0.02 * rho) * (0.02 * rho);
+    f.anchor = true;
+  }
+  auto band = [](const coop::CoopDiagnostics& d, std::size_t n) {
+    double sum = 0;
+    for (std::size_t i = 0; i < n; ++i) sum += d.features[i].band_px;
+    return sum / static_cast<double>(n);
+  };
+  auto rot_err = [&](const geometry::SE3& T) {
+    return geometry::so3_log(T.rotation().transpose() * p.T_w_human_true.rotation()).norm();
+  };
+  coop::CoopDiagnostics ds, da;
+  const LandmarkUpdate us = coop::initialize(small, p.human, o, &ds);
+  const LandmarkUpdate ua = coop::initialize(anchored, p.human, o, &da);
+  EXPECT_FALSE(ds.views[0].aligned);
+  ASSERT_TRUE(da.views[0].aligned) << da.views[0].align_inliers << " inliers";
+  ASSERT_EQ(ua.matches.size(), anchored.features.size());
+  for (std::size_t i = 6; i < ua.matches.size(); ++i) {
+    EXPECT_EQ(ua.matches[i].status, MatchStatus::kAnchor) << i;
+    EXPECT_EQ(da.features[i].status, MatchStatus::kAnchor);
+  }
+  EXPECT_EQ(da.status_counts[static_cast<int>(MatchStatus::kAnchor)], 40);
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_NE(ua.matches[i].status, MatchStatus::kAnchor);
+  std::printf("[ anchors ] 6 uncertain features: band %.2f px with 40 anchors (aligned, %d inliers), %.2f px without; "
+              "rotation error %.4f vs %.4f rad\n", band(da, 6), da.views[0].align_inliers, band(ds, 6),
+              rot_err(ua.views[0].pose.T_w_c), rot_err(us.views[0].pose.T_w_c));
+  EXPECT_LT(band(da, 6), 0.5 * band(ds, 6));
+  EXPECT_LT(rot_err(ua.views[0].pose.T_w_c), 0.5 * rot_err(us.views[0].pose.T_w_c));
+  // The view score counts only the features to initialize.
+  int in_region_small = 0, in_region_anchored = 0;
+  coop::view_score(small, p.human.intrinsics, p.human.pose.T_w_c, o, &in_region_small);
+  coop::view_score(anchored, p.human.intrinsics, p.human.pose.T_w_c, o, &in_region_anchored);
+  EXPECT_EQ(in_region_small, in_region_anchored);
 }

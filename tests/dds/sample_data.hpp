@@ -73,6 +73,7 @@ inline RobotKeyframe make_robot_keyframe(std::uint64_t seed, int n_features, Age
     f.uv = Vec2(640.0 * u(rng), 480.0 * u(rng));
     for (auto& b : f.descriptor) b = static_cast<std::uint8_t>(rng());
     f.has_descriptor_half = i % 3 != 2;
+    f.anchor = i % 7 == 3;
     if (f.has_descriptor_half) {
       for (auto& b : f.descriptor_half) b = static_cast<std::uint8_t>(rng());
     }
@@ -196,7 +197,7 @@ inline std::uint64_t checksum(const RobotKeyframe& kf) {
   Checksum c;
   c.add(kf.robot_id).add(kf.seq).add(kf.stamp).add_intrinsics(kf.intrinsics).add_pose(kf.pose);
   for (const auto& f : kf.features) {
-    c.add(f.id).add_eigen(f.uv).add(f.descriptor).add(f.has_descriptor_half).add(f.descriptor_half).add(f.parametrization);
+    c.add(f.id).add_eigen(f.uv).add(f.descriptor).add(f.has_descriptor_half).add(f.descriptor_half).add(f.anchor).add(f.parametrization);
     if (f.parametrization == FeatureParametrization::kInverseDepth)
       c.add_eigen(f.inverse_depth).add_eigen(f.inverse_depth_cov);
     else

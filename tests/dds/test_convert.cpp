@@ -70,6 +70,7 @@ TEST(Convert, RobotKeyframeRoundTripIsBitExact) {
     EXPECT_EQ(a.descriptor, b.descriptor);
     EXPECT_EQ(a.has_descriptor_half, b.has_descriptor_half);
     EXPECT_EQ(a.descriptor_half, b.descriptor_half);
+    EXPECT_EQ(a.anchor, b.anchor);
     ASSERT_EQ(a.parametrization, b.parametrization);
     if (a.parametrization == FeatureParametrization::kInverseDepth) {
       EXPECT_TRUE(same(a.inverse_depth, b.inverse_depth));
@@ -390,8 +391,8 @@ TEST_F(MalformedLandmarkUpdate, NaNInViewPose) {
 }
 
 TEST_F(MalformedLandmarkUpdate, InvalidStatus) {
-  set_raw(msg->matches._buffer[2].status, 8);
-  EXPECT_THAT(rejection(*msg), HasSubstr("matches[2].status: invalid match status 8"));
+  set_raw(msg->matches._buffer[2].status, kMatchStatusCount);
+  EXPECT_THAT(rejection(*msg), HasSubstr("matches[2].status: invalid match status " + std::to_string(kMatchStatusCount)));
 }
 
 TEST_F(MalformedLandmarkUpdate, MatchesLengthExceedsMaximum) {

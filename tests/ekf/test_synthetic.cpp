@@ -237,6 +237,47 @@ TEST(Office, BadInputIsRejectedCountedAndNeverReachesTheState) {
   EXPECT_TRUE(slam.state().is_finite());
 }
 
+// Anchors (make_keyframe's `anchors`): after 40 frames most features have converged; the
+// keyframe carries the uncertain ones first, then at most N converged ones flagged `anchor`,
+// the most certain first, each with both descriptors.
+TEST(Office, KeyframeAnchorsAreTheMostCertainConvergedFeatures) {
+  const SyntheticSequence& seq = office_sequence(40);
+  MonoSlam* raw = nullptr;
+  RunOptions o;
+  o.frames = 40;
+  run_sequence(seq, o, &raw);
+  std::unique_ptr<MonoSlam> slam(raw);
+  const vision::Brief brief;
+  const double ratio = EkfOptions{}.keyframe_sigma_ratio;
+  const RobotKeyframe none = slam->make_keyframe(1, 0, brief, false, 0);
+  const RobotKeyframe kf = slam->make_keyframe(1, 0, brief, false, 12);
+  for (const auto& f : none.features) EXPECT_FALSE(f.anchor);
+  ASSERT_GT(kf.features.size(), none.features.size());
+  const std::size_t n_anchor = kf.features.size() - none.features.size();
+  EXPECT_EQ(n_anchor, 12u) << "40 frames in, at least 12 converged features are in view";
+  const State& s = slam->state();
+  double last = -1;
+  for (std::size_t k = 0; k < kf.features.size(); ++k) {
+    const auto& f = kf.features[k];
+    EXPECT_EQ(f.anchor, k >= none.features.size()) << "uncertain features first, then the anchors";
+    if (!f.anchor) continue;
+    const int i = s.find(f.id);
+    ASSERT_GE(i, 0);
+    EXPECT_TRUE(f.has_descriptor_half);
+    double r;
+    if (f.parametrization == FeatureParametrization::kInverseDepth) {
+      r = std::sqrt(f.inverse_depth_cov(5, 5)) / f.inverse_depth(5);
+      EXPECT_LE(r, ratio);
+    } else {
+      r = std::sqrt(f.p_w_cov.trace()) / (f.p_w - s.r()).norm();
+      EXPECT_EQ(s.features()[i].param, FeatureParametrization::kXyz);
+    }
+    EXPECT_LE((f.p_w - s.point(i)).norm(), 1e-12);
+    EXPECT_GE(r, last) << "most certain first";
+    last = r;
+  }
+}
+
 TEST(Office, KeyframeAndRunFolder) {
   const SyntheticSequence& seq = office_sequence(6);
   MonoSlam slam(seq.intrinsics, EkfOptions{}, seq.T_w_c[0], seq.known);

@@ -165,13 +165,15 @@ TEST(MatchMetrics, PixelCriterionCounts) {
     // robot 2: one correct, one no_match with visible truth.
     o << "2,4,9,1,20,initialized,10,10,20,5,1,2,3,1,2,3,10.5,10.5\n";
     o << "2,4,9,1,21,no_match,nan,nan,80,nan,nan,nan,nan,1,2,3,30,30\n";
+    // an anchor (alignment only) with visible truth: counted by status, never as possible
+    o << "2,4,9,1,23,anchor,nan,nan,nan,nan,nan,nan,nan,1,2,3,40,40\n";
     o << "2,4,9,1,22,initialized,10,10,20,5,1,2";  // truncated
   }
   const MatchFile f = read_matches_csv(d / "matches.csv");
   EXPECT_TRUE(f.has_pixel_truth);
-  ASSERT_EQ(f.rows.size(), 8u);
+  ASSERT_EQ(f.rows.size(), 9u);
   ASSERT_EQ(f.rejected.size(), 1u);
-  EXPECT_EQ(f.rejected[0].line, 10u);
+  EXPECT_EQ(f.rejected[0].line, 11u);
 
   const MatchCounts all = match_precision_recall(f);
   EXPECT_EQ(all.criterion, "pixel");
@@ -184,6 +186,7 @@ TEST(MatchMetrics, PixelCriterionCounts) {
   EXPECT_DOUBLE_EQ(all.recall, 4.0 / 7.0);
   EXPECT_EQ(all.by_status.at("initialized"), 5u);
   EXPECT_EQ(all.by_status.at("outside_common_region"), 1u);
+  EXPECT_EQ(all.by_status.at("anchor"), 1u);
 
   const MatchCounts r1 = match_precision_recall(f, {}, 1);
   EXPECT_EQ(r1.rows, 6u);

@@ -29,9 +29,11 @@ AgentConfig load_agent_config(const std::string& path) {
   require(r.update_wait_s() > 0, path, "robot.update_wait_s", "must be > 0");
   require(r.initializer_wait_s() >= 0, path, "robot.initializer_wait_s", "must be ≥ 0");
   require(r.keyframe_image_every() >= 0, path, "robot.keyframe_image_every", "must be ≥ 0 (0: never)");
+  require(r.keyframe_anchors() >= 0, path, "robot.keyframe_anchors", "must be ≥ 0 (0: none)");
   cfg.robot.keyframe_every_frames = r.keyframe_every_frames();
   cfg.robot.min_keyframe_features = r.min_keyframe_features();
   cfg.robot.keyframe_image_every = r.keyframe_image_every();
+  cfg.robot.keyframe_anchors = r.keyframe_anchors();
   cfg.robot.deterministic_lag_frames = r.deterministic_lag_frames();
   cfg.robot.update_wait_s = r.update_wait_s();
   cfg.robot.initializer_wait_s = r.initializer_wait_s();
@@ -58,6 +60,7 @@ AgentConfig load_agent_config(const std::string& path) {
   cfg.initializer.history_per_human = i.history_per_human();
   cfg.initializer.max_views = i.max_views();
   cfg.initializer.time_window_s = i.time_window_s();
+  cfg.initializer.remember_alignment = i.remember_alignment();
   cfg.initializer_deterministic_wait_s = i.deterministic_wait_s();
 
   const auto dir = std::filesystem::path(path).parent_path();

@@ -24,7 +24,7 @@ bool InitializerService::add_human_keyframe(HumanKeyframe kf) {
   // Keep the history sorted by seq (out-of-order arrival is harmless).
   auto pos = std::upper_bound(h.begin(), h.end(), kf.seq, [](KeyframeSeq s, const Held& x) { return s < x.kf.seq; });
   cv::Mat smoothed = brief_.smooth(kf.image);
-  h.insert(pos, Held{std::move(kf), std::move(smoothed)});
+  h.insert(pos, Held{std::move(kf), std::move(smoothed), {}});
   while (static_cast<int>(h.size()) > options_.history_per_human) h.pop_front();
   ++counters_.human_keyframes;
   return true;
@@ -60,22 +60,35 @@ const HumanKeyframe* InitializerService::find(AgentId human_id, KeyframeSeq seq)
   return nullptr;
 }
 
+std::optional<PoseWithCovariance> InitializerService::alignment(AgentId human_id, KeyframeSeq seq, AgentId robot_id) const {
+  const auto it = history_.find(human_id);
+  if (it == history_.end()) return std::nullopt;
+  for (const auto& held : it->second) {
+    if (held.kf.seq != seq) continue;
+    const auto a = held.aligned.find(robot_id);
+    if (a == held.aligned.end()) return std::nullopt;
+    return a->second;
+  }
+  return std::nullopt;
+}
+
 LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics) {
   ++counters_.robot_keyframes;
   const auto t0 = std::chrono::steady_clock::now();
   struct Candidate {
+    Held* held;
     const HumanKeyframe* kf;
     const cv::Mat* smoothed;
     double score;
   };
   std::vector<Candidate> candidates;
   const TimestampNs window = from_seconds(options_.time_window_s);
-  for (const auto& [id, h] : history_) {
-    for (const auto& held : h) {
+  for (auto& [id, h] : history_) {
+    for (auto& held : h) {
       const HumanKeyframe& hk = held.kf;
       if (options_.time_window_s > 0 && (hk.stamp > kf.stamp || hk.stamp < kf.stamp - window)) continue;
       const double s = coop::view_score(kf, hk.intrinsics, hk.pose.T_w_c, options_.coop);
-      if (s > 0) candidates.push_back({&hk, &held.smoothed, s});
+      if (s > 0) candidates.push_back({&held, &hk, &held.smoothed, s});
     }
   }
   // Best score first; ties by newest stamp, then human id (deterministic order).
@@ -102,12 +115,31 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
   } else {
     std::vector<HumanKeyframe> views;
     std::vector<cv::Mat> smoothed;
+    std::vector<char> had_kept;
     views.reserve(candidates.size());
     for (const auto& c : candidates) {
       views.push_back(*c.kf);
       smoothed.push_back(*c.smoothed);
+      had_kept.push_back(0);
+      if (!options_.remember_alignment) continue;
+      const auto kept = c.held->aligned.find(kf.robot_id);
+      if (kept != c.held->aligned.end()) {
+        views.back().pose = kept->second;
+        had_kept.back() = 1;
+        ++counters_.aligned_reused;
+      }
     }
-    update = coop::initialize(kf, views, smoothed, options_.coop, diagnostics);
+    coop::CoopDiagnostics local;
+    coop::CoopDiagnostics& diag = diagnostics ? *diagnostics : local;
+    update = coop::initialize(kf, views, smoothed, options_.coop, &diag);
+    // Only the first alignment is kept: a later one starts from it (its posterior is that
+    // keyframe's prior), and keeping that too would count the first one's evidence again at
+    // every step.
+    for (std::size_t v = 0; v < candidates.size() && v < diag.views.size(); ++v) {
+      if (!diag.views[v].aligned) continue;
+      ++counters_.alignments;
+      if (options_.remember_alignment && !had_kept[v]) candidates[v].held->aligned[kf.robot_id] = update.views[v].pose;
+    }
   }
   update.stamp = now_ns;
   for (const auto& m : update.matches) ++counters_.status[static_cast<int>(m.status)];

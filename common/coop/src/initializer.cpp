@@ -25,6 +25,7 @@ double ms_since(Clock::time_point t0) {
 int progress(MatchStatus s) {
   switch (s) {
     case MatchStatus::kInvalidFeature: return 0;
+    case MatchStatus::kAnchor: return 0;  // never compared: anchors bypass the views
     case MatchStatus::kOutsideCommonRegion: return 1;
     case MatchStatus::kOutsideImage2: return 2;
     case MatchStatus::kNoMatch: return 3;
@@ -420,6 +421,7 @@ int count_in_region(const RobotKeyframe& robot, const Polytope& region, const Co
   int n = 0;
   const Vec3 c1 = robot.pose.T_w_c.translation();
   for (const auto& f : robot.features) {
+    if (f.anchor) continue;  // only the features to initialize count
     const auto ray = feature_ray(f, c1, o.k_sigma);
     if (!ray) continue;
     const auto in = search_interval(*ray, region, o.search_mode);
@@ -450,12 +452,12 @@ void align_view(const RobotKeyframe& robot, FeatureMatcher& matcher, PreparedVie
   const Mat6d S = view.pose.cov;
   if (!(S.trace() > 0) || o.pose_band_k <= 0) return;
   const Vec3 c1 = robot.pose.T_w_c.translation();
-  // Most certain features first.
+  // Anchors first, then the most certain features.
   std::vector<std::pair<double, std::size_t>> order;
   for (std::size_t i = 0; i < robot.features.size(); ++i) {
     const auto ray = feature_ray(robot.features[i], c1, o.k_sigma);
     if (!ray) continue;
-    order.emplace_back((ray->t_hi - ray->t_lo) / ray->t_hat, i);
+    order.emplace_back((robot.features[i].anchor ? 0.0 : 1e6) + (ray->t_hi - ray->t_lo) / ray->t_hat, i);
   }
   std::sort(order.begin(), order.end());
   if (static_cast<int>(order.size()) > o.align_features) order.resize(static_cast<std::size_t>(o.align_features));
@@ -682,7 +684,24 @@ LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKey
   for (std::size_t fi = 0; fi < robot.features.size(); ++fi) {
     const KeyframeFeature& f = robot.features[fi];
     std::optional<Outcome> chosen;
+    if (f.anchor) {
+      // Alignment only: its diagnostics from the best view's alignment pass, if it took part.
+      Outcome o;
+      for (int v : diag.view_order) {
+        auto& c = cached[static_cast<std::size_t>(v)];
+        if (fi < c.size() && c[fi]) {
+          o = std::move(*c[fi]);
+          o.diag.view_index = v;
+          break;
+        }
+      }
+      o.diag.id = o.match.feature_id = f.id;
+      o.status = o.diag.status = o.match.status = MatchStatus::kAnchor;
+      o.match.view_index = -1;
+      chosen = std::move(o);
+    }
     for (int v : diag.view_order) {
+      if (f.anchor) break;
       auto& c = cached[static_cast<std::size_t>(v)];
       Outcome o = fi < c.size() && c[fi] ? std::move(*c[fi]) : matcher.run(f, prepared[v]);
       o.diag.view_index = v;

@@ -288,6 +288,7 @@ void put_feature(const KeyframeFeature& f, parallax_KeyframeFeature& m) {
   std::memcpy(m.descriptor, f.descriptor.data(), sizeof(m.descriptor));
   m.has_descriptor_half = f.has_descriptor_half;
   std::memcpy(m.descriptor_half, f.descriptor_half.data(), sizeof(m.descriptor_half));
+  m.anchor = f.anchor;
   switch (f.parametrization) {
     case FeatureParametrization::kInverseDepth:
       m.state._d = parallax_PARAM_INVERSE_DEPTH;
@@ -311,6 +312,7 @@ KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const Where& fiel
   std::memcpy(f.descriptor.data(), m.descriptor, sizeof(m.descriptor));
   f.has_descriptor_half = m.has_descriptor_half;
   std::memcpy(f.descriptor_half.data(), m.descriptor_half, sizeof(m.descriptor_half));
+  f.anchor = m.anchor;
   switch (raw_enum(m.state._d)) {
     case parallax_PARAM_INVERSE_DEPTH:
       f.parametrization = FeatureParametrization::kInverseDepth;
@@ -361,6 +363,7 @@ parallax_MatchStatus to_wire(MatchStatus s) {
     case MatchStatus::kLowParallax: return parallax_MATCH_LOW_PARALLAX;
     case MatchStatus::kBehindCamera: return parallax_MATCH_BEHIND_CAMERA;
     case MatchStatus::kInvalidFeature: return parallax_MATCH_INVALID_FEATURE;
+    case MatchStatus::kAnchor: return parallax_MATCH_ANCHOR;
   }
   throw std::invalid_argument("unknown match status");
 }
@@ -410,7 +413,8 @@ static_assert(static_cast<int>(parallax_MATCH_AMBIGUOUS) == static_cast<int>(Mat
 static_assert(static_cast<int>(parallax_MATCH_LOW_PARALLAX) == static_cast<int>(MatchStatus::kLowParallax));
 static_assert(static_cast<int>(parallax_MATCH_BEHIND_CAMERA) == static_cast<int>(MatchStatus::kBehindCamera));
 static_assert(static_cast<int>(parallax_MATCH_INVALID_FEATURE) == static_cast<int>(MatchStatus::kInvalidFeature));
-static_assert(kMatchStatusCount == 8);
+static_assert(static_cast<int>(parallax_MATCH_ANCHOR) == static_cast<int>(MatchStatus::kAnchor));
+static_assert(kMatchStatusCount == 9);
 
 /// Rejects the first element whose id repeats an earlier one (sort a copy: no set).
 template <class Elem, class Id>

@@ -623,7 +623,7 @@ CoopStats MonoSlam::apply_cooperative(const LandmarkUpdate& update) {
 // ---------------------------------------------------------------------------------------------
 
 RobotKeyframe MonoSlam::make_keyframe(AgentId robot_id, KeyframeSeq seq, const vision::Brief& brief,
-                                      bool with_image) const {
+                                      bool with_image, int anchors) const {
   RobotKeyframe kf;
   kf.robot_id = robot_id;
   kf.seq = seq;
@@ -633,12 +633,22 @@ RobotKeyframe MonoSlam::make_keyframe(AgentId robot_id, KeyframeSeq seq, const v
   if (!state_ || last_gray_.empty()) return kf;
   const cv::Mat smoothed = brief.smooth(last_gray_), smoothed_half = brief.smooth_half(last_gray_);
   const State& s = *state_;
+  std::vector<std::pair<double, const TrackedFeature*>> converged;  // (σ_d/d, feature)
   for (const auto& tf : tracked_) {
     if (!tf.inlier) continue;
     const int i = s.find(tf.id);
-    if (i < 0 || s.features()[i].param != FeatureParametrization::kInverseDepth) continue;
+    if (i < 0) continue;
+    if (s.features()[i].param != FeatureParametrization::kInverseDepth) {
+      const double d = (s.point(i) - s.r()).norm();
+      if (d > 0) converged.emplace_back(std::sqrt(std::max(0.0, s.point_covariance(i).trace())) / d, &tf);
+      continue;
+    }
     const Vec6 y = s.inverse_depth(i);
-    if (!(y(5) > 0) || s.sigma_rho(i) / y(5) <= options_.keyframe_sigma_ratio) continue;
+    if (!(y(5) > 0)) continue;
+    if (s.sigma_rho(i) / y(5) <= options_.keyframe_sigma_ratio) {
+      converged.emplace_back(s.sigma_rho(i) / y(5), &tf);
+      continue;
+    }
     KeyframeFeature f;
     f.id = tf.id;
     f.uv = tf.uv;
@@ -650,6 +660,29 @@ RobotKeyframe MonoSlam::make_keyframe(AgentId robot_id, KeyframeSeq seq, const v
     f.p_w = s.point(i);
     f.p_w_cov = s.point_covariance(i);
     kf.features.push_back(f);
+  }
+  std::sort(converged.begin(), converged.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  int added = 0;
+  for (const auto& [ratio, tf] : converged) {
+    if (added >= anchors) break;
+    const int i = s.find(tf->id);
+    KeyframeFeature f;
+    f.id = tf->id;
+    f.uv = tf->uv;
+    f.anchor = true;
+    if (!brief.describe(smoothed, f.uv, 0.0, f.descriptor)) continue;
+    f.has_descriptor_half = brief.describe_half(smoothed_half, f.uv, f.descriptor_half);
+    f.p_w = s.point(i);
+    f.p_w_cov = s.point_covariance(i);
+    if (s.features()[i].param == FeatureParametrization::kInverseDepth) {
+      f.parametrization = FeatureParametrization::kInverseDepth;
+      f.inverse_depth = s.inverse_depth(i);
+      f.inverse_depth_cov = s.inverse_depth_covariance(i);
+    } else {
+      f.parametrization = FeatureParametrization::kXyz;
+    }
+    kf.features.push_back(f);
+    ++added;
   }
   if (with_image) kf.image = last_gray_.clone();
   return kf;

@@ -90,8 +90,11 @@ MatchCounts match_precision_recall(const MatchFile& file, const MatchCriterion& 
   m.tolerance = pixel ? criterion.max_pixel_error : criterion.max_position_error_m;
   for (const auto& row : file.rows) {
     if (robot_id >= 0 && row.robot_id != robot_id) continue;
-    ++m.rows;
     ++m.by_status[row.status];
+    // Anchors are converged map features sent for the view alignment, not candidates to
+    // initialize: counted by status only.
+    if (row.status == "anchor") continue;
+    ++m.rows;
     const bool accepted = row.status == "initialized";
     bool has_truth = false, correct = false;
     if (pixel) {

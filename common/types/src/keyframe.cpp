@@ -12,6 +12,7 @@ const char* to_string(MatchStatus s) {
     case MatchStatus::kLowParallax: return "low_parallax";
     case MatchStatus::kBehindCamera: return "behind_camera";
     case MatchStatus::kInvalidFeature: return "invalid_feature";
+    case MatchStatus::kAnchor: return "anchor";
   }
   return "unknown";
 }

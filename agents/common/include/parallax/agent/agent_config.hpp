@@ -15,6 +15,7 @@ struct RobotConfig {
   int keyframe_every_frames = 10;
   int min_keyframe_features = 3;
   int keyframe_image_every = 10;  ///< attach the image to every N-th keyframe; 0: never
+  int keyframe_anchors = 20;      ///< converged features added for the view alignment; 0: none
   int deterministic_lag_frames = 5;
   double update_wait_s = 3.0;
   double initializer_wait_s = 10.0;

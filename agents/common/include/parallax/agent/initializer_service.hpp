@@ -9,6 +9,17 @@
 /// coop::initialize(). No candidate with a common region: every feature is answered
 /// kOutsideCommonRegion (the seed's objective 1: no matching is computed at all).
 ///
+/// Alignment memory (remember_alignment, on by default): when coop::initialize() aligns a held
+/// human keyframe's reported pose against a robot keyframe (CoopOptions::align_views), the
+/// aligned pose and its posterior covariance are kept with that human keyframe, per robot, and
+/// the next keyframes of the same robot are matched against them instead of the reported pose:
+/// the band is narrower from the start, and a later keyframe that aligns again starts from the
+/// kept estimate (its posterior is that keyframe's prior; only the first alignment is kept, so
+/// its evidence is never counted more than twice). A live robot keyframe often carries too few uncertain
+/// features to align on its own (coop: align_min_matches); this way it still profits from
+/// an earlier keyframe's alignment. Per robot, because each robot's map has its own small frame
+/// error and the alignment makes the human view consistent with that map.
+///
 /// Idempotent: a human keyframe (human_id, seq) already held is ignored; the node drops
 /// duplicated robot keyframes before they get here. Each human image is smoothed for BRIEF
 /// once, when it arrives, not once per robot keyframe it is matched against.
@@ -28,6 +39,7 @@ struct ServiceOptions {
   int history_per_human = 16;  ///< human keyframes kept per human (oldest dropped)
   int max_views = 2;           ///< second views tried per robot keyframe
   double time_window_s = 0.0;  ///< ≤ 0: any held human keyframe is a candidate
+  bool remember_alignment = true;  ///< keep aligned human poses per robot (see the file comment)
 };
 
 struct ServiceCounters {
@@ -36,6 +48,8 @@ struct ServiceCounters {
   long long human_duplicates = 0;
   long long updates = 0;
   long long no_candidate = 0;  ///< robot keyframes without any human view with a common region
+  long long alignments = 0;        ///< views aligned by coop::initialize()
+  long long aligned_reused = 0;    ///< views matched against a kept alignment
   std::array<long long, kMatchStatusCount> status{};
   double last_selection_ms = 0.0;  ///< scoring the candidate views of the last keyframe
 };
@@ -55,6 +69,8 @@ class InitializerService {
   std::size_t history_size(AgentId human_id) const;
   /// The held human keyframe (human_id, seq), or nullptr (never held, or already dropped).
   const HumanKeyframe* find(AgentId human_id, KeyframeSeq seq) const;
+  /// The kept alignment of the held human keyframe (human_id, seq) for robot_id, if any.
+  std::optional<PoseWithCovariance> alignment(AgentId human_id, KeyframeSeq seq, AgentId robot_id) const;
 
   /// One landmark update for the robot keyframe (exactly one match per feature).
   LandmarkUpdate process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics = nullptr);
@@ -67,6 +83,7 @@ class InitializerService {
   struct Held {
     HumanKeyframe kf;
     cv::Mat smoothed;  ///< the BRIEF-smoothed image, computed once on arrival
+    std::map<AgentId, PoseWithCovariance> aligned;  ///< per robot (remember_alignment)
   };
   std::map<AgentId, std::deque<Held>> history_;
   vision::Brief brief_;

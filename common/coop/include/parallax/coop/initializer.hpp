@@ -28,6 +28,9 @@
 ///      kBehindCamera, parallax < φ_min → kLowParallax, else kInitialized.
 /// With several views, a feature takes the first view (in rank order) that initializes it;
 /// otherwise the status from the view where it got furthest through the steps above.
+/// Anchor features (KeyframeFeature::anchor: converged map points a robot adds for the view
+/// alignment) are matched only by the alignment, first, and always answered kAnchor; they do
+/// not count in view_score().
 #include <array>
 #include <string>
 #include <vector>

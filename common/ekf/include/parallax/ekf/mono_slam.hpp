@@ -131,9 +131,12 @@ class MonoSlam {
   CoopStats apply_cooperative(const LandmarkUpdate& update);
 
   /// Keyframe of the last accepted frame: inverse-depth features seen in it whose σ_ρ/ρ is above
-  /// keyframe_sigma_ratio, with BRIEF descriptors at their pixels; pose with [δp; δθ] covariance.
+  /// keyframe_sigma_ratio, with BRIEF descriptors (full and half resolution) at their pixels;
+  /// then up to `anchors` converged features seen in it (σ_d/d at most keyframe_sigma_ratio,
+  /// or XYZ; the most certain first), flagged `anchor` (for the view alignment only); pose
+  /// with [δp; δθ] covariance.
   RobotKeyframe make_keyframe(AgentId robot_id, KeyframeSeq seq, const vision::Brief& brief,
-                              bool with_image = false) const;
+                              bool with_image = false, int anchors = 0) const;
 
   /// Set the exact depth along the birth ray of a landmark (ground truth, evaluation only).
   void set_ground_truth_depth(FeatureId id, double depth);

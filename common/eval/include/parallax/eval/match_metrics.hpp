@@ -16,7 +16,8 @@
 /// recall = correct / possible, where *possible* counts the rows for which a correct match
 /// existed: pixel criterion — gt_u2, gt_v2 finite (the truth is visible in the second image);
 /// 3-D criterion — rows with finite ground truth whose feature was searched (status
-/// initialized, no_match, ambiguous, low_parallax or behind_camera).
+/// initialized, no_match, ambiguous, low_parallax or behind_camera). Rows with status
+/// `anchor` (converged features sent for the view alignment only) count in by_status only.
 #include <map>
 #include <limits>
 #include <string>

@@ -41,6 +41,9 @@ struct KeyframeFeature {
   /// sees the feature at less than half the robot's scale (see coop::CoopOptions::half_scale_below).
   Descriptor descriptor_half{};
   bool has_descriptor_half = false;
+  /// An already converged map feature sent only to align the second view's reported pose
+  /// (coop view alignment); it is answered kAnchor, never initialized.
+  bool anchor = false;
   FeatureParametrization parametrization = FeatureParametrization::kInverseDepth;
   Vec6d inverse_depth = Vec6d::Zero();  ///< (x0, y0, z0, θ, φ, ρ); valid for kInverseDepth
   Mat6 inverse_depth_cov = Mat6::Zero();
@@ -79,9 +82,10 @@ enum class MatchStatus : std::uint8_t {
   kLowParallax = 5,          ///< triangulated with parallax under φ_min
   kBehindCamera = 6,         ///< triangulated point behind either camera
   kInvalidFeature = 7,       ///< non-finite or inconsistent feature data
+  kAnchor = 8,               ///< an anchor (KeyframeFeature::anchor): used to align the view, never initialized
 };
 const char* to_string(MatchStatus s);
-inline constexpr int kMatchStatusCount = 8;
+inline constexpr int kMatchStatusCount = 9;
 
 /// The second camera of a landmark update (a human keyframe, or another robot's camera).
 struct SecondView {

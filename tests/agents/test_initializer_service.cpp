@@ -1,0 +1,115 @@
+// InitializerService (agents/common) on office.pbtxt pairs with the human's reported pose:
+// the alignment memory — a human keyframe's aligned pose kept per robot and used for that
+// robot's later keyframes.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "parallax/agent/initializer_service.hpp"
+#include "parallax/config/scenario.hpp"
+#include "parallax/geometry/so3.hpp"
+#include "sim_pair.hpp"
+
+namespace parallax::initializer {
+namespace {
+
+struct Pairs {
+  test::SimPair big;    ///< 100 features: enough matches to align the human view
+  RobotKeyframe small;  ///< 6 of the other features: too few to align on its own
+};
+
+const Pairs& pairs() {
+  static const Pairs p = [] {
+    const auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+    auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+    test::SimPairOptions so;
+    so.robot_frame = so.human_frame = 300;
+    so.max_features = 100;
+    so.reported_human_pose = true;
+    Pairs out;
+    out.big = test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief);
+    // The small keyframe: the robot 10 frames later, its 6 strongest corners.
+    so.robot_frame = 310;
+    so.max_features = 6;
+    so.seed = 7;
+    out.small = test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief).robot;
+    out.small.seq = 310;
+    return out;
+  }();
+  return p;
+}
+
+double rotation_error(const geometry::SE3& a, const geometry::SE3& b) {
+  return geometry::so3_log(a.rotation().transpose() * b.rotation()).norm();
+}
+
+double mean_band(const coop::CoopDiagnostics& d) {
+  double sum = 0;
+  int n = 0;
+  for (const auto& f : d.features) {
+    if (!f.has_segment) continue;
+    sum += f.band_px;
+    ++n;
+  }
+  return n ? sum / n : 0.0;
+}
+
+TEST(InitializerService, KeptAlignmentIsUsedForTheSameRobotsLaterKeyframes) {
+  const Pairs& p = pairs();
+  ASSERT_FALSE(p.big.human.pose.cov.isZero(0)) << "the reported human pose must carry a covariance";
+  ServiceOptions with, without;
+  without.remember_alignment = false;
+  InitializerService a(with), b(without);
+  for (InitializerService* s : {&a, &b}) {
+    ASSERT_TRUE(s->add_human_keyframe(p.big.human));
+    coop::CoopDiagnostics d;
+    s->process(p.big.robot, 1, &d);
+    ASSERT_EQ(d.views.size(), 1u);
+    ASSERT_TRUE(d.views[0].aligned) << d.views[0].align_inliers << " inliers";
+  }
+  const auto kept = a.alignment(p.big.human.human_id, p.big.human.seq, p.big.robot.robot_id);
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_FALSE(b.alignment(p.big.human.human_id, p.big.human.seq, p.big.robot.robot_id).has_value());
+  EXPECT_FALSE(a.alignment(p.big.human.human_id, p.big.human.seq, p.big.robot.robot_id + 1).has_value());
+  // Ground truth: the kept pose is closer to the human's true pose than the reported one
+  // (rotation and position), and its covariance is tighter — much tighter in rotation, which
+  // the matches constrain best ([δp; δθ] order).
+  const geometry::SE3& truth = p.big.T_w_human_true;
+  EXPECT_LT(rotation_error(kept->T_w_c, truth), 0.5 * rotation_error(p.big.human.pose.T_w_c, truth));
+  EXPECT_LT((kept->T_w_c.translation() - truth.translation()).norm(),
+            (p.big.human.pose.T_w_c.translation() - truth.translation()).norm());
+  EXPECT_LT(kept->cov.trace(), p.big.human.pose.cov.trace());
+  const double rot_kept = kept->cov.bottomRightCorner<3, 3>().trace();
+  const double rot_reported = p.big.human.pose.cov.bottomRightCorner<3, 3>().trace();
+  EXPECT_LT(rot_kept, 0.5 * rot_reported);
+
+  // The small keyframe cannot align on its own (too few matches) …
+  coop::CoopDiagnostics da, db;
+  const LandmarkUpdate ua = a.process(p.small, 2, &da), ub = b.process(p.small, 2, &db);
+  ASSERT_EQ(db.views.size(), 1u);
+  EXPECT_FALSE(db.views[0].aligned);
+  // … but with the memory it is matched against the kept pose: that is the pose its update
+  // carries, and its band is narrower.
+  ASSERT_EQ(ua.views.size(), 1u);
+  EXPECT_FALSE(da.views[0].aligned);
+  EXPECT_TRUE(ua.views[0].pose.T_w_c.translation().isApprox(kept->T_w_c.translation(), 1e-12));
+  EXPECT_LT(rotation_error(ua.views[0].pose.T_w_c, truth), rotation_error(ub.views[0].pose.T_w_c, truth));
+  const double band_a = mean_band(da), band_b = mean_band(db);
+  std::printf("[ service ] small keyframe: band %.2f px with the kept alignment, %.2f px without\n", band_a, band_b);
+  EXPECT_GT(band_b, 0.0);
+  EXPECT_LT(band_a, 0.7 * band_b);
+  EXPECT_EQ(a.counters().aligned_reused, 1);
+  EXPECT_EQ(b.counters().aligned_reused, 0);
+
+  // Another robot does not get robot 1's alignment.
+  RobotKeyframe other = p.small;
+  other.robot_id = p.small.robot_id + 1;
+  coop::CoopDiagnostics dc;
+  const LandmarkUpdate uc = a.process(other, 3, &dc);
+  ASSERT_EQ(uc.views.size(), 1u);
+  EXPECT_TRUE(uc.views[0].pose.T_w_c.translation().isApprox(p.big.human.pose.T_w_c.translation(), 1e-12));
+  EXPECT_EQ(a.counters().aligned_reused, 1);
+}
+
+}  // namespace
+}  // namespace parallax::initializer
