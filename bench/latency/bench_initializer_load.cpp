@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <string>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -67,6 +68,9 @@ int main(int argc, char** argv) {
   app.add_option("--features", features)->check(CLI::Range(1, 400));
   app.add_option("--sigma-pct", sigma_pct, "σ_ρ as % of ρ")->check(CLI::Range(1, 100));
   app.add_option("--reported", reported, "1: the humans' noisy reported pose + covariance; 0: true pose")->check(CLI::Range(0, 1));
+  std::string config;
+  app.add_option("--config", config, "agent configuration file passed to the initializer (idl/agent.proto)")
+      ->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
 
   const test::SimPair pair = bench::office_pair(features, sigma_pct / 100.0, reported != 0);
@@ -76,10 +80,13 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(out);
   const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
   cli::ProcessGroup group;
-  group.spawn(cli::ChildSpec{"initializer",
-                             {(bin / "parallax-initializer").string(), "--id", "900", "--domain", std::to_string(domain),
-                              "--out", out.string(), "--log-level", "warn"},
-                             (out.string() + ".log")});
+  std::vector<std::string> init_args{(bin / "parallax-initializer").string(), "--id", "900", "--domain",
+                                     std::to_string(domain), "--out", out.string(), "--log-level", "warn"};
+  if (!config.empty()) {
+    init_args.push_back("--config");
+    init_args.push_back(std::filesystem::absolute(config).string());
+  }
+  group.spawn(cli::ChildSpec{"initializer", init_args, (out.string() + ".log")});
 
   dds::Participant participant(static_cast<dds_domainid_t>(domain));
   dds::Topic<parallax_RobotKeyframe> robot_topic(participant, dds::kRobotKeyframeTopic);
