@@ -12,12 +12,17 @@
 // sample count. Args: r in percent (10: a feature the robot has tracked for a while, 100: a
 // fresh one), and whether the human keyframe carries the reported (noisy) pose with its
 // covariance (1) or the true pose with zero covariance (0). The initializer runs with
-// default options (2 views, coarse-to-fine search) and logs to bench_latency_initializer.log.
+// default options (2 views, coarse-to-fine search) and logs to bench_latency_initializer.log;
+// PARALLAX_BENCH_INITIALIZER_CONFIG=FILE passes `--config FILE` to it (A/B of agent options).
+// Every robot keyframe re-sends the same features against the same human keyframe, so with
+// the alignment memory (remember_alignment, the default) every keyframe after the first
+// starts from the kept alignment: the favourable case.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -67,10 +72,13 @@ struct Rig {
 
   Rig() {
     const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
-    group.spawn(cli::ChildSpec{"initializer",
-                               {(bin / "parallax-initializer").string(), "--id", std::to_string(kInitializer), "--domain",
-                                std::to_string(domain), "--log-level", "info"},
-                               "bench_latency_initializer.log"});
+    std::vector<std::string> args{(bin / "parallax-initializer").string(), "--id", std::to_string(kInitializer),
+                                  "--domain", std::to_string(domain), "--log-level", "info"};
+    if (const char* config = std::getenv("PARALLAX_BENCH_INITIALIZER_CONFIG")) {
+      args.push_back("--config");
+      args.push_back(std::filesystem::absolute(config).string());
+    }
+    group.spawn(cli::ChildSpec{"initializer", args, "bench_latency_initializer.log"});
     waitset.attach(update_ready, 1);
     if (!robot_writer.wait_for_readers(1, std::chrono::seconds(20))) {
       throw std::runtime_error("parallax-initializer did not appear on domain " + std::to_string(domain) +
