@@ -19,6 +19,15 @@ namespace {
 // χ² quantiles for the ANEES bounds of N = 5 runs × 3 dof: χ²(15) at 2.5 % and 97.5 %.
 constexpr double kChi2_15_lo = 6.262, kChi2_15_hi = 27.488;
 
+/// The EKF after the first n frames of seq (default RunOptions: seed 1, known target).
+std::unique_ptr<MonoSlam> run_first_frames(const SyntheticSequence& seq, int n) {
+  MonoSlam* raw = nullptr;
+  RunOptions o;
+  o.frames = n;
+  run_sequence(seq, o, &raw);
+  return std::unique_ptr<MonoSlam>(raw);
+}
+
 struct SeedRuns {
   std::vector<double> nees_sum;
 };
@@ -80,11 +89,7 @@ TEST(Office, DISABLED_FiveSeedsNoTargetSim3) {
 TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
   // a few frames in: the features are fresh inverse-depth ones (the case the update is for)
   const SyntheticSequence& seq = office_sequence(8);
-  MonoSlam* raw = nullptr;
-  RunOptions o;
-  o.frames = 8;
-  run_sequence(seq, o, &raw);
-  std::unique_ptr<MonoSlam> slam(raw);
+  const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 8);
   const State& s = slam->state();
   const int last = 7;
   const geometry::Camera cam(seq.intrinsics);
@@ -242,11 +247,7 @@ TEST(Office, BadInputIsRejectedCountedAndNeverReachesTheState) {
 // the most certain first, each with both descriptors.
 TEST(Office, KeyframeAnchorsAreTheMostCertainConvergedFeatures) {
   const SyntheticSequence& seq = office_sequence(40);
-  MonoSlam* raw = nullptr;
-  RunOptions o;
-  o.frames = 40;
-  run_sequence(seq, o, &raw);
-  std::unique_ptr<MonoSlam> slam(raw);
+  const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 40);
   const vision::Brief brief;
   const double ratio = EkfOptions{}.keyframe_sigma_ratio;
   const RobotKeyframe none = slam->make_keyframe(1, 0, brief, false, 0);

@@ -35,11 +35,14 @@ TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
   EXPECT_FALSE(c.human.keyframe_period_set);
   EXPECT_EQ(c.initializer.history_per_human, 16);
   EXPECT_EQ(c.initializer.max_views, 2);
+  EXPECT_EQ(c.robot.keyframe_anchors, 20);
+  EXPECT_TRUE(c.initializer.remember_alignment);
 }
 
 TEST(AgentConfig, ValuesAreRead) {
-  const auto p = write_tmp("ok.pbtxt", "robot { keyframe_every_frames: 4 keyframe_image_every: 0 }\nhuman { keyframe_period_s: 0.25 encoding: JPEG }\n"
-                                       "initializer { max_views: 1 }\n");
+  const auto p = write_tmp("ok.pbtxt", "robot { keyframe_every_frames: 4 keyframe_image_every: 0 keyframe_anchors: 0 }\n"
+                                       "human { keyframe_period_s: 0.25 encoding: JPEG }\n"
+                                       "initializer { max_views: 1 remember_alignment: false }\n");
   const AgentConfig c = load_agent_config(p);
   EXPECT_EQ(c.robot.keyframe_every_frames, 4);
   EXPECT_EQ(c.robot.keyframe_image_every, 0);
@@ -47,6 +50,8 @@ TEST(AgentConfig, ValuesAreRead) {
   EXPECT_DOUBLE_EQ(c.human.keyframe_period_s, 0.25);
   EXPECT_EQ(c.human.image.encoding, ImageEncoding::kJpeg);
   EXPECT_EQ(c.initializer.max_views, 1);
+  EXPECT_EQ(c.robot.keyframe_anchors, 0);
+  EXPECT_FALSE(c.initializer.remember_alignment);
 }
 
 TEST(AgentConfig, ErrorsNameFileLineColumnOrField) {
@@ -56,6 +61,8 @@ TEST(AgentConfig, ErrorsNameFileLineColumnOrField) {
   EXPECT_NE(error_of(zero).find("robot.keyframe_every_frames"), std::string::npos) << error_of(zero);
   const auto negative = write_tmp("negative.pbtxt", "robot { keyframe_image_every: -1 }\n");
   EXPECT_NE(error_of(negative).find("robot.keyframe_image_every"), std::string::npos) << error_of(negative);
+  const auto anchors = write_tmp("anchors.pbtxt", "robot { keyframe_anchors: -1 }\n");
+  EXPECT_NE(error_of(anchors).find("robot.keyframe_anchors"), std::string::npos) << error_of(anchors);
   const auto missing = write_tmp("missing.pbtxt", "coop_config: \"no_such_file.pbtxt\"\n");
   EXPECT_NE(error_of(missing).find("coop_config"), std::string::npos) << error_of(missing);
   EXPECT_NE(error_of("/nonexistent/agents.pbtxt").find("/nonexistent/agents.pbtxt"), std::string::npos);
