@@ -16,9 +16,11 @@
 ///      uv1 + (2 px, 0) and uv1 + (0, 2 px) (at the same depth z_c1) are projected into image 2;
 ///      the angle of the first difference is the in-plane rotation (Steering::kRotation), both
 ///      differences / 2 px form the local affine map (kAffine). The segment is split into up to
-///      8 stretches (one per 64 pixels), each steered at the depth of its centre;
+///      8 stretches (one per 64 pixels), each steered at the depth of its centre; where a
+///      stretch's map shrinks the patch below half_scale_below (√|det A|), the feature's
+///      half-resolution descriptor is compared instead, with the map 2·A (scale selection);
 ///   5. Hamming cost of the steered BRIEF at every segment pixel against the feature's
-///      (unsteered) robot descriptor; best b1 and best b2 among pixels farther than
+///      (unsteered) robot descriptor of the stretch's scale; best b1 and best b2 among pixels farther than
 ///      uniqueness_radius_px (Chebyshev) from the best: b1 > max_cost → kNoMatch,
 ///      b1 > uniqueness_ratio·b2 → kAmbiguous, b2 searched outside the best's cost basin
 ///      along the segment (see initializer.cpp); optional sub-pixel refinement (parabola
