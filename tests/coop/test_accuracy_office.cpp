@@ -69,6 +69,18 @@ OrbResult orb_pipeline(const test::SimPair& p, const cv::Mat& depth1) {
   return r;
 }
 
+/// The office keyframe pair at `frame` (robot and human), `max_features` robot features with
+/// σ_ρ = 0.3 ρ and depth perturbation `seed`; the human's true or reported pose.
+test::SimPair office_pair(const sim::Scenario& scenario, const std::shared_ptr<const sim::Renderer>& renderer, int frame,
+                          std::uint64_t seed, bool reported = false, int max_features = 100) {
+  test::SimPairOptions so;
+  so.robot_frame = so.human_frame = frame;
+  so.max_features = max_features;
+  so.seed = seed;
+  so.reported_human_pose = reported;
+  return test::make_sim_pair(scenario, renderer, so, coop::CoopOptions{}.brief);
+}
+
 struct OfficeResult {
   double precision = 0, recall = 0, orb_precision = 0, pixels_per_feature = 0;
   long long eligible = 0;
@@ -84,11 +96,7 @@ OfficeResult run_office(const coop::CoopOptions& o = {}) {
     file.scenario.seed = seed;  // image noise of every frame
     auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
     for (int frame : {60 * static_cast<int>(seed), 60 * static_cast<int>(seed) + 300}) {
-      test::SimPairOptions so;
-      so.robot_frame = so.human_frame = frame;
-      so.max_features = 100;
-      so.seed = seed * 1000 + frame;
-      const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+      const test::SimPair p = office_pair(file.scenario, renderer, frame, seed * 1000 + frame);
       coop::CoopDiagnostics d;
       const LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
       const test::MatchScore s = test::score(p, u, o.min_parallax_rad);
@@ -170,12 +178,7 @@ TEST(AccuracyOffice, CoarseToFineFindsWhatTheExhaustiveSearchFinds) {
     file.scenario.seed = seed;
     auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
     for (bool reported : {false, true}) {
-      test::SimPairOptions so;
-      so.robot_frame = so.human_frame = 60 * static_cast<int>(seed) + 300;
-      so.max_features = 100;
-      so.seed = seed * 1000 + 7;
-      so.reported_human_pose = reported;
-      const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, fine.brief);
+      const test::SimPair p = office_pair(file.scenario, renderer, 60 * static_cast<int>(seed) + 300, seed * 1000 + 7, reported);
       coop::CoopDiagnostics df, dc;
       const LandmarkUpdate uf = coop::initialize(p.robot, p.human, fine, &df);
       const LandmarkUpdate uc = coop::initialize(p.robot, p.human, coarse, &dc);
@@ -213,12 +216,7 @@ TEST(AccuracyOffice, ViewAlignmentShrinksTheSearchAndKeepsTheMatches) {
   for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
     file.scenario.seed = seed;
     auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-    test::SimPairOptions so;
-    so.robot_frame = so.human_frame = 60 * static_cast<int>(seed) + 300;
-    so.max_features = 100;
-    so.seed = seed * 1000 + 11;
-    so.reported_human_pose = true;
-    const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, plain.brief);
+    const test::SimPair p = office_pair(file.scenario, renderer, 60 * static_cast<int>(seed) + 300, seed * 1000 + 11, true);
     coop::CoopDiagnostics dp, da;
     const LandmarkUpdate up = coop::initialize(p.robot, p.human, plain, &dp);
     const LandmarkUpdate ua = coop::initialize(p.robot, p.human, aligned, &da);
@@ -276,10 +274,7 @@ TEST(AccuracyOffice, HalfResolutionDescriptorWinsWhereTheViewShrinksThePatch) {
     file.scenario.seed = seed;
     auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
     for (int frame : {60 * static_cast<int>(seed), 60 * static_cast<int>(seed) + 300}) {
-      test::SimPairOptions so;
-      so.robot_frame = so.human_frame = frame;
-      so.seed = seed * 1000 + frame;
-      const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+      const test::SimPair p = office_pair(file.scenario, renderer, frame, seed * 1000 + frame);
       sim::AgentSimulator rsim(file.scenario, test::find_agent(file.scenario, AgentRole::kRobot), renderer);
       const cv::Mat depth1 = rsim.frame(frame).depth;
       const cv::Mat s2 = brief.smooth(p.human.image);
@@ -346,13 +341,9 @@ TEST(AccuracyOffice, ScaleSelectionRaisesRecall) {
 TEST(AccuracyOffice, AnchorsAlignASmallKeyframe) {
   auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
   auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-  test::SimPairOptions so;
-  so.robot_frame = so.human_frame = 300;
-  so.max_features = 46;
-  so.reported_human_pose = true;
   coop::CoopOptions o;
   o.align_features = 40;
-  const test::SimPair p = test::make_sim_pair(file.scenario, renderer, so, o.brief);
+  const test::SimPair p = office_pair(file.scenario, renderer, 300, 1, true, 46);
   ASSERT_EQ(p.robot.features.size(), 46u);
   RobotKeyframe small = p.robot, anchored = p.robot;
   small.features.resize(6);
