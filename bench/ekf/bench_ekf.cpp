@@ -52,8 +52,9 @@ const Frames& frames() {
   return f;
 }
 
-ekf::EkfOptions options_for(int n) {
+ekf::EkfOptions options_for(int n, int corner_grid) {
   ekf::EkfOptions o;
+  o.corner_grid = corner_grid;
   o.min_features_in_view = n;
   o.max_new_per_frame = n;
   o.max_features_in_state = n;
@@ -62,9 +63,9 @@ ekf::EkfOptions options_for(int n) {
 }
 
 void BM_FrameCost(benchmark::State& bs) {
-  const int n = static_cast<int>(bs.range(0));
+  const int n = static_cast<int>(bs.range(0)), grid = static_cast<int>(bs.range(1));
   const Frames& f = frames();
-  auto slam = std::make_unique<ekf::MonoSlam>(f.K, options_for(n));
+  auto slam = std::make_unique<ekf::MonoSlam>(f.K, options_for(n, grid));
   // warm-up: fill the map
   int i = 0;
   for (; i < 20; ++i) slam->process_frame(f.stamps[i], f.gray[i]);
@@ -73,7 +74,7 @@ void BM_FrameCost(benchmark::State& bs) {
   for (auto _ : bs) {
     if (i >= static_cast<int>(f.gray.size())) {  // restart the sequence (fresh filter, untimed)
       bs.PauseTiming();
-      slam = std::make_unique<ekf::MonoSlam>(f.K, options_for(n));
+      slam = std::make_unique<ekf::MonoSlam>(f.K, options_for(n, grid));
       for (i = 0; i < 20; ++i) slam->process_frame(f.stamps[i], f.gray[i]);
       bs.ResumeTiming();
     }
@@ -92,7 +93,12 @@ void BM_FrameCost(benchmark::State& bs) {
   bs.counters["update_ms"] = update / count;
   bs.counters["map_ms"] = map / count;
 }
-BENCHMARK(BM_FrameCost)->Arg(25)->Arg(50)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond)->Iterations(200);
+// Second argument: corner_grid (3, the default, against 1, the whole image, in the same run).
+BENCHMARK(BM_FrameCost)
+    ->ArgNames({"features", "grid"})
+    ->ArgsProduct({{25, 50, 100, 200}, {3, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(200);
 
 // The EKF update alone: N inverse-depth features, all measured (m = 2N rows).
 void BM_Update(benchmark::State& bs) {

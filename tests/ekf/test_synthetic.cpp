@@ -72,14 +72,10 @@ TEST(Office, FiveSeedsKnownTargetSe3AndConsistency) {
   EXPECT_LE(anees, kChi2_15_hi / 5);
 }
 
-// Without the target the scale is unobservable (set by the ρ0 prior) and drifts; evaluated with
-// one Sim(3) alignment over the whole run.
-// Issue 4's target (RMSE ≤ 2 % of the distance, Sim(3)) is NOT met yet: measured 1.6–3.9 %
-// on seeds 1–5 (README "Status"; why: README "EKF per-frame cost and accuracy" — scale drift
-// with the hand-held motion prior and the start-up transient before the scale is decided).
-// Disabled so CI runs the suites that pass; the threshold is
-// the issue's, unchanged. Run with --gtest_also_run_disabled_tests.
-TEST(Office, DISABLED_FiveSeedsNoTargetSim3) {
+// Without the target the scale is unobservable (set in the first frames by the ρ0 prior and
+// the velocity prior); evaluated with one Sim(3) alignment over the whole run. Issue 4's
+// target: RMSE ≤ 2 % of the distance travelled.
+TEST(Office, FiveSeedsNoTargetSim3) {
   SeedRuns runs;
   five_seeds(false, runs);
 }
@@ -344,3 +340,4 @@ TEST(Office, KeyframeAndRunFolder) {
 
 }  // namespace
 }  // namespace parallax::ekf::test
+

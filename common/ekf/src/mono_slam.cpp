@@ -482,8 +482,9 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
   co.min_distance = options_.corner_min_distance;
   co.border = std::max(options_.image_border, options_.patch_size + 1);
   co.exclude_radius = options_.corner_min_distance;
-  // Detect in the emptiest cells of a 4×4 grid only (Civera's code searches random boxes
-  // without features; a full-image Shi–Tomasi pass costs several ms).
+  // Detect in the emptiest cells of a corner_grid × corner_grid grid (Civera's code searches
+  // random boxes without features): spreads the features over the image and avoids a
+  // full-image Shi–Tomasi pass.
   const int kGrid = std::max(1, options_.corner_grid);
   const int cw = (gray.cols + kGrid - 1) / kGrid, ch = (gray.rows + kGrid - 1) / kGrid;
   std::vector<int> count(kGrid * kGrid, 0);

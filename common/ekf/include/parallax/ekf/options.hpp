@@ -43,10 +43,11 @@ struct EkfOptions {
   double delete_min_ratio = 0.5;
   double corner_quality = 0.01;
   /// New corners are searched in the emptiest cells of a corner_grid × corner_grid grid
-  /// (1: the whole image at once). Measured on the office world: 4×4 cells save ~2/3 of the
-  /// detection time but pick weaker corners (relative quality per cell) and the trajectory error
-  /// grows ~5× (tests/ekf), so the default is the whole image.
-  int corner_grid = 1;
+  /// (1: the whole image at once), at most 2 per cell per frame. Spreading the features over
+  /// the image is what holds the scale without a target: office.pbtxt, 5 seeds, Sim(3) RMSE
+  /// 1.6–3.9 % with 1 cell, 0.13–0.25 % with 2×2, 0.13–0.29 % with 3×3, 0.18–0.35 % with 4×4;
+  /// with the known target 0.08–0.13 % (1 cell) and 0.02–0.12 % (3×3). README "EKF".
+  int corner_grid = 3;
   /// Absolute corner strength for a new feature: min eigenvalue of the patch's mean structure
   /// tensor, (gray levels/px)² (image noise σ = 2 gives ≈ 2; textured corners give hundreds).
   double min_corner_eigen = 25.0;
@@ -56,8 +57,9 @@ struct EkfOptions {
   // --- initialisation -----------------------------------------------------------------------
   /// Undelayed inverse depth: ρ0 and σ_ρ (1/m). Civera's code: 1, 1. For indoor scenes
   /// 1–6 m we use ρ0 = 0.5, σ_ρ = 0.5 (2 m; 95 % interval depth ∈ [0.5 m, ∞) for ρ ≤ 2):
-  /// tests/ekf (office.pbtxt, known target) gives 0.08–0.13 % RMSE with it. Without a target
-  /// this prior alone sets the scale, which then drifts (Sim(3) RMSE 1.6–3.9 %, see README).
+  /// tests/ekf (office.pbtxt) gives 0.02–0.12 % RMSE with it and the known target. Without a
+  /// target this prior (with the velocity prior) sets the scale in the first frames: the
+  /// whole-run Sim(3) scale is 0.81–0.98 on seeds 1–5, RMSE 0.13–0.29 % (README "EKF").
   double init_rho = 0.5;
   double init_sigma_rho = 0.5;
   double linearity_threshold = 0.1;  ///< convert inverse depth → XYZ when L < this
