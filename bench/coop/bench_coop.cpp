@@ -41,7 +41,8 @@ BENCHMARK(BM_CoopInitialize)->Unit(benchmark::kMillisecond);
 // The conditions of a live run: features as uncertain as a robot keyframes them (σ_ρ/ρ =
 // 10 %…100 %, a fresh feature is at 100 %) and the human's reported pose with its covariance
 // (σ 2 cm, 0.01 rad in office.pbtxt), which widens every segment into a band. Args: σ_ρ/ρ in
-// percent, reported pose (0/1), coarse_stride (1: every segment pixel described).
+// percent, reported pose (0/1), coarse_stride (1: every segment pixel described), BRIEF
+// row_batches (1: eight row neighbours per pass, the default; 0: one pixel at a time).
 const test::SimPair& live_pair(int rel_sigma_pct, bool reported) {
   static std::map<std::pair<int, bool>, test::SimPair> cache;
   auto it = cache.find({rel_sigma_pct, reported});
@@ -53,6 +54,7 @@ void BM_CoopInitializeLive(benchmark::State& state) {
   const test::SimPair& p = live_pair(static_cast<int>(state.range(0)), state.range(1) != 0);
   coop::CoopOptions o;
   o.coarse_stride = static_cast<int>(state.range(2));
+  o.brief.row_batches = state.range(3) != 0;
   coop::CoopDiagnostics d;
   for (auto _ : state) {
     LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
@@ -81,9 +83,37 @@ void BM_CoopInitializeLive(benchmark::State& state) {
   state.counters["align_inliers"] = d.views[0].align_inliers;
 }
 BENCHMARK(BM_CoopInitializeLive)
-    ->ArgsProduct({{10, 30, 100}, {0, 1}, {1, 2, 3}})
-    ->ArgNames({"sigma_pct", "reported", "stride"})
+    ->ArgsProduct({{10, 30, 100}, {0, 1}, {1, 2, 3}, {1, 0}})
+    ->ArgNames({"sigma_pct", "reported", "stride", "row_batches"})
     ->Unit(benchmark::kMillisecond);
+
+// BRIEF alone on the office human image: 512 pixels, as runs of `run` consecutive pixels of
+// a row (8: a dense band along a shallow segment; 1: isolated pixels), one affine map,
+// row_batches on/off.
+void BM_BriefBatch(benchmark::State& state) {
+  const test::SimPair& p = pair();
+  const int run = static_cast<int>(state.range(0));
+  vision::BriefOptions bo;
+  bo.row_batches = state.range(1) != 0;
+  const vision::Brief brief(bo);
+  const cv::Mat s = brief.smooth(p.human.image);
+  std::vector<Vec2> uvs;
+  for (int k = 0; static_cast<int>(uvs.size()) < 512; ++k) {
+    const int y = 60 + (k * 7) % 360, x0 = 60 + (k * 37) % 500;
+    for (int i = 0; i < run; ++i) uvs.emplace_back(x0 + i, y);
+  }
+  Mat2 A;
+  A << 0.9, -0.35, 0.2, 1.15;
+  std::vector<Descriptor> out;
+  std::vector<std::uint8_t> ok;
+  for (auto _ : state) {
+    brief.describe_many_affine(s, uvs, A, out, ok);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["per_descriptor_ns"] =
+      benchmark::Counter(static_cast<double>(uvs.size()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_BriefBatch)->ArgsProduct({{1, 2, 4, 8}, {1, 0}})->ArgNames({"run", "row_batches"});
 
 void BM_OrbBruteForce(benchmark::State& state) {
   const test::SimPair& p = pair();

@@ -162,7 +162,7 @@ TEST(AccuracyOffice, DISABLED_IssueTargets) {
   EXPECT_GT(r.precision, r.orb_precision);
 }
 
-// The coarse-to-fine search (coarse_stride 2, the default) against describing every segment
+// The coarse-to-fine search (coarse_stride 3, the default) against describing every segment
 // pixel (stride 1), on office pairs with the human's true pose (thin band) and with its
 // reported pose and covariance (band widened to ±10–20 px, where the lattice matters): it
 // must find the same matches — same status and pixel for ≥ 95 % of the features, and no
@@ -171,7 +171,7 @@ TEST(AccuracyOffice, CoarseToFineFindsWhatTheExhaustiveSearchFinds) {
   auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
   coop::CoopOptions fine, coarse;
   fine.coarse_stride = 1;
-  ASSERT_EQ(coarse.coarse_stride, 2);
+  ASSERT_EQ(coarse.coarse_stride, 3);
   int features = 0, same = 0, correct_fine = 0, correct_coarse = 0;
   long long cand_fine = 0, cand_coarse = 0;
   for (std::uint64_t seed : {1u, 4u}) {
@@ -195,7 +195,7 @@ TEST(AccuracyOffice, CoarseToFineFindsWhatTheExhaustiveSearchFinds) {
     }
   }
   std::cout << "[ coarse-to-fine ] same result for " << same << "/" << features << " features; correct matches "
-            << correct_coarse << " (stride 2) vs " << correct_fine << " (stride 1); descriptors computed "
+            << correct_coarse << " (stride 3) vs " << correct_fine << " (stride 1); descriptors computed "
             << cand_coarse << " vs " << cand_fine << "\n";
   EXPECT_GE(same, 0.95 * features);
   EXPECT_GE(correct_coarse, 0.98 * correct_fine);

@@ -3,6 +3,7 @@
 
 #include <bit>
 #include <cmath>
+#include <algorithm>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -169,4 +170,44 @@ TEST(Brief, NearestSamplingAtIntegerPixels) {
   for (std::size_t i = 0; i < uvs.size(); ++i) mean += Brief::distance(a[i], b[i]);
   mean /= uvs.size();
   EXPECT_LT(mean, 16.0);
+}
+
+// The batch path describes up to eight neighbouring pixels of a row in one pass (AVX2): it must
+// give exactly the descriptors of one pixel at a time, for dense runs, sparse windows, repeated
+// pixels, unsorted input, windows at the right edge and pixels too close to the border.
+TEST(Brief, BatchOfRowNeighboursEqualsOnePixelAtATime) {
+  Brief brief;
+  const cv::Mat s = brief.smooth(textured(320, 240, 9));
+  std::mt19937 rng(3);
+  std::vector<Vec2> uvs;
+  for (int x = 40; x < 90; ++x) uvs.emplace_back(x, 120);             // a dense run
+  for (int x = 40; x < 120; x += 2) uvs.emplace_back(x, 60);          // every other pixel
+  for (int x = 100; x < 140; x += 3) uvs.emplace_back(x, 61);
+  uvs.emplace_back(55, 120);                                          // repeated pixel
+  uvs.emplace_back(55, 120);
+  for (int x = 320 - 40; x < 320; ++x) uvs.emplace_back(x, 150);      // runs into the border
+  for (int y = 0; y < 240; y += 7) uvs.emplace_back(30, y);           // a column, both borders
+  std::uniform_int_distribution<int> ux(0, 319), uy(0, 239);
+  for (int i = 0; i < 300; ++i) uvs.emplace_back(ux(rng), uy(rng));
+  std::shuffle(uvs.begin(), uvs.end(), rng);
+  Eigen::Matrix2d A;
+  A << 0.9, -0.35, 0.2, 1.15;  // an affine steering, as the matcher uses
+  for (const Eigen::Matrix2d& M : {Eigen::Matrix2d(Eigen::Matrix2d::Identity()), A}) {
+    std::vector<Descriptor> batch;
+    std::vector<std::uint8_t> ok;
+    brief.describe_many_affine(s, uvs, M, batch, ok);
+    ASSERT_EQ(batch.size(), uvs.size());
+    int valid = 0;
+    for (std::size_t i = 0; i < uvs.size(); ++i) {
+      std::vector<Descriptor> one;
+      std::vector<std::uint8_t> ok1;
+      brief.describe_many_affine(s, {uvs[i]}, M, one, ok1);
+      ASSERT_EQ(ok[i], ok1[0]) << "pixel " << uvs[i].transpose();
+      if (!ok[i]) continue;
+      ++valid;
+      EXPECT_EQ(Brief::distance(batch[i], one[0]), 0) << "pixel " << uvs[i].transpose();
+    }
+    EXPECT_GT(valid, 200);
+    EXPECT_LT(valid, static_cast<int>(uvs.size()));  // some were too close to the border
+  }
 }

@@ -186,12 +186,15 @@ class FeatureMatcher {
     } else {
       const Vec2 dir = seg->uv_far - seg->uv_near;
       const bool thin = !(out.diag.band_px >= stride);
-      const bool x_major = std::abs(dir.x()) >= std::abs(dir.y());
+      // A thin band is sampled on every s-th column for a shallow segment (|slope| < 1/2) and
+      // on every s-th row otherwise: each band pixel is then within s − 1 of a coarse one,
+      // and the rows' runs stay whole for the row-batched BRIEF (vision::Brief, 8 at a time).
+      const bool by_rows = std::abs(dir.y()) >= 0.5 * std::abs(dir.x());
       auto lattice = [stride](double c) { return static_cast<long>(std::lround(c)) % stride == 0; };
       which_.clear();
       for (std::size_t i = 0; i < npx; ++i) {
         const Vec2& q = seg->pixels[i];
-        const bool coarse = thin ? lattice(x_major ? q.x() : q.y()) : (lattice(q.x()) && lattice(q.y()));
+        const bool coarse = thin ? lattice(by_rows ? q.y() : q.x()) : (lattice(q.x()) && lattice(q.y()));
         if (coarse) which_.push_back(i);
       }
       evaluate(which_);

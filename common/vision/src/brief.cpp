@@ -1,5 +1,6 @@
 #include "parallax/vision/brief.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -8,6 +9,10 @@
 #include <string>
 
 #include <opencv2/imgproc.hpp>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 namespace parallax::vision {
 
@@ -95,6 +100,42 @@ void describe_at_nearest(const float* base, const NearestTable& t, Descriptor& o
   }
   std::memcpy(out.data(), words, sizeof(words));
 }
+
+#if defined(__AVX2__)
+/// Eight nearest-pixel descriptors at once, at the consecutive pixels base[0], …, base[7] of
+/// one row: each pair's two samples are one unaligned 8-float load each, so one compare gives
+/// that pair's bit for all eight (a byte per pair); the bytes are then transposed into the
+/// eight descriptors' words (the movemask bit-matrix transpose). `want` selects the
+/// descriptors written (bit k: out[k]). Bit-identical to describe_at_nearest (the same
+/// float comparisons, ordered quiet "<").
+void describe8_nearest(const float* base, const NearestTable& t, std::uint8_t want, Descriptor* const* out) {
+  alignas(32) std::uint8_t masks[Brief::kBits];
+  const int* ox = t.off_x.data();
+  const int* oy = t.off_y.data();
+  for (int j = 0; j < Brief::kBits; ++j) {
+    const __m256 a = _mm256_loadu_ps(base + ox[j]);
+    const __m256 b = _mm256_loadu_ps(base + oy[j]);
+    masks[j] = static_cast<std::uint8_t>(_mm256_movemask_ps(_mm256_cmp_ps(a, b, _CMP_LT_OQ)));
+  }
+  std::uint64_t words[8][4] = {};
+  for (int blk = 0; blk < Brief::kBits / 32; ++blk) {  // pairs 32·blk … 32·blk + 31
+    const __m256i v = _mm256_load_si256(reinterpret_cast<const __m256i*>(masks + 32 * blk));
+    for (int k = 0; k < 8; ++k) {
+      // bit k of every byte to the byte's top bit (16-bit lanes: bits never cross into a
+      // byte's top bit from the other byte), then one bit per byte
+      const __m256i sh = _mm256_sll_epi16(v, _mm_cvtsi32_si128(7 - k));
+      const auto bits = static_cast<std::uint32_t>(_mm256_movemask_epi8(sh));
+      words[k][blk >> 1] |= static_cast<std::uint64_t>(bits) << (32 * (blk & 1));
+    }
+  }
+  for (int k = 0; k < 8; ++k) {
+    if (want & (1u << k)) std::memcpy(out[k]->data(), words[k], sizeof(words[k]));
+  }
+}
+constexpr bool kHaveDescribe8 = true;
+#else
+constexpr bool kHaveDescribe8 = false;
+#endif
 
 }  // namespace
 
@@ -186,9 +227,19 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
   if (smoothed.empty() || smoothed.type() != CV_32FC1 || !A.allFinite()) return;
   const int r = is_rotation(A) ? radius_ : radius(A);
   const int step = static_cast<int>(smoothed.step1());
+  const bool nearest_integer = options_.nearest_on_integer_pixels;
   thread_local std::vector<ResolvedPair> table;
+  thread_local std::vector<ResolvedPair> integer_table;
   thread_local NearestTable nearest;
+  thread_local std::vector<std::size_t> integer_px;  // integer pixels, for the 8-wide path
+  integer_px.clear();
   bool have_integer_table = false;
+  auto integer_setup = [&] {
+    if (have_integer_table) return;
+    resolve(pairs_, A, 0.0, 0.0, step, integer_table, nearest_integer);
+    if (nearest_integer) nearest.from(integer_table);
+    have_integer_table = true;
+  };
   for (std::size_t i = 0; i < uvs.size(); ++i) {
     const Vec2& uv = uvs[i];
     if (!uv.allFinite()) continue;
@@ -197,25 +248,65 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
     const double fx = uv.x() - bx, fy = uv.y() - by;
     if (fx == 0.0 && fy == 0.0) {
       // Integer pixels (the discretised segment): one table for the whole batch.
-      if (!have_integer_table) {
-        resolve(pairs_, A, 0.0, 0.0, step, table, options_.nearest_on_integer_pixels);
-        if (options_.nearest_on_integer_pixels) nearest.from(table);
-        have_integer_table = true;
+      integer_setup();
+      if (nearest_integer && kHaveDescribe8 && options_.row_batches) {
+        integer_px.push_back(i);  // described below, eight neighbours of a row at a time
+        continue;
       }
       const float* base = smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx);
-      if (options_.nearest_on_integer_pixels) {
+      if (nearest_integer) {
         describe_at_nearest(base, nearest, out[i]);
       } else {
-        describe_at(base, step, table, out[i]);
+        describe_at(base, step, integer_table, out[i]);
       }
       ok[i] = 1;
       continue;
     }
     resolve(pairs_, A, fx, fy, step, table);
-    have_integer_table = false;
     describe_at(smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx), step, table, out[i]);
     ok[i] = 1;
   }
+  if (integer_px.empty()) return;
+#if defined(__AVX2__)
+  // Row-major order; a window of 8 pixels [x0, x0 + 8) of one row is described in one pass
+  // when it holds ≥ 2 of the pixels and its last pixel keeps the patch inside the image.
+  auto px = [&](std::size_t i) { return std::pair<int, int>(static_cast<int>(uvs[i].y()), static_cast<int>(uvs[i].x())); };
+  std::sort(integer_px.begin(), integer_px.end(), [&](std::size_t a, std::size_t b) { return px(a) < px(b); });
+  const int x_limit = smoothed.cols - 1 - r;  // a window's last pixel must not pass it
+  std::size_t k = 0;
+  while (k < integer_px.size()) {
+    const auto [y, x0] = px(integer_px[k]);
+    std::size_t e = k + 1;
+    while (e < integer_px.size() && px(integer_px[e]).first == y && px(integer_px[e]).second < x0 + 8) ++e;
+    const float* base = smoothed.ptr<float>(y) + x0;
+    if (e - k >= 2 && x0 + 7 <= x_limit) {
+      Descriptor* dst[8] = {};
+      std::uint8_t want = 0;
+      for (std::size_t m = k; m < e; ++m) {
+        const int dx = px(integer_px[m]).second - x0;
+        if (want & (1u << dx)) {  // the same pixel twice: copy after the pass
+          continue;
+        }
+        want |= static_cast<std::uint8_t>(1u << dx);
+        dst[dx] = &out[integer_px[m]];
+      }
+      describe8_nearest(base, nearest, want, dst);
+      for (std::size_t m = k; m < e; ++m) {
+        const std::size_t i = integer_px[m];
+        Descriptor* d = dst[px(i).second - x0];
+        if (d != &out[i]) out[i] = *d;
+        ok[i] = 1;
+      }
+    } else {
+      for (std::size_t m = k; m < e; ++m) {
+        const std::size_t i = integer_px[m];
+        describe_at_nearest(smoothed.ptr<float>(px(i).first) + px(i).second, nearest, out[i]);
+        ok[i] = 1;
+      }
+    }
+    k = e;
+  }
+#endif
 }
 
 bool Brief::is_rotation(const Mat2& A) {

@@ -81,7 +81,7 @@ struct CoopOptions {
   /// Coarse-to-fine search along the segment: 1 describes every pixel; s > 1 describes every
   /// s-th pixel (an s×s lattice in a widened band), then all pixels within s − 1 of the coarse
   /// pixels with cost ≤ max_cost / uniqueness_ratio + coarse_margin_bits.
-  int coarse_stride = 2;
+  int coarse_stride = 3;
   int coarse_margin_bits = 16;
   /// View alignment (beyond the seed; see initializer.cpp align_view): estimate the second
   /// view's pose error (MAP under its covariance) from the align_features most certain

@@ -39,6 +39,10 @@ struct BriefOptions {
   /// 2 loads per bit instead of 8 multiply-adds. Unmapped (A = I) pairs are integers, so the
   /// robot's descriptors are the same either way.
   bool nearest_on_integer_pixels = true;
+  /// With nearest sampling, describe_many*() describes up to eight neighbouring pixels of one
+  /// row in one pass (AVX2 builds; bit-identical). false: one pixel at a time (the baseline
+  /// bench_coop measures it against).
+  bool row_batches = true;
 };
 
 class Brief {
