@@ -300,6 +300,8 @@ void InitializerNode::write_metrics() const {
   j["no_candidate_view"] = c.no_candidate;
   j["views_aligned"] = c.alignments;
   j["views_matched_against_kept_alignment"] = c.aligned_reused;
+  j["causal_selection"] = service_.options().causal;
+  j["causal_cap_dropped"] = c.causal_cap_dropped;
   j["duplicates_ignored"] = duplicates_ + c.human_duplicates;
   j["messages_rejected"] = rejected_total_;
   j["rejected_by_reason"] = rejected_;

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
     o.name = "initializer";
     o.domain = args.domain;
     o.service = cfg.initializer;
+    o.service.causal = args.deterministic;  // the same updates however far ahead a human runs
     o.deterministic = args.deterministic;
     o.deterministic_wait_s = cfg.initializer_deterministic_wait_s;
     o.out_dir = args.out;

@@ -81,20 +81,42 @@ void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
         ++updates_duplicate_;
         continue;
       }
-      const ekf::CoopStats cs = slam_.apply_cooperative(update);
       answered_.insert(update.keyframe_seq);
-      applied_log_.emplace_back(update.keyframe_seq, frames_processed_);
-      ++updates_applied_;
-      coop_features_applied_ += cs.applied;
-      for (const auto& m : update.matches) features_initialized_ += m.status == MatchStatus::kInitialized ? 1 : 0;
       if (auto it = awaiting_.find(update.keyframe_seq); it != awaiting_.end()) {
         latency_ms_.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - it->second.at).count());
         awaiting_.erase(it);
       }
-      log().debug("update for keyframe {}: {} applied, {} gated, {} deleted meanwhile", update.keyframe_seq, cs.applied,
-                  cs.gated, cs.ignored_deleted);
+      if (options_.deterministic) {
+        parked_.emplace(update.keyframe_seq, update);
+      } else {
+        apply_update(update);
+      }
     }
+  }
+}
+
+void RobotNode::apply_update(const LandmarkUpdate& update) {
+  const ekf::CoopStats cs = slam_.apply_cooperative(update);
+  applied_log_.emplace_back(update.keyframe_seq, frames_processed_);
+  ++updates_applied_;
+  coop_features_applied_ += cs.applied;
+  for (const auto& m : update.matches) features_initialized_ += m.status == MatchStatus::kInitialized ? 1 : 0;
+  log().debug("update for keyframe {}: {} applied, {} gated, {} deleted meanwhile", update.keyframe_seq, cs.applied,
+              cs.gated, cs.ignored_deleted);
+}
+
+void RobotNode::apply_parked(std::int64_t frames, bool all) {
+  for (auto it = parked_.begin(); it != parked_.end();) {
+    const auto f = sent_frame_.find(it->first);
+    const bool due = all || f == sent_frame_.end() || f->second + options_.deterministic_lag_frames <= frames;
+    if (!due) {
+      ++it;
+      continue;
+    }
+    apply_update(it->second);
+    if (f != sent_frame_.end()) sent_frame_.erase(f);
+    it = parked_.erase(it);
   }
 }
 
@@ -107,6 +129,7 @@ void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
   if (uncertain < options_.min_keyframe_features) return;
   dds_->keyframe_writer.write(*dds::to_msg(kf));
   awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};
+  if (options_.deterministic) sent_frame_[kf.seq] = frame_index;
   ++next_seq_;
   ++keyframes_sent_;
   last_keyframe_frame_ = frame_index;
@@ -164,6 +187,7 @@ int RobotNode::run() {
         }
         poll_updates(true, std::chrono::milliseconds(20));
       }
+      apply_parked(frames, false);
     }
     const ekf::FrameStats stats = slam_.process_frame(frame->stamp, frame->gray);
     ++frames;
@@ -200,6 +224,7 @@ int RobotNode::run() {
          !shutdown_.requested()) {
     poll_updates(true, std::chrono::milliseconds(50));
   }
+  apply_parked(frames, true);  // the last keyframes' updates count too
   const double duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   nlohmann::json j;

@@ -73,10 +73,17 @@ class RobotNode {
     std::chrono::steady_clock::time_point at;
   };
   std::map<KeyframeSeq, Sent> awaiting_;      ///< keyframes sent, update not yet received
+  std::map<KeyframeSeq, std::int64_t> sent_frame_;  ///< deterministic mode: each keyframe's frame
+  /// Deterministic mode: updates received but not yet applied. Each is applied just before
+  /// frame (its keyframe's frame + lag) — the same frame in every run — or, if it arrived
+  /// later than that (the bounded wait timed out), before the next frame.
+  std::map<KeyframeSeq, LandmarkUpdate> parked_;
   std::set<KeyframeSeq> answered_;            ///< updates applied (duplicates ignored)
   std::vector<double> latency_ms_;            ///< keyframe publish → update receipt
   std::vector<std::pair<KeyframeSeq, std::int64_t>> applied_log_;  ///< (keyframe seq, frames processed at receipt)
   std::int64_t frames_processed_ = 0;
+  void apply_update(const LandmarkUpdate& update);
+  void apply_parked(std::int64_t frames, bool all);
   long long updates_applied_ = 0, updates_duplicate_ = 0, updates_rejected_ = 0, updates_foreign_ = 0;
   long long features_initialized_ = 0, coop_features_applied_ = 0;
   long long keyframes_sent_ = 0, waits_timed_out_ = 0;

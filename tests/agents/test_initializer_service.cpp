@@ -113,3 +113,74 @@ TEST(InitializerService, KeptAlignmentIsUsedForTheSameRobotsLaterKeyframes) {
 
 }  // namespace
 }  // namespace parallax::initializer
+
+namespace parallax::initializer {
+namespace {
+
+/// 40 keyframes of one human, 0.5 s apart (the office keyframe at frame 300 under new seqs).
+std::vector<HumanKeyframe> human_stream() {
+  std::vector<HumanKeyframe> out;
+  for (int k = 0; k < 40; ++k) {
+    HumanKeyframe h = pairs().big.human;
+    h.seq = static_cast<KeyframeSeq>(k);
+    h.stamp = from_seconds(0.5 * k);
+    out.push_back(std::move(h));
+  }
+  return out;
+}
+
+std::vector<KeyframeSeq> chosen_seqs(const LandmarkUpdate& u) {
+  std::vector<KeyframeSeq> s;
+  for (const auto& v : u.views) s.push_back(v.seq);
+  return s;
+}
+
+// Deterministic runs: a human process may publish its whole sequence before a robot's keyframe
+// arrives. With causal selection the robot keyframe (t = 10 s) is answered from the same human
+// keyframes as in real time — the newest with stamp ≤ t — and keyframes no robot can select
+// any more are dropped; without it, it gets the newest of whatever is held.
+TEST(InitializerService, CausalSelectionGivesTheRealTimeAnswerWhateverTheHumanIsAhead) {
+  const RobotKeyframe& kf = pairs().big.robot;
+  ASSERT_EQ(kf.stamp, from_seconds(10.0));
+  const auto stream = human_stream();
+  ServiceOptions o;
+  o.causal = true;
+  // Real time: the human keyframes up to the robot's stamp, then the robot keyframe.
+  InitializerService live(o);
+  for (const auto& h : stream) {
+    if (h.stamp <= kf.stamp) live.add_human_keyframe(h);
+  }
+  const LandmarkUpdate a = live.process(kf, 0);
+  // The human ran ahead: all 40 first.
+  InitializerService ahead(o);
+  for (const auto& h : stream) ahead.add_human_keyframe(h);
+  EXPECT_EQ(ahead.history_size(101), 40u);  // no robot heard from yet: only the cap applies
+  const LandmarkUpdate b = ahead.process(kf, 0);
+  ASSERT_EQ(chosen_seqs(a).size(), 2u);
+  EXPECT_EQ(chosen_seqs(a), (std::vector<KeyframeSeq>{20, 19}));
+  EXPECT_EQ(chosen_seqs(b), chosen_seqs(a));
+  ASSERT_EQ(a.matches.size(), b.matches.size());
+  for (std::size_t i = 0; i < a.matches.size(); ++i) {
+    EXPECT_EQ(a.matches[i].status, b.matches[i].status) << i;
+    EXPECT_EQ(a.matches[i].uv_second, b.matches[i].uv_second) << i;
+  }
+  // Only the 16 newest with stamp ≤ 10 s (seqs 5–20) can still be selected, plus the 19 newer.
+  EXPECT_EQ(ahead.history_size(101), 16u + 19u);
+  EXPECT_EQ(ahead.find(101, 4), nullptr);
+  EXPECT_NE(ahead.find(101, 5), nullptr);
+  // Without causal selection the racing human's newest keyframes are chosen.
+  InitializerService plain{ServiceOptions{}};
+  for (const auto& h : stream) plain.add_human_keyframe(h);
+  EXPECT_EQ(chosen_seqs(plain.process(kf, 0)), (std::vector<KeyframeSeq>{39, 38}));
+  // The cap bounds the history while no robot is known.
+  o.causal_cap_per_human = 20;
+  InitializerService capped(o);
+  for (const auto& h : stream) capped.add_human_keyframe(h);
+  EXPECT_EQ(capped.history_size(101), 20u);
+  EXPECT_EQ(capped.counters().causal_cap_dropped, 20);
+  o.causal_cap_per_human = 8;
+  EXPECT_THROW(InitializerService{o}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace parallax::initializer

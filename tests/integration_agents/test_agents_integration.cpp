@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "parallax/eval/map_metrics.hpp"
@@ -149,6 +150,26 @@ TEST(Agents, DISABLED_OfficeCooperationCutsDepthErrorThreefold) {
   for (const auto& p : robot_pairs(office_run())) {
     EXPECT_LE(3.0 * p.coop.mean_depth_error, p.solo.mean_depth_error) << p.dir;
   }
+}
+
+std::string file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  EXPECT_TRUE(in.good()) << "missing " << p;
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Deterministic mode (issue 6): the same scenario twice, on another domain, gives the same
+// matches and the same map, bit for bit — however far ahead the human process runs (the
+// initializer selects human keyframes causally; the robot applies each update at its
+// keyframe's frame + lag).
+TEST(Agents, DeterministicRunsRepeat) {
+  const fs::path again = launch("office.pbtxt", "office-again", test_domain(5));
+  for (const char* f : {"initializer/matches.csv", "robot-1/landmarks.csv", "robot-1/trajectory.txt"}) {
+    const std::string a = file_text(office_run() / f), b = file_text(again / f);
+    EXPECT_FALSE(a.empty()) << f;
+    EXPECT_TRUE(a == b) << f << " differs between two deterministic runs";
+  }
+  EXPECT_EQ(read_json(again / "initializer" / "metrics.json").value("causal_selection", false), true);
 }
 
 TEST(Agents, TwoRobotsEachGetOnlyTheirOwnUpdates) {

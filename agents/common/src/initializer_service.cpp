@@ -11,6 +11,9 @@ InitializerService::InitializerService(ServiceOptions options)
   if (auto err = options_.coop.validate(); !err.empty()) throw std::invalid_argument("coop." + err);
   if (options_.history_per_human < 1) throw std::invalid_argument("history_per_human must be ≥ 1");
   if (options_.max_views < 1) throw std::invalid_argument("max_views must be ≥ 1");
+  if (options_.causal && options_.causal_cap_per_human < options_.history_per_human) {
+    throw std::invalid_argument("causal_cap_per_human must be ≥ history_per_human");
+  }
 }
 
 bool InitializerService::add_human_keyframe(HumanKeyframe kf) {
@@ -25,9 +28,35 @@ bool InitializerService::add_human_keyframe(HumanKeyframe kf) {
   auto pos = std::upper_bound(h.begin(), h.end(), kf.seq, [](KeyframeSeq s, const Held& x) { return s < x.kf.seq; });
   cv::Mat smoothed = brief_.smooth(kf.image);
   h.insert(pos, Held{std::move(kf), std::move(smoothed), {}});
-  while (static_cast<int>(h.size()) > options_.history_per_human) h.pop_front();
+  if (options_.causal) {
+    evict_causal();
+  } else {
+    while (static_cast<int>(h.size()) > options_.history_per_human) h.pop_front();
+  }
   ++counters_.human_keyframes;
   return true;
+}
+
+void InitializerService::evict_causal() {
+  // Every known robot's next keyframe has stamp ≥ its latest, so with t_min the smallest of
+  // those, what any of them can select is among the newest history_per_human keyframes with
+  // stamp ≤ t_min, and newer ones. Older ones go. No robot heard from yet: only the cap.
+  std::optional<TimestampNs> t_min;
+  for (const auto& [robot, t] : robot_stamp_) t_min = t_min ? std::min(*t_min, t) : t;
+  for (auto& [id, h] : history_) {
+    if (t_min) {
+      int selectable_old = 0;
+      for (const auto& held : h) selectable_old += held.kf.stamp <= *t_min;
+      while (selectable_old > options_.history_per_human && !h.empty() && h.front().kf.stamp <= *t_min) {
+        h.pop_front();
+        --selectable_old;
+      }
+    }
+    while (static_cast<int>(h.size()) > options_.causal_cap_per_human) {
+      h.pop_front();
+      ++counters_.causal_cap_dropped;
+    }
+  }
 }
 
 void InitializerService::drop_human(AgentId human_id) { history_.erase(human_id); }
@@ -83,9 +112,20 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
   };
   std::vector<Candidate> candidates;
   const TimestampNs window = from_seconds(options_.time_window_s);
+  if (options_.causal) {
+    auto& t = robot_stamp_[kf.robot_id];
+    t = std::max(t, kf.stamp);
+  }
   for (auto& [id, h] : history_) {
-    for (auto& held : h) {
+    // Causal: per human, only the newest history_per_human keyframes with stamp ≤ the robot's.
+    int causal_left = options_.history_per_human;
+    for (auto it = h.rbegin(); it != h.rend(); ++it) {
+      Held& held = *it;
       const HumanKeyframe& hk = held.kf;
+      if (options_.causal) {
+        if (hk.stamp > kf.stamp) continue;
+        if (causal_left-- <= 0) break;
+      }
       if (options_.time_window_s > 0 && (hk.stamp > kf.stamp || hk.stamp < kf.stamp - window)) continue;
       const double s = coop::view_score(kf, hk.intrinsics, hk.pose.T_w_c, options_.coop);
       if (s > 0) candidates.push_back({&held, &hk, &held.smoothed, s});
@@ -141,6 +181,7 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
       if (options_.remember_alignment && !had_kept[v]) candidates[v].held->aligned[kf.robot_id] = update.views[v].pose;
     }
   }
+  if (options_.causal) evict_causal();
   update.stamp = now_ns;
   for (const auto& m : update.matches) ++counters_.status[static_cast<int>(m.status)];
   ++counters_.updates;

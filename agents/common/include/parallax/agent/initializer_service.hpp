@@ -20,6 +20,9 @@
 /// an earlier keyframe's alignment. Per robot, because each robot's map has its own small frame
 /// error and the alignment makes the human view consistent with that map.
 ///
+/// Deterministic runs (ServiceOptions::causal): the candidates are chosen as in real time, so
+/// that the same frames give the same updates however far ahead a human process runs.
+///
 /// Idempotent: a human keyframe (human_id, seq) already held is ignored; the node drops
 /// duplicated robot keyframes before they get here. Each human image is smoothed for BRIEF
 /// once, when it arrives, not once per robot keyframe it is matched against.
@@ -40,6 +43,13 @@ struct ServiceOptions {
   int max_views = 2;           ///< second views tried per robot keyframe
   double time_window_s = 0.0;  ///< ≤ 0: any held human keyframe is a candidate
   bool remember_alignment = true;  ///< keep aligned human poses per robot (see the file comment)
+  /// Causal selection (deterministic runs, where a human may publish far ahead of a robot): a
+  /// robot keyframe at t sees only what it would have seen in real time, per human the newest
+  /// history_per_human keyframes with stamp ≤ t. The history then drops a keyframe only when no
+  /// robot heard from can select it any more (their keyframe stamps only grow), and holds at
+  /// most causal_cap_per_human keyframes per human.
+  bool causal = false;
+  int causal_cap_per_human = 256;
 };
 
 struct ServiceCounters {
@@ -50,6 +60,7 @@ struct ServiceCounters {
   long long no_candidate = 0;  ///< robot keyframes without any human view with a common region
   long long alignments = 0;        ///< views aligned by coop::initialize()
   long long aligned_reused = 0;    ///< views matched against a kept alignment
+  long long causal_cap_dropped = 0;  ///< causal mode: keyframes dropped at the cap while still selectable
   std::array<long long, kMatchStatusCount> status{};
   double last_selection_ms = 0.0;  ///< scoring the candidate views of the last keyframe
 };
@@ -85,7 +96,11 @@ class InitializerService {
     cv::Mat smoothed;  ///< the BRIEF-smoothed image, computed once on arrival
     std::map<AgentId, PoseWithCovariance> aligned;  ///< per robot (remember_alignment)
   };
+  /// Causal mode: drops each human's keyframes that no known robot can select any more.
+  void evict_causal();
+
   std::map<AgentId, std::deque<Held>> history_;
+  std::map<AgentId, TimestampNs> robot_stamp_;  ///< causal mode: latest keyframe stamp per robot
   vision::Brief brief_;
   ServiceCounters counters_;
 };
