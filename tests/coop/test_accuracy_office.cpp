@@ -151,7 +151,7 @@ TEST(AccuracyOffice, SearchSpaceAndOrbComparison) {
 // The targets (precision ≥ 98 % within 2 px, recall ≥ 90 %). NOT MET yet: the office
 // robot (0.3 m) and human (1.6 m, looking down) see the boxes and walls under a strong
 // perspective change that affine-steered BRIEF with scale selection does not fully absorb
-// (measured: precision 93.2 %, recall 56.6 %; with the true local maps the better of the two
+// (measured: precision 93.2 %, recall 56.4 %; with the true local maps the better of the two
 // descriptors is within max_cost at the true pixel for 76 % of the eligible features, README
 // "Cooperative matching"). Disabled so the suite stays green; run with
 // --gtest_also_run_disabled_tests.
