@@ -284,6 +284,11 @@ int InitializerNode::run() {
   write_metrics();
   log().info("initializer: {} robot keyframes served, {} features initialized, {} messages rejected",
              service_.counters().robot_keyframes, features_matched_, rejected_total_);
+  if (service_.counters().causal_cap_dropped > 0) {
+    log().warn("deterministic mode: {} human keyframes dropped at the history cap ({} per human) while a robot could "
+               "still select them; this run may not repeat exactly",
+               service_.counters().causal_cap_dropped, service_.options().causal_cap_per_human);
+  }
   return 0;
 }
 

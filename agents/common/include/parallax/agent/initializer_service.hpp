@@ -49,7 +49,7 @@ struct ServiceOptions {
   /// robot heard from can select it any more (their keyframe stamps only grow), and holds at
   /// most causal_cap_per_human keyframes per human.
   bool causal = false;
-  int causal_cap_per_human = 256;
+  int causal_cap_per_human = 64;   ///< ~1.5 MB each (image + smoothed float copy): ~100 MB per human
 };
 
 struct ServiceCounters {
