@@ -24,7 +24,8 @@ const test::SimPair& pair() {
 
 void BM_CoopInitialize(benchmark::State& state) {
   const test::SimPair& p = pair();
-  const coop::CoopOptions o;
+  coop::CoopOptions o;
+  o.threads = 1;  // the figure is for one core
   coop::CoopDiagnostics d;
   for (auto _ : state) {
     LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
@@ -55,6 +56,7 @@ void BM_CoopInitializeLive(benchmark::State& state) {
   coop::CoopOptions o;
   o.coarse_stride = static_cast<int>(state.range(2));
   o.brief.row_batches = state.range(3) != 0;
+  o.threads = 1;
   coop::CoopDiagnostics d;
   for (auto _ : state) {
     LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
@@ -85,6 +87,23 @@ void BM_CoopInitializeLive(benchmark::State& state) {
 BENCHMARK(BM_CoopInitializeLive)
     ->ArgsProduct({{10, 30, 100}, {0, 1}, {1, 2, 3}, {1, 0}})
     ->ArgNames({"sigma_pct", "reported", "stride", "row_batches"})
+    ->Unit(benchmark::kMillisecond);
+
+// The live pairs with the per-feature matching on 1 or 2 workers (CoopOptions::threads):
+// wall-clock time, since the work is shared between cores.
+void BM_CoopThreads(benchmark::State& state) {
+  const test::SimPair& p = live_pair(static_cast<int>(state.range(0)), state.range(1) != 0);
+  coop::CoopOptions o;
+  o.threads = static_cast<int>(state.range(2));
+  for (auto _ : state) {
+    LandmarkUpdate u = coop::initialize(p.robot, p.human, o);
+    benchmark::DoNotOptimize(u);
+  }
+}
+BENCHMARK(BM_CoopThreads)
+    ->ArgsProduct({{10, 100}, {0, 1}, {1, 2}})
+    ->ArgNames({"sigma_pct", "reported", "threads"})
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 // BRIEF alone on the office human image: 512 pixels, as runs of `run` consecutive pixels of

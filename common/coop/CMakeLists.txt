@@ -4,4 +4,4 @@
 file(GLOB _coop_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 parallax_library(coop
   SOURCES ${_coop_sources}
-  PUBLIC_LINKS parallax::vision parallax::geometry parallax::types parallax::base)
+  PUBLIC_LINKS parallax::vision parallax::geometry parallax::types parallax::base Threads::Threads)

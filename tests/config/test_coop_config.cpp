@@ -31,6 +31,7 @@ void expect_same(const coop::CoopOptions& a, const coop::CoopOptions& b) {
   EXPECT_EQ(a.align_features, b.align_features);
   EXPECT_EQ(a.align_min_matches, b.align_min_matches);
   EXPECT_DOUBLE_EQ(a.half_scale_below, b.half_scale_below);
+  EXPECT_EQ(a.threads, b.threads);
 }
 
 // An empty file means "the defaults": the schema's defaults must be the library's.
@@ -49,6 +50,7 @@ TEST(CoopConfig, TextRoundTrips) {
   o.align_features = 7;
   o.align_min_matches = 5;
   o.half_scale_below = 0.0;
+  o.threads = 3;
   expect_same(parse_coop_config(coop_config_text(o), "round_trip.pbtxt"), o);
 }
 
@@ -63,6 +65,8 @@ TEST(CoopConfig, ErrorsNameTheField) {
   EXPECT_NE(err("align_features: 0").find("align_features"), std::string::npos);
   EXPECT_NE(err("half_scale_below: -0.1").find("half_scale_below"), std::string::npos);
   EXPECT_NE(err("half_scale_below: 2").find("half_scale_below"), std::string::npos);
+  EXPECT_NE(err("threads: -1").find("threads"), std::string::npos);
+  EXPECT_NE(err("threads: 65").find("threads"), std::string::npos);
   EXPECT_NE(err("uniqueness_ratio: 1.5").find("uniqueness_ratio"), std::string::npos);
   EXPECT_NE(err("coarse_strid: 2").find("bad.pbtxt:1:"), std::string::npos) << err("coarse_strid: 2");
 }

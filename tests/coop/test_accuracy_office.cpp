@@ -387,3 +387,50 @@ TEST(AccuracyOffice, AnchorsAlignASmallKeyframe) {
   coop::view_score(anchored, p.human.intrinsics, p.human.pose.T_w_c, o, &in_region_anchored);
   EXPECT_EQ(in_region_small, in_region_anchored);
 }
+
+// The per-feature matching shared out among workers (CoopOptions::threads) gives exactly the
+// update of one thread: statuses, pixels, points, covariances, aligned poses and diagnostics.
+TEST(AccuracyOffice, WorkersGiveTheUpdateOfOneThread) {
+  auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+  auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+  for (bool reported : {false, true}) {
+    const test::SimPair a = office_pair(file.scenario, renderer, 300, 11, reported);
+    test::SimPairOptions so;
+    so.robot_frame = 300;
+    so.human_frame = 285;
+    so.seed = 11;
+    so.reported_human_pose = reported;
+    const test::SimPair b = test::make_sim_pair(file.scenario, renderer, so, coop::CoopOptions{}.brief);
+    const std::vector<HumanKeyframe> views{a.human, b.human};
+    coop::CoopOptions one, four;
+    one.threads = 1;
+    four.threads = 4;
+    coop::CoopDiagnostics d1, d4;
+    const LandmarkUpdate u1 = coop::initialize(a.robot, views, one, &d1);
+    const LandmarkUpdate u4 = coop::initialize(a.robot, views, four, &d4);
+    ASSERT_EQ(u1.matches.size(), u4.matches.size());
+    ASSERT_EQ(u1.views.size(), u4.views.size());
+    int initialized = 0;
+    for (std::size_t i = 0; i < u1.matches.size(); ++i) {
+      const auto &m1 = u1.matches[i], &m4 = u4.matches[i];
+      EXPECT_EQ(m1.feature_id, m4.feature_id) << i;
+      EXPECT_EQ(m1.status, m4.status) << i;
+      EXPECT_EQ(m1.view_index, m4.view_index) << i;
+      EXPECT_EQ(m1.cost, m4.cost) << i;
+      if (m1.status == MatchStatus::kInitialized) {
+        ++initialized;
+        EXPECT_EQ(m1.uv_second, m4.uv_second) << i;
+        EXPECT_EQ(m1.p_w, m4.p_w) << i;
+        EXPECT_EQ(m1.p_w_cov, m4.p_w_cov) << i;
+      }
+      EXPECT_EQ(d1.features[i].candidates, d4.features[i].candidates) << i;
+    }
+    for (std::size_t v = 0; v < u1.views.size(); ++v) {
+      EXPECT_EQ(u1.views[v].pose.T_w_c.translation(), u4.views[v].pose.T_w_c.translation());
+      EXPECT_EQ(u1.views[v].pose.cov, u4.views[v].pose.cov);
+    }
+    EXPECT_EQ(d1.status_counts, d4.status_counts);
+    EXPECT_EQ(d1.total_candidates, d4.total_candidates);
+    EXPECT_GT(initialized, 30) << (reported ? "reported pose" : "true pose");
+  }
+}

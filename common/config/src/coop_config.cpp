@@ -69,6 +69,10 @@ coop::CoopOptions from_proto(const proto::CoopConfig& c, const std::string& file
     field_error(file, "half_scale_below", "must be in [0, 1] (got " + fmt_value(c.half_scale_below()) + ")");
   }
   o.half_scale_below = c.half_scale_below();
+  if (c.threads() < 0 || c.threads() > 64) {
+    field_error(file, "threads", "must be in [0, 64] (got " + std::to_string(c.threads()) + ")");
+  }
+  o.threads = c.threads();
   if (auto err = o.validate(); !err.empty()) field_error(file, "coop", err);
   return o;
 }
@@ -116,6 +120,7 @@ std::string coop_config_text(const coop::CoopOptions& o) {
   c.set_align_features(o.align_features);
   c.set_align_min_matches(o.align_min_matches);
   c.set_half_scale_below(o.half_scale_below);
+  c.set_threads(o.threads);
   return to_text(c, true);
 }
 

@@ -1,6 +1,10 @@
 #include "parallax/coop/initializer.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
+#include <memory>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -19,6 +23,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// Workers for the per-feature matching: CoopOptions::threads (0: the hardware's, at most 4),
+/// and no more than one per 16 features (a small keyframe is not worth a thread).
+int effective_threads(const CoopOptions& o, int features) {
+  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int wanted = o.threads > 0 ? o.threads : std::min(hw, 4);
+  return std::max(1, std::min(wanted, features / 16));
 }
 
 /// How far a feature got through the pipeline (for choosing its status among several views).
@@ -420,6 +432,58 @@ class FeatureMatcher {
   std::vector<int> index_;
 };
 
+/// Runs fn(matcher, k) for k in [0, n) on up to `workers` threads, each with its own matcher
+/// (scratch buffers, timings). The k are taken in any order, so fn writes only k's results;
+/// the outcome for a k does not depend on which worker took it.
+class MatcherPool {
+ public:
+  MatcherPool(FeatureMatcher& first, const RobotKeyframe& robot, const geometry::Camera& cam1, const CoopOptions& o,
+              const vision::Brief& brief, int workers)
+      : first_(first), timings_(static_cast<std::size_t>(std::max(workers - 1, 0))) {
+    for (auto& t : timings_) extra_.push_back(std::make_unique<FeatureMatcher>(robot, cam1, o, brief, t));
+  }
+
+  template <class Fn>
+  void run(std::size_t n, Fn&& fn) {
+    const std::size_t workers = std::min(extra_.size() + 1, n);
+    if (workers <= 1) {
+      for (std::size_t k = 0; k < n; ++k) fn(first_, k);
+      return;
+    }
+    std::atomic<std::size_t> next{0};
+    std::vector<std::exception_ptr> errors(workers);
+    auto work = [&](FeatureMatcher& m, std::exception_ptr& error) {
+      try {
+        for (std::size_t k = next.fetch_add(1); k < n; k = next.fetch_add(1)) fn(m, k);
+      } catch (...) {
+        error = std::current_exception();
+        next.store(n);  // the others stop at their next item
+      }
+    };
+    std::vector<std::thread> threads;
+    for (std::size_t t = 1; t < workers; ++t) threads.emplace_back(work, std::ref(*extra_[t - 1]), std::ref(errors[t]));
+    work(first_, errors[0]);
+    for (auto& t : threads) t.join();
+    for (const auto& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
+  }
+
+  /// The other workers' segment, matching and triangulation times (CPU time, summed).
+  void add_timings_to(CoopTimings& t) const {
+    for (const auto& w : timings_) {
+      t.segments_ms += w.segments_ms;
+      t.matching_ms += w.matching_ms;
+      t.triangulation_ms += w.triangulation_ms;
+    }
+  }
+
+ private:
+  FeatureMatcher& first_;
+  std::vector<CoopTimings> timings_;  // sized once: the extra matchers keep references into it
+  std::vector<std::unique_ptr<FeatureMatcher>> extra_;
+};
+
 int count_in_region(const RobotKeyframe& robot, const Polytope& region, const CoopOptions& o) {
   int n = 0;
   const Vec3 c1 = robot.pose.T_w_c.translation();
@@ -447,7 +511,7 @@ int count_in_region(const RobotKeyframe& robot, const Polytope& region, const Co
 /// remaining uncertainty, and triangulated with it.
 /// When the view is left as it was, the outcomes of the alignment's matches are kept in
 /// `unaligned` (by feature index) so that they are not computed twice.
-void align_view(const RobotKeyframe& robot, FeatureMatcher& matcher, PreparedView& view, const CoopOptions& o,
+void align_view(const RobotKeyframe& robot, MatcherPool& pool, PreparedView& view, const CoopOptions& o,
                 ViewDiagnostics& vd, std::vector<std::optional<Outcome>>& unaligned) {
   unaligned.assign(robot.features.size(), std::nullopt);
   using Mat6d = Eigen::Matrix<double, 6, 6>;
@@ -472,10 +536,15 @@ void align_view(const RobotKeyframe& robot, FeatureMatcher& matcher, PreparedVie
   std::vector<Row> rows;
   const Mat3 Rt = view.pose.T_w_c.rotation().transpose();
   const Vec3 c2 = view.pose.T_w_c.translation();
+  // The alignment features' matches in the unaligned band (shared out among the workers).
+  pool.run(order.size(), [&](FeatureMatcher& m, std::size_t k) {
+    const std::size_t i = order[k].second;
+    unaligned[i].emplace(m.run(robot.features[i], view));
+  });
   for (const auto& [unused, i] : order) {
     (void)unused;
     const KeyframeFeature& f = robot.features[i];
-    const Outcome& out = unaligned[i].emplace(matcher.run(f, view));
+    const Outcome& out = *unaligned[i];
     vd.align_candidates += out.diag.candidates;
     if (out.status != MatchStatus::kInitialized && out.status != MatchStatus::kLowParallax) continue;
     const auto ray = feature_ray(f, c1, o.k_sigma);
@@ -573,6 +642,7 @@ std::string CoopOptions::validate() const {
   if (align_features < 1) return "align_features must be >= 1";
   if (align_min_matches < 3) return "align_min_matches must be >= 3";
   if (!(half_scale_below >= 0.0 && half_scale_below <= 1.0)) return "half_scale_below must be in [0, 1]";
+  if (threads < 0 || threads > 64) return "threads must be in [0, 64]";
   return {};
 }
 
@@ -675,16 +745,20 @@ LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKey
   diag.timings.smoothing_ms = ms_since(t0);
 
   FeatureMatcher matcher(robot, cam1, options, brief, diag.timings);
+  const std::size_t nf = robot.features.size();
+  MatcherPool pool(matcher, robot, cam1, options, brief, effective_threads(options, static_cast<int>(nf)));
   std::vector<std::vector<std::optional<Outcome>>> cached(views.size());
   if (options.align_views) {
     for (int v : diag.view_order) {
-      align_view(robot, matcher, prepared[v], options, diag.views[v], cached[static_cast<std::size_t>(v)]);
+      align_view(robot, pool, prepared[v], options, diag.views[v], cached[static_cast<std::size_t>(v)]);
       update.views[v].pose = prepared[v].pose;  // what the robot's EKF must use with these matches
     }
   }
-  update.matches.reserve(robot.features.size());
-  diag.features.reserve(robot.features.size());
-  for (std::size_t fi = 0; fi < robot.features.size(); ++fi) {
+  // Every feature against the ranked views. Once the views are aligned the features are
+  // independent, so they are shared out among `threads` workers, each with its own matcher
+  // (scratch buffers, timings); a feature's outcome does not depend on which worker took it.
+  std::vector<Outcome> outcomes(nf);
+  auto match_feature = [&](FeatureMatcher& m, std::size_t fi) {
     const KeyframeFeature& f = robot.features[fi];
     std::optional<Outcome> chosen;
     if (f.anchor) {
@@ -706,7 +780,7 @@ LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKey
     for (int v : diag.view_order) {
       if (f.anchor) break;
       auto& c = cached[static_cast<std::size_t>(v)];
-      Outcome o = fi < c.size() && c[fi] ? std::move(*c[fi]) : matcher.run(f, prepared[v]);
+      Outcome o = fi < c.size() && c[fi] ? std::move(*c[fi]) : m.run(f, prepared[v]);
       o.diag.view_index = v;
       if (o.status == MatchStatus::kInitialized) o.match.view_index = v;
       if (!chosen || progress(o.status) > progress(chosen->status)) chosen = std::move(o);
@@ -723,11 +797,18 @@ LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKey
       o.diag.status = o.match.status = o.status;
       chosen = std::move(o);
     }
-    diag.status_counts[static_cast<int>(chosen->status)]++;
-    diag.total_pixels += chosen->diag.pixels;
-    diag.total_candidates += chosen->diag.candidates;
-    update.matches.push_back(chosen->match);
-    diag.features.push_back(chosen->diag);
+    outcomes[fi] = std::move(*chosen);
+  };
+  pool.run(nf, match_feature);
+  pool.add_timings_to(diag.timings);
+  update.matches.reserve(nf);
+  diag.features.reserve(nf);
+  for (Outcome& o : outcomes) {
+    diag.status_counts[static_cast<int>(o.status)]++;
+    diag.total_pixels += o.diag.pixels;
+    diag.total_candidates += o.diag.candidates;
+    update.matches.push_back(std::move(o.match));
+    diag.features.push_back(std::move(o.diag));
   }
   diag.timings.total_ms = ms_since(t_total);
   return update;

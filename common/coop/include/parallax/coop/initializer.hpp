@@ -69,6 +69,10 @@ struct CoopOptions {
   /// 2·A (0 disables). Measured on office pairs with the true local maps (tests/coop): the
   /// half-resolution descriptor is within max_cost at the true pixel more often below ~0.5.
   double half_scale_below = 0.5;
+  /// Workers for matching the features once the views are aligned (0: the hardware threads,
+  /// at most 4; 1: the calling thread only). At most one per 16 features. The update does
+  /// not depend on it; the timings (except total_ms) are then CPU time summed over workers.
+  int threads = 0;
   int max_cost = 50;                  ///< accept Hamming ≤ max_cost of 256 bits (ORB-SLAM TH_LOW)
   double uniqueness_ratio = 0.8;      ///< accept best ≤ ratio · second-best (Lowe's 0.8)
   int uniqueness_radius_px = 2;       ///< second-best is searched outside ±radius of the best
