@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <thread>
 
 #include "parallax/agent/metrics.hpp"
@@ -82,13 +83,16 @@ void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
         continue;
       }
       answered_.insert(update.keyframe_seq);
+      // A keyframe no longer awaited (its bounded wait timed out) is long past its frame.
+      std::int64_t keyframe_frame = std::numeric_limits<std::int64_t>::min() / 2;
       if (auto it = awaiting_.find(update.keyframe_seq); it != awaiting_.end()) {
         latency_ms_.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - it->second.at).count());
+        keyframe_frame = it->second.frame;
         awaiting_.erase(it);
       }
       if (options_.deterministic) {
-        parked_.emplace(update.keyframe_seq, update);
+        parked_.emplace(update.keyframe_seq, Parked{keyframe_frame, update});
       } else {
         apply_update(update);
       }
@@ -108,14 +112,11 @@ void RobotNode::apply_update(const LandmarkUpdate& update) {
 
 void RobotNode::apply_parked(std::int64_t frames, bool all) {
   for (auto it = parked_.begin(); it != parked_.end();) {
-    const auto f = sent_frame_.find(it->first);
-    const bool due = all || f == sent_frame_.end() || f->second + options_.deterministic_lag_frames <= frames;
-    if (!due) {
+    if (!all && it->second.keyframe_frame + options_.deterministic_lag_frames > frames) {
       ++it;
       continue;
     }
-    apply_update(it->second);
-    if (f != sent_frame_.end()) sent_frame_.erase(f);
+    apply_update(it->second.update);
     it = parked_.erase(it);
   }
 }
@@ -129,7 +130,6 @@ void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
   if (uncertain < options_.min_keyframe_features) return;
   dds_->keyframe_writer.write(*dds::to_msg(kf));
   awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};
-  if (options_.deterministic) sent_frame_[kf.seq] = frame_index;
   ++next_seq_;
   ++keyframes_sent_;
   last_keyframe_frame_ = frame_index;

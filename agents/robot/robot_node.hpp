@@ -73,11 +73,14 @@ class RobotNode {
     std::chrono::steady_clock::time_point at;
   };
   std::map<KeyframeSeq, Sent> awaiting_;      ///< keyframes sent, update not yet received
-  std::map<KeyframeSeq, std::int64_t> sent_frame_;  ///< deterministic mode: each keyframe's frame
-  /// Deterministic mode: updates received but not yet applied. Each is applied just before
-  /// frame (its keyframe's frame + lag) — the same frame in every run — or, if it arrived
-  /// later than that (the bounded wait timed out), before the next frame.
-  std::map<KeyframeSeq, LandmarkUpdate> parked_;
+  /// Deterministic mode: updates received but not yet applied, with their keyframe's frame.
+  /// Each is applied just before frame (keyframe's frame + lag) — the same frame in every run —
+  /// or, if it arrived later than that (the bounded wait timed out), before the next frame.
+  struct Parked {
+    std::int64_t keyframe_frame;
+    LandmarkUpdate update;
+  };
+  std::map<KeyframeSeq, Parked> parked_;
   std::set<KeyframeSeq> answered_;            ///< updates applied (duplicates ignored)
   std::vector<double> latency_ms_;            ///< keyframe publish → update receipt
   std::vector<std::pair<KeyframeSeq, std::int64_t>> applied_log_;  ///< (keyframe seq, frames processed at receipt)
