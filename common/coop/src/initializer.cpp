@@ -2,14 +2,14 @@
 
 #include <algorithm>
 #include <atomic>
-#include <exception>
-#include <memory>
-#include <thread>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <memory>
 #include <numeric>
 #include <optional>
 #include <stdexcept>
+#include <thread>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
