@@ -33,6 +33,10 @@
 /// Anchor features (KeyframeFeature::anchor: converged map points a robot adds for the view
 /// alignment) are matched only by the alignment, first, and always answered kAnchor; they do
 /// not count in view_score().
+/// Step 5 is coarse to fine (coarse_stride) and describes up to eight neighbouring pixels of a
+/// row per pass (vision::Brief row batches). The features of an (aligned) view are independent,
+/// so the alignment pass and the final pass share them out among CoopOptions::threads workers;
+/// the update does not depend on the number of workers.
 #include <array>
 #include <string>
 #include <vector>
