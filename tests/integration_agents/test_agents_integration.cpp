@@ -158,14 +158,16 @@ std::string file_text(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// Deterministic mode (issue 6): the same scenario twice, on another domain, gives the same
+// Deterministic mode (issue 6): the same scenario twice, on two domains, gives the same
 // matches and the same map, bit for bit — however far ahead the human process runs (the
 // initializer selects human keyframes causally; the robot applies each update at its
-// keyframe's frame + lag).
+// keyframe's frame + lag). Its own two run folders: ctest runs the tests of this file as
+// parallel processes, and office_run()'s folder belongs to the office tests.
 TEST(Agents, DeterministicRunsRepeat) {
-  const fs::path again = launch("office.pbtxt", "office-again", test_domain(5));
+  const fs::path first = launch("office.pbtxt", "deterministic-1", test_domain(7));
+  const fs::path again = launch("office.pbtxt", "deterministic-2", test_domain(8));
   for (const char* f : {"initializer/matches.csv", "robot-1/landmarks.csv", "robot-1/trajectory.txt"}) {
-    const std::string a = file_text(office_run() / f), b = file_text(again / f);
+    const std::string a = file_text(first / f), b = file_text(again / f);
     EXPECT_FALSE(a.empty()) << f;
     EXPECT_TRUE(a == b) << f << " differs between two deterministic runs";
   }
