@@ -26,7 +26,11 @@ using cli::ProcessGroup;
 const fs::path kBin = PARALLAX_BIN_DIR;
 const fs::path kSource = PARALLAX_SOURCE_DIR;
 
-int test_domain(int k) { return 20 + static_cast<int>((getpid() * 7 + k * 31) % 200); }
+/// One DDS domain per test (k = 1…8, distinct for every test here), fixed: ctest runs these
+/// tests as parallel processes, and ids derived from the pid could collide (seen in CI: two
+/// runs on one domain, refused as duplicate agent ids). 2…9 is below the 100…219 the DDS
+/// tests derive from their pid.
+int test_domain(int k) { return 1 + k; }
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "integration" / name;
