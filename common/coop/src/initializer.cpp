@@ -20,6 +20,14 @@ namespace parallax::coop {
 
 namespace {
 
+/// std::lround (half away from zero) without the libm call, exactly: trunc is one SSE4.1
+/// instruction and x − trunc(x) is exact. For |x| < 2^31.
+inline int round_to_int(double x) {
+  double t = std::trunc(x);
+  if (std::fabs(x - t) >= 0.5) t += std::copysign(1.0, x);
+  return static_cast<int>(t);
+}
+
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -152,18 +160,27 @@ class FeatureMatcher {
       out.diag.angle_rad = std::atan2(maps[mid](1, 0), maps[mid](0, 0));
     }
     // Stretch of each pixel (nearest stretch centre): it is described with that stretch's map.
-    descs_.resize(npx);
     ok_.assign(npx, 0);
     costs_.assign(npx, -1);
     group_of_.assign(npx, 0);
-    for (std::size_t i = 0; i < npx; ++i) {
-      int kb = 0;
-      double db = std::numeric_limits<double>::infinity();
-      for (int k = 0; k < stretches; ++k) {
-        const double d = (seg->pixels[i] - centres[k]).squaredNorm();
-        if (d < db) db = d, kb = k;
+    {
+      // The 8 (padded) squared distances side by side, so the loop vectorises; the first
+      // nearest wins.
+      alignas(32) double cx[8], cy[8];
+      for (int k = 0; k < 8; ++k) {
+        cx[k] = k < stretches ? centres[k].x() : std::numeric_limits<double>::infinity();
+        cy[k] = k < stretches ? centres[k].y() : std::numeric_limits<double>::infinity();
       }
-      group_of_[i] = kb;
+      for (std::size_t i = 0; i < npx; ++i) {
+        const double px = seg->pixels[i].x(), py = seg->pixels[i].y();
+        alignas(32) double d[8];
+        for (int k = 0; k < 8; ++k) d[k] = (px - cx[k]) * (px - cx[k]) + (py - cy[k]) * (py - cy[k]);
+        double m = d[0];
+        for (int k = 1; k < 8; ++k) m = std::min(m, d[k]);
+        int kb = 0;
+        while (kb < 7 && d[kb] != m) ++kb;
+        group_of_[i] = kb;
+      }
     }
     // Describes the listed pixels (grouped by stretch) and sets their costs.
     auto evaluate = [&](const std::vector<std::size_t>& which) {
@@ -177,10 +194,9 @@ class FeatureMatcher {
         brief_.describe_many_affine(view.smoothed, group_[k], maps[k], gdescs_, gok_);
         for (std::size_t j = 0; j < group_[k].size(); ++j) {
           const std::size_t i = group_idx_[k][j];
-          descs_[i] = gdescs_[j];
           ok_[i] = gok_[j];
           if (ok_[i]) {
-            costs_[i] = vision::Brief::distance(*refs[k], descs_[i]);
+            costs_[i] = vision::Brief::distance(*refs[k], gdescs_[j]);
             ++out.diag.candidates;
           }
         }
@@ -202,7 +218,7 @@ class FeatureMatcher {
       // on every s-th row otherwise: each band pixel is then within s − 1 of a coarse one,
       // and the rows' runs stay whole for the row-batched BRIEF (vision::Brief, 8 at a time).
       const bool by_rows = std::abs(dir.y()) >= 0.5 * std::abs(dir.x());
-      auto lattice = [stride](double c) { return static_cast<long>(std::lround(c)) % stride == 0; };
+      auto lattice = [stride](double c) { return round_to_int(c) % stride == 0; };
       which_.clear();
       for (std::size_t i = 0; i < npx; ++i) {
         const Vec2& q = seg->pixels[i];
@@ -210,17 +226,28 @@ class FeatureMatcher {
         if (coarse) which_.push_back(i);
       }
       evaluate(which_);
-      // Index of every segment pixel over its bounding box, for the neighbourhoods.
-      int x0 = std::numeric_limits<int>::max(), y0 = x0, x1 = std::numeric_limits<int>::min(), y1 = x1;
+      // Index of every segment pixel, for the neighbourhoods.
+      int y0 = std::numeric_limits<int>::max(), y1 = std::numeric_limits<int>::min();
+      for (const Vec2& q : seg->pixels) y0 = std::min(y0, static_cast<int>(q.y())), y1 = std::max(y1, static_cast<int>(q.y()));
+      // Per row, the x-range of the band's pixels; the index holds only those ranges (a long
+      // diagonal band's bounding box is ~20× its pixel count).
+      const int bh = y1 - y0 + 1;
+      row_lo_.assign(bh, std::numeric_limits<int>::max());
+      row_hi_.assign(bh, std::numeric_limits<int>::min());
       for (const Vec2& q : seg->pixels) {
-        x0 = std::min(x0, static_cast<int>(q.x())), x1 = std::max(x1, static_cast<int>(q.x()));
-        y0 = std::min(y0, static_cast<int>(q.y())), y1 = std::max(y1, static_cast<int>(q.y()));
+        const int r = static_cast<int>(q.y()) - y0, x = static_cast<int>(q.x());
+        row_lo_[r] = std::min(row_lo_[r], x), row_hi_[r] = std::max(row_hi_[r], x);
       }
-      const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
-      index_.assign(static_cast<std::size_t>(bw) * bh, -1);
+      row_start_.resize(bh);
+      std::size_t cells = 0;
+      for (int r = 0; r < bh; ++r) {
+        row_start_[r] = cells;
+        if (row_lo_[r] <= row_hi_[r]) cells += static_cast<std::size_t>(row_hi_[r] - row_lo_[r] + 1);
+      }
+      index_.assign(cells, -1);
       for (std::size_t i = 0; i < npx; ++i) {
-        index_[static_cast<std::size_t>(static_cast<int>(seg->pixels[i].y()) - y0) * bw +
-               (static_cast<int>(seg->pixels[i].x()) - x0)] = static_cast<int>(i);
+        const int r = static_cast<int>(seg->pixels[i].y()) - y0;
+        index_[row_start_[r] + static_cast<std::size_t>(static_cast<int>(seg->pixels[i].x()) - row_lo_[r])] = static_cast<int>(i);
       }
       const double limit = o_.max_cost / o_.uniqueness_ratio + o_.coarse_margin_bits;
       refine_.clear();
@@ -228,8 +255,9 @@ class FeatureMatcher {
         if (costs_[i] < 0 || costs_[i] > limit) continue;
         const int cx = static_cast<int>(seg->pixels[i].x()), cy = static_cast<int>(seg->pixels[i].y());
         for (int y = std::max(cy - stride + 1, y0); y <= std::min(cy + stride - 1, y1); ++y) {
-          for (int x = std::max(cx - stride + 1, x0); x <= std::min(cx + stride - 1, x1); ++x) {
-            const int j = index_[static_cast<std::size_t>(y - y0) * bw + (x - x0)];
+          const int r = y - y0;
+          for (int x = std::max(cx - stride + 1, row_lo_[r]); x <= std::min(cx + stride - 1, row_hi_[r]); ++x) {
+            const int j = index_[row_start_[r] + static_cast<std::size_t>(x - row_lo_[r])];
             if (j >= 0 && costs_[static_cast<std::size_t>(j)] < 0 && !ok_[static_cast<std::size_t>(j)]) {
               ok_[static_cast<std::size_t>(j)] = 2;  // queued (reset by evaluate)
               refine_.push_back(static_cast<std::size_t>(j));
@@ -264,7 +292,7 @@ class FeatureMatcher {
     int bmin = std::numeric_limits<int>::max(), bmax = std::numeric_limits<int>::min();
     bins_.resize(npx);
     for (std::size_t i = 0; i < npx; ++i) {
-      bins_[i] = static_cast<int>(std::lround((seg->pixels[i] - seg_o).dot(seg_d)));
+      bins_[i] = round_to_int((seg->pixels[i] - seg_o).dot(seg_d));
       bmin = std::min(bmin, bins_[i]);
       bmax = std::max(bmax, bins_[i]);
     }
@@ -422,14 +450,15 @@ class FeatureMatcher {
   CoopTimings& timings_;
   geometry::SE3 T_c1_w_;
   Vec3 c1_;
-  std::vector<Descriptor> descs_, rdescs_, gdescs_;
+  std::vector<Descriptor> rdescs_, gdescs_;
   std::vector<std::uint8_t> ok_, rok_, gok_;
   std::array<std::vector<Vec2>, 8> group_;
   std::array<std::vector<std::size_t>, 8> group_idx_;
   std::vector<int> group_of_, bins_, profile_, filtered_;
   std::vector<int> costs_;
   std::vector<std::size_t> which_, refine_;
-  std::vector<int> index_;
+  std::vector<int> index_, row_lo_, row_hi_;
+  std::vector<std::size_t> row_start_;
 };
 
 /// Runs fn(matcher, k) for k in [0, n) on up to `workers` threads, each with its own matcher

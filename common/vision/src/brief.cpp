@@ -1,9 +1,12 @@
 #include "parallax/vision/brief.hpp"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -25,6 +28,14 @@ struct ResolvedPair {
   float wx[4], wy[4];
 };
 
+/// std::round (half away from zero), exactly, without the libm call: trunc is one
+/// instruction with SSE4.1 and x − trunc(x) is exact.
+inline float round_half_away(float x) {
+  const float t = std::trunc(x);
+  const float up = std::fabs(x - t) >= 0.5f ? 1.0f : 0.0f;  // a select, not a branch
+  return t + std::copysign(up, x);
+}
+
 /// Pairs mapped by the 2×2 matrix A (a rotation R(a) for steered BRIEF) resolved for a
 /// given sub-pixel fraction (fx, fy) of the centre.
 void resolve(const std::vector<Eigen::Vector4f>& pairs, const Mat2& A, double fx, double fy, int step,
@@ -37,8 +48,8 @@ void resolve(const std::vector<Eigen::Vector4f>& pairs, const Mat2& A, double fx
     float rx = a00 * px + a01 * py + static_cast<float>(fx);
     float ry = a10 * px + a11 * py + static_cast<float>(fy);
     if (nearest) {
-      rx = std::round(rx);
-      ry = std::round(ry);
+      rx = round_half_away(rx);
+      ry = round_half_away(ry);
     }
     const float flx = std::floor(rx), fly = std::floor(ry);
     const int ix = static_cast<int>(flx), iy = static_cast<int>(fly);
@@ -140,6 +151,8 @@ constexpr bool kHaveDescribe8 = false;
 }  // namespace
 
 Brief::Brief(const BriefOptions& options) : options_(options) {
+  static std::atomic<std::uint64_t> next_id{1};
+  id_ = next_id.fetch_add(1, std::memory_order_relaxed);
   const int S = options_.patch_size;
   if (S < 5 || S % 2 == 0) {
     throw std::invalid_argument("BriefOptions.patch_size must be odd and >= 5, got " + std::to_string(S));
@@ -225,20 +238,54 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
   out.resize(uvs.size());
   ok.assign(uvs.size(), 0);
   if (smoothed.empty() || smoothed.type() != CV_32FC1 || !A.allFinite()) return;
-  const int r = is_rotation(A) ? radius_ : radius(A);
   const int step = static_cast<int>(smoothed.step1());
   const bool nearest_integer = options_.nearest_on_integer_pixels;
+  // The integer-pixel table and the patch radius depend only on (this Brief, A, step): the
+  // matcher describes each of a segment's (≤ 8) stretch maps twice (coarse pass, then
+  // refinement), so the last 8 are kept per thread.
+  struct IntegerCache {
+    std::uint64_t brief_id = 0;
+    Mat2 A = Mat2::Constant(std::numeric_limits<double>::quiet_NaN());
+    int step = -1;
+    bool nearest = false;
+    bool have_table = false;
+    int radius = 0;
+    std::vector<ResolvedPair> table;
+    NearestTable nearest_table;
+  };
+  constexpr std::size_t kCached = 8;
+  thread_local std::array<IntegerCache, kCached> caches;
+  thread_local std::size_t next_slot = 0;
+  IntegerCache* hit = nullptr;
+  for (auto& c : caches) {
+    if (c.brief_id == id_ && c.step == step && c.nearest == nearest_integer && (c.A.array() == A.array()).all()) {
+      hit = &c;
+      break;
+    }
+  }
+  if (hit == nullptr) {
+    hit = &caches[next_slot];
+    next_slot = (next_slot + 1) % kCached;
+    hit->brief_id = id_;
+    hit->A = A;
+    hit->step = step;
+    hit->nearest = nearest_integer;
+    hit->have_table = false;
+    hit->radius = is_rotation(A) ? radius_ : radius(A);
+  }
+  IntegerCache& cache = *hit;
+  const int r = cache.radius;
   thread_local std::vector<ResolvedPair> table;
-  thread_local std::vector<ResolvedPair> integer_table;
-  thread_local NearestTable nearest;
-  thread_local std::vector<std::size_t> integer_px;  // integer pixels, for the 8-wide path
+  const std::vector<ResolvedPair>& integer_table = cache.table;
+  const NearestTable& nearest = cache.nearest_table;
+  // integer pixels for the 8-wide path: y << 48 | x << 32 | index (row-major order)
+  thread_local std::vector<std::uint64_t> integer_px;
   integer_px.clear();
-  bool have_integer_table = false;
   auto integer_setup = [&] {
-    if (have_integer_table) return;
-    resolve(pairs_, A, 0.0, 0.0, step, integer_table, nearest_integer);
-    if (nearest_integer) nearest.from(integer_table);
-    have_integer_table = true;
+    if (cache.have_table) return;
+    resolve(pairs_, A, 0.0, 0.0, step, cache.table, nearest_integer);
+    if (nearest_integer) cache.nearest_table.from(cache.table);
+    cache.have_table = true;
   };
   for (std::size_t i = 0; i < uvs.size(); ++i) {
     const Vec2& uv = uvs[i];
@@ -249,8 +296,11 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
     if (fx == 0.0 && fy == 0.0) {
       // Integer pixels (the discretised segment): one table for the whole batch.
       integer_setup();
-      if (nearest_integer && kHaveDescribe8 && options_.row_batches) {
-        integer_px.push_back(i);  // described below, eight neighbours of a row at a time
+      if (nearest_integer && kHaveDescribe8 && options_.row_batches && smoothed.cols < 65536 && smoothed.rows < 65536 &&
+          i <= 0xffffffffu) {
+        // described below, eight neighbours of a row at a time
+        integer_px.push_back(static_cast<std::uint64_t>(by) << 48 | static_cast<std::uint64_t>(bx) << 32 |
+                             static_cast<std::uint64_t>(i));
         continue;
       }
       const float* base = smoothed.ptr<float>(static_cast<int>(by)) + static_cast<int>(bx);
@@ -268,10 +318,26 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
   }
   if (integer_px.empty()) return;
 #if defined(__AVX2__)
-  // Row-major order; a window of 8 pixels [x0, x0 + 8) of one row is described in one pass
-  // when it holds ≥ 2 of the pixels and its last pixel keeps the patch inside the image.
-  auto px = [&](std::size_t i) { return std::pair<int, int>(static_cast<int>(uvs[i].y()), static_cast<int>(uvs[i].x())); };
-  std::sort(integer_px.begin(), integer_px.end(), [&](std::size_t a, std::size_t b) { return px(a) < px(b); });
+  // A row's pixels are batched when they are adjacent in the list with x ascending: true of
+  // a steep segment's band (discretise_line lists it row by row, forwards or backwards), so
+  // only other lists (a shallow segment's, column by column) are sorted row-major. The
+  // descriptors do not depend on the order.
+  auto idx = [](std::uint64_t e) { return static_cast<std::size_t>(e & 0xffffffffu); };
+  auto px = [](std::uint64_t e) { return std::pair<int, int>(static_cast<int>(e >> 48), static_cast<int>((e >> 32) & 0xffffu)); };
+  {
+    std::size_t row_changes = 0;
+    bool ascending = true;
+    for (std::size_t m = 1; m < integer_px.size() && ascending; ++m) {
+      const auto [ya, xa] = px(integer_px[m - 1]);
+      const auto [yb, xb] = px(integer_px[m]);
+      if (ya != yb) {
+        ++row_changes;
+      } else if (xb < xa) {
+        ascending = false;
+      }
+    }
+    if (!ascending || 2 * (row_changes + 1) > integer_px.size()) std::sort(integer_px.begin(), integer_px.end());
+  }
   const int x_limit = smoothed.cols - 1 - r;  // a window's last pixel must not pass it
   std::size_t k = 0;
   while (k < integer_px.size()) {
@@ -288,19 +354,20 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
           continue;
         }
         want |= static_cast<std::uint8_t>(1u << dx);
-        dst[dx] = &out[integer_px[m]];
+        dst[dx] = &out[idx(integer_px[m])];
       }
       describe8_nearest(base, nearest, want, dst);
       for (std::size_t m = k; m < e; ++m) {
-        const std::size_t i = integer_px[m];
-        Descriptor* d = dst[px(i).second - x0];
+        const std::size_t i = idx(integer_px[m]);
+        Descriptor* d = dst[px(integer_px[m]).second - x0];
         if (d != &out[i]) out[i] = *d;
         ok[i] = 1;
       }
     } else {
       for (std::size_t m = k; m < e; ++m) {
-        const std::size_t i = integer_px[m];
-        describe_at_nearest(smoothed.ptr<float>(px(i).first) + px(i).second, nearest, out[i]);
+        const std::size_t i = idx(integer_px[m]);
+        const auto [yi, xi] = px(integer_px[m]);
+        describe_at_nearest(smoothed.ptr<float>(yi) + xi, nearest, out[i]);
         ok[i] = 1;
       }
     }
@@ -313,12 +380,5 @@ bool Brief::is_rotation(const Mat2& A) {
   return (A.transpose() * A - Mat2::Identity()).cwiseAbs().maxCoeff() < 1e-9;
 }
 
-int Brief::distance(const Descriptor& a, const Descriptor& b) {
-  std::uint64_t wa[4], wb[4];
-  std::memcpy(wa, a.data(), sizeof(wa));
-  std::memcpy(wb, b.data(), sizeof(wb));
-  return std::popcount(wa[0] ^ wb[0]) + std::popcount(wa[1] ^ wb[1]) + std::popcount(wa[2] ^ wb[2]) +
-         std::popcount(wa[3] ^ wb[3]);
-}
 
 }  // namespace parallax::vision

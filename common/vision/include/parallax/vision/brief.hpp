@@ -15,11 +15,13 @@
 ///     unrotated descriptor up to interpolation.
 ///  5. Cost: the Hamming distance (the seed's norm-1 on bits), std::popcount over four
 ///     uint64 words. With -march=x86-64-v2 (PARALLAX_ISA) this compiles to the POPCNT
-///     instruction (checked with objdump on brief.cpp.o: 4 × popcnt in Brief::distance).
+///     instruction (inline; checked with objdump: popcnt in the matcher, initializer.cpp.o).
 ///
 /// describe() returns false when any rotated sample (plus the bilinear neighbour) would leave
 /// the image; radius() is the distance from uv that the unrotated-or-rotated patch can reach.
+#include <bit>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -85,7 +87,13 @@ class Brief {
   static bool is_rotation(const Mat2& A);
 
   /// Hamming distance in bits (hardware popcount).
-  static int distance(const Descriptor& a, const Descriptor& b);
+  static int distance(const Descriptor& a, const Descriptor& b) {
+    std::uint64_t wa[4], wb[4];
+    std::memcpy(wa, a.data(), sizeof(wa));
+    std::memcpy(wb, b.data(), sizeof(wb));
+    return std::popcount(wa[0] ^ wb[0]) + std::popcount(wa[1] ^ wb[1]) + std::popcount(wa[2] ^ wb[2]) +
+           std::popcount(wa[3] ^ wb[3]);
+  }
 
   /// Pixels needed around uv for any angle: max |pair point| + 1 (bilinear neighbour).
   int radius() const { return radius_; }
@@ -98,6 +106,7 @@ class Brief {
   BriefOptions options_;
   std::vector<Eigen::Vector4f> pairs_;
   int radius_ = 0;
+  std::uint64_t id_ = 0;  ///< per construction (copies share it: same pairs), keys the per-thread table cache
 };
 
 }  // namespace parallax::vision
