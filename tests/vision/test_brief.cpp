@@ -211,3 +211,47 @@ TEST(Brief, BatchOfRowNeighboursEqualsOnePixelAtATime) {
     EXPECT_LT(valid, static_cast<int>(uvs.size()));  // some were too close to the border
   }
 }
+
+// describe_many_affine() keeps the last resolved tables per thread, keyed by the Brief
+// instance, the map and the image's row step. Interleaving two pair sets, two image widths and
+// more maps than the cache holds must give what a Brief that never described anything gives.
+TEST(Brief, TableCacheIsPerInstanceMapAndImage) {
+  BriefOptions other;
+  other.seed = 12345u;
+  const Brief a, b(other);
+  const cv::Mat s1 = a.smooth(textured(300, 200, 5)), s2 = a.smooth(textured(320, 200, 6));
+  std::vector<Vec2> uvs;
+  for (int i = 0; i < 24; ++i) uvs.emplace_back(100 + i, 90 + (i % 3));
+  std::vector<parallax::Mat2> maps;
+  for (int k = 0; k < 11; ++k) {
+    const double t = 0.15 * k, sc = 0.8 + 0.05 * k;
+    parallax::Mat2 A;
+    A << sc * std::cos(t), -std::sin(t), std::sin(t), 1.1 * std::cos(t);
+    maps.push_back(A);
+  }
+  std::vector<Descriptor> got, want;
+  std::vector<std::uint8_t> ok_got, ok_want;
+  int compared = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const auto& A : maps) {
+      for (const Brief* brief : {&a, &b}) {
+        for (const cv::Mat* s : {&s1, &s2}) {
+          brief->describe_many_affine(*s, uvs, A, got, ok_got);
+          const Brief fresh(brief->options());  // a new instance: nothing cached for it
+          fresh.describe_many_affine(*s, uvs, A, want, ok_want);
+          ASSERT_EQ(ok_got, ok_want);
+          for (std::size_t i = 0; i < uvs.size(); ++i) {
+            ASSERT_TRUE(ok_got[i]);
+            ASSERT_EQ(Brief::distance(got[i], want[i]), 0) << "pass " << pass << " pixel " << i;
+            ++compared;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(compared, 2 * 11 * 2 * 2 * 24);
+  // The two pair sets really differ (otherwise the instance key would go untested).
+  a.describe_many_affine(s1, uvs, maps[0], got, ok_got);
+  b.describe_many_affine(s1, uvs, maps[0], want, ok_want);
+  EXPECT_GT(Brief::distance(got[0], want[0]), 40);
+}

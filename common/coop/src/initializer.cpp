@@ -218,11 +218,21 @@ class FeatureMatcher {
       // on every s-th row otherwise: each band pixel is then within s − 1 of a coarse one,
       // and the rows' runs stay whole for the row-batched BRIEF (vision::Brief, 8 at a time).
       const bool by_rows = std::abs(dir.y()) >= 0.5 * std::abs(dir.x());
-      auto lattice = [stride](double c) { return round_to_int(c) % stride == 0; };
+      // c mod s == 0, remembered for the last coordinate of each axis (consecutive pixels
+      // share a row or a column, and the division is the loop's cost otherwise).
+      struct Lattice {
+        int stride, last = std::numeric_limits<int>::min();
+        bool on = false;
+        bool operator()(double c) {
+          const int v = round_to_int(c);
+          if (v != last) last = v, on = v % stride == 0;
+          return on;
+        }
+      } lattice_x{stride}, lattice_y{stride};
       which_.clear();
       for (std::size_t i = 0; i < npx; ++i) {
         const Vec2& q = seg->pixels[i];
-        const bool coarse = thin ? lattice(by_rows ? q.y() : q.x()) : (lattice(q.x()) && lattice(q.y()));
+        const bool coarse = thin ? (by_rows ? lattice_y(q.y()) : lattice_x(q.x())) : (lattice_x(q.x()) && lattice_y(q.y()));
         if (coarse) which_.push_back(i);
       }
       evaluate(which_);

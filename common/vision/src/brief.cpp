@@ -39,18 +39,14 @@ inline float round_half_away(float x) {
 /// Pairs mapped by the 2×2 matrix A (a rotation R(a) for steered BRIEF) resolved for a
 /// given sub-pixel fraction (fx, fy) of the centre.
 void resolve(const std::vector<Eigen::Vector4f>& pairs, const Mat2& A, double fx, double fy, int step,
-             std::vector<ResolvedPair>& out, bool nearest = false) {
+             std::vector<ResolvedPair>& out) {
   const float a00 = static_cast<float>(A(0, 0)), a01 = static_cast<float>(A(0, 1));
   const float a10 = static_cast<float>(A(1, 0)), a11 = static_cast<float>(A(1, 1));
   out.resize(pairs.size());
   auto one = [&](float px, float py, int& off, float* w) {
     // x' = A x; for a rotation, a is measured from the image x-axis towards the y-axis.
-    float rx = a00 * px + a01 * py + static_cast<float>(fx);
-    float ry = a10 * px + a11 * py + static_cast<float>(fy);
-    if (nearest) {
-      rx = round_half_away(rx);
-      ry = round_half_away(ry);
-    }
+    const float rx = a00 * px + a01 * py + static_cast<float>(fx);
+    const float ry = a10 * px + a11 * py + static_cast<float>(fy);
     const float flx = std::floor(rx), fly = std::floor(ry);
     const int ix = static_cast<int>(flx), iy = static_cast<int>(fly);
     const float ax = rx - flx, ay = ry - fly;
@@ -91,10 +87,22 @@ void describe_at(const float* base, int step, const std::vector<ResolvedPair>& t
 /// 40, so the 256 pairs sit in 2 kB of L1).
 struct NearestTable {
   std::vector<int> off_x, off_y;
-  void from(const std::vector<ResolvedPair>& t) {
-    off_x.resize(t.size());
-    off_y.resize(t.size());
-    for (std::size_t i = 0; i < t.size(); ++i) off_x[i] = t[i].off_x, off_y[i] = t[i].off_y;
+  /// The pairs mapped by A and read at the nearest pixel of an integer centre (the bilinear
+  /// table's top-left texels once the mapped points are rounded), as offsets.
+  void from_pairs(const std::vector<Eigen::Vector4f>& pairs, const Mat2& A, int step) {
+    const float a00 = static_cast<float>(A(0, 0)), a01 = static_cast<float>(A(0, 1));
+    const float a10 = static_cast<float>(A(1, 0)), a11 = static_cast<float>(A(1, 1));
+    off_x.resize(pairs.size());
+    off_y.resize(pairs.size());
+    auto one = [&](float px, float py) {
+      const float rx = round_half_away(a00 * px + a01 * py + 0.0f);
+      const float ry = round_half_away(a10 * px + a11 * py + 0.0f);
+      return static_cast<int>(ry) * step + static_cast<int>(rx);
+    };
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      off_x[i] = one(pairs[i][0], pairs[i][1]);
+      off_y[i] = one(pairs[i][2], pairs[i][3]);
+    }
   }
 };
 
@@ -283,8 +291,11 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
   integer_px.clear();
   auto integer_setup = [&] {
     if (cache.have_table) return;
-    resolve(pairs_, A, 0.0, 0.0, step, cache.table, nearest_integer);
-    if (nearest_integer) cache.nearest_table.from(cache.table);
+    if (nearest_integer) {
+      cache.nearest_table.from_pairs(pairs_, A, step);
+    } else {
+      resolve(pairs_, A, 0.0, 0.0, step, cache.table);
+    }
     cache.have_table = true;
   };
   for (std::size_t i = 0; i < uvs.size(); ++i) {
