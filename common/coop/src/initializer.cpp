@@ -159,35 +159,34 @@ class FeatureMatcher {
       const int mid = stretches / 2;
       out.diag.angle_rad = std::atan2(maps[mid](1, 0), maps[mid](0, 0));
     }
-    // Stretch of each pixel (nearest stretch centre): it is described with that stretch's map.
     ok_.assign(npx, 0);
     costs_.assign(npx, -1);
-    group_of_.assign(npx, 0);
-    {
-      // The 8 (padded) squared distances side by side, so the loop vectorises; the first
-      // nearest wins.
-      alignas(32) double cx[8], cy[8];
-      for (int k = 0; k < 8; ++k) {
-        cx[k] = k < stretches ? centres[k].x() : std::numeric_limits<double>::infinity();
-        cy[k] = k < stretches ? centres[k].y() : std::numeric_limits<double>::infinity();
-      }
-      for (std::size_t i = 0; i < npx; ++i) {
-        const double px = seg->pixels[i].x(), py = seg->pixels[i].y();
-        alignas(32) double d[8];
-        for (int k = 0; k < 8; ++k) d[k] = (px - cx[k]) * (px - cx[k]) + (py - cy[k]) * (py - cy[k]);
-        double m = d[0];
-        for (int k = 1; k < 8; ++k) m = std::min(m, d[k]);
-        int kb = 0;
-        while (kb < 7 && d[kb] != m) ++kb;
-        group_of_[i] = kb;
-      }
+    group_of_.resize(npx);  // set for the pixels described (evaluate)
+    // Stretch of a pixel (the nearest stretch centre, the first of equals): it is described
+    // with that stretch's map. The 8 (padded) squared distances side by side vectorise.
+    alignas(32) double cx[8], cy[8];
+    for (int k = 0; k < 8; ++k) {
+      cx[k] = k < stretches ? centres[k].x() : std::numeric_limits<double>::infinity();
+      cy[k] = k < stretches ? centres[k].y() : std::numeric_limits<double>::infinity();
     }
+    auto stretch_of = [&cx, &cy](const Vec2& q) {
+      const double px = q.x(), py = q.y();
+      alignas(32) double d[8];
+      for (int k = 0; k < 8; ++k) d[k] = (px - cx[k]) * (px - cx[k]) + (py - cy[k]) * (py - cy[k]);
+      double m = d[0];
+      for (int k = 1; k < 8; ++k) m = std::min(m, d[k]);
+      int kb = 0;
+      while (kb < 7 && d[kb] != m) ++kb;
+      return kb;
+    };
     // Describes the listed pixels (grouped by stretch) and sets their costs.
     auto evaluate = [&](const std::vector<std::size_t>& which) {
       for (int k = 0; k < stretches; ++k) group_[k].clear(), group_idx_[k].clear();
       for (std::size_t i : which) {
-        group_[group_of_[i]].push_back(seg->pixels[i]);
-        group_idx_[group_of_[i]].push_back(i);
+        const int k = stretch_of(seg->pixels[i]);
+        group_of_[i] = k;
+        group_[k].push_back(seg->pixels[i]);
+        group_idx_[k].push_back(i);
       }
       for (int k = 0; k < stretches; ++k) {
         if (group_[k].empty()) continue;
@@ -300,8 +299,11 @@ class FeatureMatcher {
     Vec2 seg_d = seg->uv_far - seg->uv_near;
     seg_d = seg_d.norm() > 1e-9 ? Vec2(seg_d.normalized()) : Vec2(1, 0);
     int bmin = std::numeric_limits<int>::max(), bmax = std::numeric_limits<int>::min();
+    // Only described pixels have a cost, so only they are binned (pixels without one would
+    // leave their bins empty: the walk below stops at an empty bin either way).
     bins_.resize(npx);
     for (std::size_t i = 0; i < npx; ++i) {
+      if (costs_[i] < 0) continue;
       bins_[i] = round_to_int((seg->pixels[i] - seg_o).dot(seg_d));
       bmin = std::min(bmin, bins_[i]);
       bmax = std::max(bmax, bins_[i]);
