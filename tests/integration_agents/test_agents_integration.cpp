@@ -5,7 +5,6 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <signal.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
