@@ -66,8 +66,18 @@ nlohmann::json evaluate_and_summarize(const std::filesystem::path& run_dir) {
     row["sequence_s"] = duration;
     rows.push_back(row);
   }
+  nlohmann::json comparisons = nlohmann::json::array();
+  for (const auto& c : summary.comparisons) {
+    nlohmann::json row{{"robot_id", c.robot_id}, {"paired_landmarks", c.paired_landmarks}};
+    if (c.paired_landmarks > 0) {
+      row["coop_paired_depth_error_m"] = c.coop_paired_depth_error_m;
+      row["solo_paired_depth_error_m"] = c.solo_paired_depth_error_m;
+    }
+    comparisons.push_back(row);
+  }
   nlohmann::json out;
   out["agents"] = rows;
+  out["comparisons"] = comparisons;
   out["report_html"] = summary.report_html.string();
   out["problems"] = summary.problems;
   return out;
@@ -92,6 +102,19 @@ void print_summary(const nlohmann::json& summary, std::ostream& out) {
         << cell(row, "frames_to_converge_median", 0) << std::setw(10)
         << (row.value("role", "") == "robot" ? std::to_string(row.value("updates_applied", 0LL)) : std::string("-"))
         << std::setw(11) << cell(row, "kB_per_s", 1) << "\n";
+  }
+  // The depth errors above are over each run's own landmarks; once the runs diverge these are
+  // different sets, so the landmarks both runs created are compared on their own too.
+  if (summary.contains("comparisons") && !summary["comparisons"].empty()) {
+    out << "\nlandmarks both runs of a robot created (same birth frame and pixel), mean depth error:\n";
+    for (const auto& c : summary["comparisons"]) {
+      out << "  robot " << c.value("robot_id", 0) << ": " << c.value("paired_landmarks", 0) << " landmarks";
+      if (c.contains("coop_paired_depth_error_m")) {
+        out << ", coop " << cell(c, "coop_paired_depth_error_m", 4, " m") << ", solo "
+            << cell(c, "solo_paired_depth_error_m", 4, " m");
+      }
+      out << "\n";
+    }
   }
   if (summary.contains("problems") && !summary["problems"].empty()) {
     out << "\nproblems found while evaluating:\n";

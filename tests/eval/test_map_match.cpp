@@ -75,6 +75,45 @@ TEST(MapMetrics, PositionErrorsRawAndAligned) {
   EXPECT_GT(e.raw_m.mean, e.aligned_m.mean);
 }
 
+// Cooperative and solo twins: a landmark pairs with the one born in the same frame at the same
+// pixel (to 0.001 px), at most once; pairs without a scored depth in both runs are left out.
+TEST(MapMetrics, PairedDepthErrorsCompareTheSameLandmarks) {
+  auto rec = [](long long frame, double u, double v, double depth, double gt) {
+    LandmarkRecord l;
+    l.birth_frame = frame;
+    l.birth_u = u;
+    l.birth_v = v;
+    l.depth = depth;
+    l.gt_depth = gt;
+    return l;
+  };
+  const double nan = std::nan("");
+  const std::vector<LandmarkRecord> coop = {
+      rec(0, 100, 120, 2.1, 2.0),       // pairs with solo[1]: 0.1 vs 0.5
+      rec(3, 200.0004, 120, 4.2, 4.0),  // same pixel to 0.001 px: pairs with solo[2]: 0.2 vs 1.0
+      rec(3, 250, 130, 3.0, 3.0),       // no twin (the solo run detected another corner)
+      rec(5, 300, 200, nan, 8.0),       // no depth here: its twin is not scored either
+      rec(7, 10, 10, 1.3, 1.0),         // two coop landmarks at one pixel: the first pairs ...
+      rec(7, 10, 10, 1.6, 1.0),         // ... the second finds no twin left
+  };
+  const std::vector<LandmarkRecord> solo = {
+      rec(0, 100.002, 120, 9.0, 2.0),  // 0.002 px away, listed first: not a twin of coop[0]
+      rec(0, 100, 120, 2.5, 2.0),
+      rec(3, 200, 120, 5.0, 4.0),
+      rec(4, 250, 130, 3.0, 3.0),  // another frame: not the same landmark
+      rec(5, 300, 200, 9.0, 8.0),
+      rec(7, 10, 10, 1.5, 1.0),
+  };
+  const PairedDepthErrors p = paired_depth_errors(coop, solo);
+  EXPECT_EQ(p.pairs, 3u);
+  EXPECT_NEAR(p.a_mean_m, (0.1 + 0.2 + 0.3) / 3, 1e-12);
+  EXPECT_NEAR(p.b_mean_m, (0.5 + 1.0 + 0.5) / 3, 1e-12);
+  const PairedDepthErrors none = paired_depth_errors(coop, {});
+  EXPECT_EQ(none.pairs, 0u);
+  EXPECT_TRUE(std::isnan(none.a_mean_m));
+  EXPECT_TRUE(std::isnan(none.b_mean_m));
+}
+
 TEST(MapMetrics, DepthErrorsAndConvergence) {
   const fs::path d = out_dir("landmarks");
   {

@@ -143,6 +143,15 @@ TEST(Report, CompleteGeneratedRun) {
   ASSERT_EQ(r.comparisons_size(), f.robots);
   EXPECT_LT(r.comparisons(0).coop_ate_m(), r.comparisons(0).solo_ate_m());
   EXPECT_LT(r.comparisons(0).coop_scale_error(), r.comparisons(0).solo_scale_error());
+  // The fixture's twins create the same landmarks (same birth frame and pixel), so every one
+  // pairs and the paired means are the all-landmark means.
+  for (const auto& c : r.comparisons()) {
+    EXPECT_EQ(c.paired_landmarks(), f.landmarks_per_robot);
+    EXPECT_NEAR(c.coop_paired_depth_error_m(), c.coop_depth_error_m(), 1e-9);
+    EXPECT_NEAR(c.solo_paired_depth_error_m(), c.solo_depth_error_m(), 1e-9);
+  }
+  ASSERT_EQ(s.comparisons.size(), static_cast<std::size_t>(f.robots));
+  EXPECT_EQ(s.comparisons[0].paired_landmarks, static_cast<std::size_t>(f.landmarks_per_robot));
 
   // The page: one series per truth (per robot id), per estimate, per landmark set, per human.
   const std::string html = slurp(s.report_html);

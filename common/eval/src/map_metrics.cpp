@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 
 namespace parallax::eval {
 namespace {
@@ -141,6 +142,37 @@ DepthErrors landmark_depth_errors(const std::vector<LandmarkRecord>& landmarks, 
   e.frames_to_converge = summarize(ftc);
   e.frames_to_converge_coop = summarize(ftc_coop);
   return e;
+}
+
+PairedDepthErrors paired_depth_errors(const std::vector<LandmarkRecord>& a, const std::vector<LandmarkRecord>& b) {
+  auto scored = [](const LandmarkRecord& l) {
+    return std::isfinite(l.depth) && std::isfinite(l.gt_depth) && l.gt_depth > 0.0 && std::isfinite(l.birth_u) &&
+           std::isfinite(l.birth_v) && std::abs(l.birth_u) < 1e9 && std::abs(l.birth_v) < 1e9;
+  };
+  using Key = std::tuple<long long, long long, long long>;
+  auto key = [](const LandmarkRecord& l) {
+    return Key{l.birth_frame, std::llround(l.birth_u * 1000.0), std::llround(l.birth_v * 1000.0)};
+  };
+  std::multimap<Key, const LandmarkRecord*> in_b;
+  for (const auto& l : b) {
+    if (scored(l)) in_b.emplace(key(l), &l);
+  }
+  PairedDepthErrors out;
+  double sa = 0.0, sb = 0.0;
+  for (const auto& l : a) {
+    if (!scored(l)) continue;
+    const auto it = in_b.find(key(l));
+    if (it == in_b.end()) continue;
+    sa += std::abs(l.depth - l.gt_depth);
+    sb += std::abs(it->second->depth - it->second->gt_depth);
+    ++out.pairs;
+    in_b.erase(it);  // each landmark of b pairs once
+  }
+  if (out.pairs > 0) {
+    out.a_mean_m = sa / static_cast<double>(out.pairs);
+    out.b_mean_m = sb / static_cast<double>(out.pairs);
+  }
+  return out;
 }
 
 ConvergenceCurve convergence_curve(const std::vector<ConvergenceSample>& samples, std::size_t min_count) {

@@ -86,8 +86,8 @@ std::string stats_cell(const proto::Stats& s, const char* f = "%.3f") {
   return s.count() == 0 ? "—" : num(s.mean(), f);
 }
 
-std::string verdict(const char* what, double coop, double solo, const char* unit) {
-  std::string s = std::string(what) + ": cooperative " + num(coop) + " " + unit + " vs solo " + num(solo) + " " + unit;
+std::string verdict(const std::string& what, double coop, double solo, const char* unit) {
+  std::string s = what + ": cooperative " + num(coop) + " " + unit + " vs solo " + num(solo) + " " + unit;
   if (std::isfinite(coop) && std::isfinite(solo) && solo > 0.0) {
     const double change = (coop - solo) / solo * 100.0;
     s += change <= 0.0 ? " <span class=\"better\">(" + num(-change, "%.0f") + " % lower)</span>"
@@ -147,6 +147,10 @@ std::string render_html(const Page& page) {
            "; " +
            verdict("mean landmark depth error", c.has_coop_depth_error_m() ? c.coop_depth_error_m() : nan,
                    c.has_solo_depth_error_m() ? c.solo_depth_error_m() : nan, "m") +
+           "; " +
+           verdict("the same over the " + std::to_string(c.paired_landmarks()) + " landmarks both runs created",
+                   c.has_coop_paired_depth_error_m() ? c.coop_paired_depth_error_m() : nan,
+                   c.has_solo_paired_depth_error_m() ? c.solo_paired_depth_error_m() : nan, "m") +
            "</p>\n";
     }
   }

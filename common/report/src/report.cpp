@@ -4,14 +4,17 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <ctime>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "page.hpp"
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/eval/map_metrics.hpp"
 #include "parallax/eval/stats.hpp"
 #include "run_data.hpp"
 
@@ -375,6 +378,10 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
   }
 
   // Cooperative vs solo, per robot id.
+  std::map<std::pair<int, bool>, const eval::LandmarkFile*> landmarks_of;  // (id, solo) → landmarks.csv
+  for (const auto& a : run.agents) {
+    if (a.entry.role == "robot" && a.landmarks) landmarks_of[{a.entry.id, a.entry.mode == "solo"}] = &*a.landmarks;
+  }
   std::map<int, std::pair<const proto::Agent*, const proto::Agent*>> pairs;
   for (const auto& a : rep.agents()) {
     if (a.role() != "robot") continue;
@@ -403,6 +410,21 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     }
     if (p.first->landmarks().depth_error_m().count() > 0) c->set_coop_depth_error_m(p.first->landmarks().depth_error_m().mean());
     if (p.second->landmarks().depth_error_m().count() > 0) c->set_solo_depth_error_m(p.second->landmarks().depth_error_m().mean());
+    const auto lc = landmarks_of.find({id, false}), ls = landmarks_of.find({id, true});
+    if (lc != landmarks_of.end() && ls != landmarks_of.end()) {
+      const eval::PairedDepthErrors pe = eval::paired_depth_errors(lc->second->landmarks, ls->second->landmarks);
+      c->set_paired_landmarks(static_cast<std::int32_t>(pe.pairs));
+      ComparisonSummary cs;
+      cs.robot_id = id;
+      cs.paired_landmarks = pe.pairs;
+      if (pe.pairs > 0) {
+        c->set_coop_paired_depth_error_m(pe.a_mean_m);
+        c->set_solo_paired_depth_error_m(pe.b_mean_m);
+        cs.coop_paired_depth_error_m = pe.a_mean_m;
+        cs.solo_paired_depth_error_m = pe.b_mean_m;
+      }
+      summary.comparisons.push_back(cs);
+    }
   }
 
   // Matches: join ground truth, then precision/recall overall and per robot.

@@ -90,6 +90,20 @@ struct DepthErrors {
 };
 DepthErrors landmark_depth_errors(const std::vector<LandmarkRecord>& landmarks, double scale);
 
+/// The paired comparison of two runs of one robot on the same frames (cooperative and solo):
+/// a landmark of run a and one of run b are the same landmark when they were born in the
+/// same frame at the same pixel (to 0.001 px; the twins detect the same corners until their
+/// estimates diverge, and landmarks.csv writes both with the same digits). Each landmark
+/// pairs at most once; only pairs with a finite depth and ground truth in both runs count.
+/// The means over the pairs compare like with like, which the means over all landmarks
+/// (different sets once the runs diverge) do not.
+struct PairedDepthErrors {
+  std::size_t pairs = 0;
+  double a_mean_m = std::numeric_limits<double>::quiet_NaN();  ///< mean |d − d_gt| of run a's landmarks in pairs
+  double b_mean_m = std::numeric_limits<double>::quiet_NaN();
+};
+PairedDepthErrors paired_depth_errors(const std::vector<LandmarkRecord>& a, const std::vector<LandmarkRecord>& b);
+
 struct ConvergenceCurve {
   std::vector<int> age;
   std::vector<double> median_sigma;

@@ -42,10 +42,19 @@ struct AgentSummary {
   double mean_depth_error_m = 0.0;
 };
 
+/// A robot run with cooperation and its solo twin on the same frames.
+struct ComparisonSummary {
+  int robot_id = 0;
+  std::size_t paired_landmarks = 0;     ///< born in the same frame at the same pixel in both runs
+  double coop_paired_depth_error_m = 0.0;  ///< mean |d − d_gt| over those pairs (when paired_landmarks > 0)
+  double solo_paired_depth_error_m = 0.0;
+};
+
 struct RunSummary {
   std::filesystem::path report_json;
   std::filesystem::path report_html;
   std::vector<AgentSummary> agents;
+  std::vector<ComparisonSummary> comparisons;
   std::vector<std::string> problems;  ///< "file[:line]: reason"
   /// A few human-readable lines (per-agent ATE, problem count) for a console.
   std::string text() const;
