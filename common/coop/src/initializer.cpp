@@ -14,19 +14,14 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include "parallax/geometry/rounding.hpp"
 #include "parallax/geometry/so3.hpp"
 
 namespace parallax::coop {
 
 namespace {
 
-/// std::lround (half away from zero) without the libm call, exactly: trunc is one SSE4.1
-/// instruction and x − trunc(x) is exact. For |x| < 2^31.
-inline int round_to_int(double x) {
-  double t = std::trunc(x);
-  if (std::fabs(x - t) >= 0.5) t += std::copysign(1.0, x);
-  return static_cast<int>(t);
-}
+using geometry::round_to_int;
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {

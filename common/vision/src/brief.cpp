@@ -13,6 +13,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "parallax/geometry/rounding.hpp"
+
 #if defined(__AVX2__)
 #include <immintrin.h>
 #endif
@@ -28,13 +30,7 @@ struct ResolvedPair {
   float wx[4], wy[4];
 };
 
-/// std::round (half away from zero), exactly, without the libm call: trunc is one
-/// instruction with SSE4.1 and x − trunc(x) is exact.
-inline float round_half_away(float x) {
-  const float t = std::trunc(x);
-  const float up = std::fabs(x - t) >= 0.5f ? 1.0f : 0.0f;  // a select, not a branch
-  return t + std::copysign(up, x);
-}
+using geometry::round_half_away;
 
 /// Pairs mapped by the 2×2 matrix A (a rotation R(a) for steered BRIEF) resolved for a
 /// given sub-pixel fraction (fx, fy) of the centre.
