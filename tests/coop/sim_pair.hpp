@@ -4,8 +4,9 @@
 /// image; their true 3-D points come from the renderer's exact depth map; their inverse depth
 /// is perturbed by N(0, (rel_sigma·ρ)²) and given σ_ρ = rel_sigma·ρ (an EKF feature whose
 /// depth is still uncertain). Ground truth of the match: the true point projected with the
-/// human's true pose, visible iff in front, inside image 2 at ≥ `border` px from its edge and
-/// not occluded (exact depth map agrees within 1 %).
+/// human's true pose; seen iff in front, inside image 2 and not occluded (exact depth map
+/// agrees within 1 %): a match within the tolerance of it is correct; visible (eligible for
+/// recall) iff seen and at ≥ `border` px from the image edge.
 #include <memory>
 #include <random>
 #include <string>
@@ -23,7 +24,13 @@ namespace parallax::test {
 struct FeatureTruth {
   Vec3 p_w = Vec3::Zero();     ///< true point
   Vec3 p_est_w = Vec3::Zero(); ///< the perturbed estimate given to the initializer
-  bool visible2 = false;       ///< visible in the human image (see file comment)
+  bool visible2 = false;       ///< visible in the human image (see file comment): eligible for recall
+  /// The true point projects into the human image (at any distance from its edge) and is not
+  /// occluded there: a match within the tolerance of uv2 is correct.
+  bool seen2 = false;
+  /// false: the ground truth does not hold here (a real pair's model is known to fail), the
+  /// feature is left out of precision and recall.
+  bool judged = true;
   Vec2 uv2 = Vec2::Zero();     ///< true projection in the human image
   double parallax_rad = 0.0;   ///< true parallax angle between the two camera centres
 };
@@ -55,7 +62,7 @@ inline int find_agent(const sim::Scenario& s, AgentRole role) {
 }
 
 inline SimPair make_sim_pair(const sim::Scenario& scenario, const std::shared_ptr<const sim::Renderer>& renderer,
-                             const SimPairOptions& o, const vision::BriefOptions& brief) {
+                             const SimPairOptions& o, const coop::DescribeOptions& describe) {
   const int ri = find_agent(scenario, AgentRole::kRobot), hi = find_agent(scenario, AgentRole::kHuman);
   if (ri < 0 || hi < 0) throw std::runtime_error("scenario needs a robot and a human");
   sim::AgentSimulator rsim(scenario, ri, renderer), hsim(scenario, hi, renderer);
@@ -118,15 +125,24 @@ inline SimPair make_sim_pair(const sim::Scenario& scenario, const std::shared_pt
     t.p_est_w = c1 + m / rho_est;
     t.parallax_rad = coop::parallax_angle(P, c1, hf.T_w_c.translation());
     const Vec3 Pc2 = T_h_w * P;
-    if (cam2.project(Pc2, t.uv2) && cam2.in_image(t.uv2, o.border)) {
+    if (cam2.project(Pc2, t.uv2) && cam2.in_image(t.uv2, 0.5)) {
       const float z2 = hf.depth.at<float>(static_cast<int>(std::round(t.uv2.y())), static_cast<int>(std::round(t.uv2.x())));
-      t.visible2 = z2 > 0 && std::abs(z2 - Pc2.z()) < 0.01 * Pc2.z();
+      t.seen2 = z2 > 0 && std::abs(z2 - Pc2.z()) < 0.01 * Pc2.z();
+      t.visible2 = t.seen2 && cam2.in_image(t.uv2, o.border);
     }
     p.robot.features.push_back(f);
     p.truth.push_back(t);
   }
-  coop::describe_features(p.robot, brief);
+  coop::describe_features(p.robot, describe);
   return p;
+}
+
+/// With BRIEF and the default patches (DescribeOptions), no SIFT.
+inline SimPair make_sim_pair(const sim::Scenario& scenario, const std::shared_ptr<const sim::Renderer>& renderer,
+                             const SimPairOptions& o, const vision::BriefOptions& brief) {
+  coop::DescribeOptions d;
+  d.brief = brief;
+  return make_sim_pair(scenario, renderer, o, d);
 }
 
 /// Precision / recall of one initialize() result against the truth.
@@ -141,11 +157,12 @@ inline MatchScore score(const SimPair& p, const LandmarkUpdate& u, double min_pa
     const auto& m = u.matches[i];
     const auto& t = p.truth[i];
     s.by_status[static_cast<int>(m.status)]++;
+    if (!t.judged) continue;
     const bool eligible = t.visible2 && t.parallax_rad >= min_parallax_rad;
     s.eligible += eligible;
     if (m.status != MatchStatus::kInitialized) continue;
     ++s.initialized;
-    const bool ok = t.visible2 && (m.uv_second - t.uv2).norm() <= tol_px;
+    const bool ok = t.seen2 && (m.uv_second - t.uv2).norm() <= tol_px;
     s.correct += ok;
     s.eligible_correct += ok && eligible;
   }

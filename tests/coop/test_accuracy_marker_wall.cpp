@@ -103,15 +103,15 @@ TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
   }
 }
 
-// A service smooths each human image once and passes it in: the result must be identical to
-// smoothing inside initialize(); a smoothed image of the wrong size is refused.
-TEST(Initializer, PreSmoothedViewsGiveTheSameUpdate) {
+// A service prepares each human image once and passes it in: the result must be identical to
+// preparing it inside initialize(); a prepared image of the wrong size is refused.
+TEST(Initializer, PreparedViewsGiveTheSameUpdate) {
   const coop::CoopOptions o;
   const test::SimPair p = frame150_pair(o);
   const std::vector<HumanKeyframe> views{p.human};
   const LandmarkUpdate a = coop::initialize(p.robot, views, o);
-  const vision::Brief brief(o.brief);
-  const LandmarkUpdate b = coop::initialize(p.robot, views, {brief.smooth(p.human.image)}, o);
+  const auto image = std::make_shared<const coop::ViewImage>(coop::prepare_view_image(p.human.image, o));
+  const LandmarkUpdate b = coop::initialize(p.robot, views, {image}, o);
   ASSERT_EQ(a.matches.size(), b.matches.size());
   int initialized = 0;
   for (std::size_t i = 0; i < a.matches.size(); ++i) {
@@ -121,8 +121,9 @@ TEST(Initializer, PreSmoothedViewsGiveTheSameUpdate) {
     initialized += a.matches[i].status == MatchStatus::kInitialized;
   }
   EXPECT_GT(initialized, 10);
-  EXPECT_THROW(coop::initialize(p.robot, views, {cv::Mat(10, 10, CV_8UC1)}, o), std::invalid_argument);
-  EXPECT_THROW(coop::initialize(p.robot, views, {cv::Mat(), cv::Mat()}, o), std::invalid_argument);
+  const auto small = std::make_shared<const coop::ViewImage>(coop::prepare_view_image(cv::Mat(10, 10, CV_8UC1, cv::Scalar(1)), o));
+  EXPECT_THROW(coop::initialize(p.robot, views, {small}, o), std::invalid_argument);
+  EXPECT_THROW(coop::initialize(p.robot, views, {image, image}, o), std::invalid_argument);
 }
 
 namespace {

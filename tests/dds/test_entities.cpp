@@ -164,8 +164,9 @@ TEST_F(DdsEntities, WriterByteCountEqualsReceivedSerializedSize) {
   //   + features: DHEADER 4 (sequence of non-primitive) + length 4 + per feature id 8 + uv 16 + descriptor 32
   //     + has_descriptor_half 1 + descriptor_half 32 + anchor 1 + 2 padding (to 4) + discriminator 4
   //     + inverse depth (6+36)·8 = 336 | point (3+9)·8 = 96
-  //   + image: 4+4+4 + length 4.
-  std::uint32_t expected = 4 + 4 + 4 + 8 + 8 + 84 + 344 + 4 + 4 + 16;
+  //   + image: 4+4+4 + length 4
+  //   + patch_side 4 + sift_size 8 + appearance (empty): DHEADER 4 + length 4.
+  std::uint32_t expected = 4 + 4 + 4 + 8 + 8 + 84 + 344 + 4 + 4 + 16 + 4 + 8 + 8;
   for (uint32_t i = 0; i < msg->features._length; ++i)
     expected += 8 + 16 + 32 + 1 + 32 + 1 + 2 + 4 + (msg->features._buffer[i].state._d == parallax_PARAM_INVERSE_DEPTH ? 336 : 96);
   EXPECT_EQ(received, expected);

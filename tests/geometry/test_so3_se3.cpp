@@ -88,6 +88,28 @@ TEST(SE3, AdjointProperty) {
   EXPECT_LT((lhs.matrix() - rhs.matrix()).norm(), 1e-12);
 }
 
+// The pose Jacobian of a point in a camera (the one the matcher, the alignment and the EKF
+// use) against central differences of p_c(δp, δθ) = (exp(δθ) R̂)ᵀ (p_w − ĉ − δp), for a
+// Euclidean point (w = 1) and a homogeneous one (d = w (p_w − ĉ), p_c ∝ Rᵀ d).
+TEST(SE3, PointInCameraPoseJacobianMatchesCentralDifferences) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    Vec6 xi;
+    xi.head<3>() = random_vec(rng, 2.0);
+    xi.tail<3>() = random_vec(rng, 1.0);
+    const SE3 T = SE3::exp(xi);
+    const Vec3 p_w = T.translation() + random_vec(rng, 3.0);
+    const double w = trial % 2 == 0 ? 1.0 : 0.3 + 0.1 * trial;
+    auto f = [&](const Eigen::VectorXd& e) -> Eigen::VectorXd {
+      const Mat3 R = so3_exp(Vec3(e.tail<3>())) * T.rotation();
+      const Vec3 c = T.translation() + Vec3(e.head<3>());
+      return R.transpose() * (w * (p_w - c));
+    };
+    const Eigen::Matrix<double, 3, 6> J = point_in_camera_pose_jacobian(T, w * (p_w - T.translation()), w);
+    EXPECT_TRUE(test::jacobian_matches(f, Eigen::VectorXd::Zero(6), J)) << "trial " << trial;
+  }
+}
+
 TEST(SE3, CovarianceValidity) {
   Mat6 P = Mat6::Identity();
   EXPECT_TRUE(is_valid_covariance(P));

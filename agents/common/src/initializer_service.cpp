@@ -7,7 +7,7 @@
 namespace parallax::initializer {
 
 InitializerService::InitializerService(ServiceOptions options)
-    : options_(std::move(options)), brief_(options_.coop.brief) {
+    : options_(std::move(options)) {
   if (auto err = options_.coop.validate(); !err.empty()) throw std::invalid_argument("coop." + err);
   if (options_.history_per_human < 1) throw std::invalid_argument("history_per_human must be ≥ 1");
   if (options_.max_views < 1) throw std::invalid_argument("max_views must be ≥ 1");
@@ -26,8 +26,8 @@ bool InitializerService::add_human_keyframe(HumanKeyframe kf) {
   }
   // Keep the history sorted by seq (out-of-order arrival is harmless).
   auto pos = std::upper_bound(h.begin(), h.end(), kf.seq, [](KeyframeSeq s, const Held& x) { return s < x.kf.seq; });
-  cv::Mat smoothed = brief_.smooth(kf.image);
-  h.insert(pos, Held{std::move(kf), std::move(smoothed), {}});
+  auto image = std::make_shared<const coop::ViewImage>(coop::prepare_view_image(kf.image, options_.coop));
+  h.insert(pos, Held{std::move(kf), std::move(image), {}});
   if (options_.causal) {
     evict_causal();
   } else {
@@ -107,7 +107,7 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
   struct Candidate {
     Held* held;
     const HumanKeyframe* kf;
-    const cv::Mat* smoothed;
+    std::shared_ptr<const coop::ViewImage> image;
     double score;
   };
   std::vector<Candidate> candidates;
@@ -128,7 +128,7 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
       }
       if (options_.time_window_s > 0 && (hk.stamp > kf.stamp || hk.stamp < kf.stamp - window)) continue;
       const double s = coop::view_score(kf, hk.intrinsics, hk.pose.T_w_c, options_.coop);
-      if (s > 0) candidates.push_back({&held, &hk, &held.smoothed, s});
+      if (s > 0) candidates.push_back({&held, &hk, held.image, s});
     }
   }
   // Best score first; ties by newest stamp, then human id (deterministic order).
@@ -154,12 +154,12 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
     if (diagnostics) *diagnostics = coop::CoopDiagnostics{};
   } else {
     std::vector<HumanKeyframe> views;
-    std::vector<cv::Mat> smoothed;
+    std::vector<std::shared_ptr<const coop::ViewImage>> images;
     std::vector<char> had_kept;
     views.reserve(candidates.size());
     for (const auto& c : candidates) {
       views.push_back(*c.kf);
-      smoothed.push_back(*c.smoothed);
+      images.push_back(c.image);
       had_kept.push_back(0);
       if (!options_.remember_alignment) continue;
       const auto kept = c.held->aligned.find(kf.robot_id);
@@ -171,7 +171,7 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
     }
     coop::CoopDiagnostics local;
     coop::CoopDiagnostics& diag = diagnostics ? *diagnostics : local;
-    update = coop::initialize(kf, views, smoothed, options_.coop, &diag);
+    update = coop::initialize(kf, views, images, options_.coop, &diag);
     // Only the first alignment is kept: a later one starts from it (its posterior is that
     // keyframe's prior), and keeping that too would count the first one's evidence again at
     // every step.

@@ -334,6 +334,66 @@ KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const Where& fiel
   return f;
 }
 
+// ---- feature appearance (patches, SIFT) ----
+constexpr int kMaxPatchSide = 63;
+constexpr std::size_t kSiftBytes = 128;
+
+void put_bytes(const std::vector<std::uint8_t>& v, dds_sequence_octet& seq) {
+  auto* b = alloc_seq(seq, v.size());
+  if (!v.empty()) std::memcpy(b, v.data(), v.size());
+}
+
+std::vector<std::uint8_t> get_bytes(const dds_sequence_octet& seq, std::size_t allowed, const Where& field) {
+  check_seq(seq, field);
+  if (seq._length != 0 && seq._length != allowed)
+    reject(field.str() + ": " + std::to_string(seq._length) + " bytes, expected 0 or " + std::to_string(allowed));
+  return std::vector<std::uint8_t>(seq._buffer, seq._buffer + seq._length);
+}
+
+void put_appearance(const RobotKeyframe& kf, parallax_RobotKeyframe& m) {
+  m.patch_side = kf.patch_side;
+  m.sift_size = kf.sift_size;
+  bool any = false;
+  for (const auto& f : kf.features)
+    any = any || !f.patch.empty() || !f.patch_half.empty() || !f.patch_quarter.empty() || !f.sift.empty();
+  auto* a = alloc_seq(m.appearance, any ? kf.features.size() : 0);
+  if (!any) return;
+  for (std::size_t i = 0; i < kf.features.size(); ++i) {
+    a[i].feature_id = kf.features[i].id;
+    put_bytes(kf.features[i].patch, a[i].patch);
+    put_bytes(kf.features[i].patch_half, a[i].patch_half);
+    put_bytes(kf.features[i].patch_quarter, a[i].patch_quarter);
+    put_bytes(kf.features[i].sift, a[i].sift);
+  }
+}
+
+void get_appearance(const parallax_RobotKeyframe& m, RobotKeyframe& kf) {
+  const Where app = root("appearance");
+  check_seq(m.appearance, app);
+  if (m.patch_side != 0 && (m.patch_side < 5 || m.patch_side > kMaxPatchSide || m.patch_side % 2 == 0))
+    reject("patch_side: " + std::to_string(m.patch_side) + " is not 0 or an odd side in [5, " + std::to_string(kMaxPatchSide) + "]");
+  check_finite(m.sift_size, root("sift_size"));
+  if (m.sift_size < 0.0) reject("sift_size: negative (" + std::to_string(m.sift_size) + ")");
+  kf.patch_side = m.patch_side;
+  kf.sift_size = m.sift_size;
+  if (m.appearance._length == 0) return;
+  if (m.appearance._length != kf.features.size())
+    reject(app.str() + ": " + std::to_string(m.appearance._length) + " entries for " + std::to_string(kf.features.size()) +
+           " features (must be 0 or one per feature)");
+  const std::size_t patch_bytes = static_cast<std::size_t>(m.patch_side) * static_cast<std::size_t>(m.patch_side);
+  for (uint32_t i = 0; i < m.appearance._length; ++i) {
+    const parallax_FeatureAppearance& a = m.appearance._buffer[i];
+    const Where at = app.at(i);
+    if (a.feature_id != kf.features[i].id)
+      reject(at.str() + ".feature_id: " + std::to_string(a.feature_id) + " is not features[" + std::to_string(i) +
+             "].id " + std::to_string(kf.features[i].id));
+    kf.features[i].patch = get_bytes(a.patch, patch_bytes, at.child("patch"));
+    kf.features[i].patch_half = get_bytes(a.patch_half, patch_bytes, at.child("patch_half"));
+    kf.features[i].patch_quarter = get_bytes(a.patch_quarter, patch_bytes, at.child("patch_quarter"));
+    kf.features[i].sift = get_bytes(a.sift, m.sift_size > 0.0 ? kSiftBytes : 0, at.child("sift"));
+  }
+}
+
 // ---- landmark update ----
 void put_view(const SecondView& v, parallax_SecondView& m) {
   m.agent_id = v.agent_id;
@@ -364,6 +424,7 @@ parallax_MatchStatus to_wire(MatchStatus s) {
     case MatchStatus::kBehindCamera: return parallax_MATCH_BEHIND_CAMERA;
     case MatchStatus::kInvalidFeature: return parallax_MATCH_INVALID_FEATURE;
     case MatchStatus::kAnchor: return parallax_MATCH_ANCHOR;
+    case MatchStatus::kUnverified: return parallax_MATCH_UNVERIFIED;
   }
   throw std::invalid_argument("unknown match status");
 }
@@ -414,7 +475,8 @@ static_assert(static_cast<int>(parallax_MATCH_LOW_PARALLAX) == static_cast<int>(
 static_assert(static_cast<int>(parallax_MATCH_BEHIND_CAMERA) == static_cast<int>(MatchStatus::kBehindCamera));
 static_assert(static_cast<int>(parallax_MATCH_INVALID_FEATURE) == static_cast<int>(MatchStatus::kInvalidFeature));
 static_assert(static_cast<int>(parallax_MATCH_ANCHOR) == static_cast<int>(MatchStatus::kAnchor));
-static_assert(kMatchStatusCount == 9);
+static_assert(static_cast<int>(parallax_MATCH_UNVERIFIED) == static_cast<int>(MatchStatus::kUnverified));
+static_assert(kMatchStatusCount == 10);
 
 /// Rejects the first element whose id repeats an earlier one (sort a copy: no set).
 template <class Elem, class Id>
@@ -465,6 +527,7 @@ Owned<parallax_RobotKeyframe> to_msg(const RobotKeyframe& kf, const ImageOptions
   auto* f = alloc_seq(m.features, kf.features.size());
   for (std::size_t i = 0; i < kf.features.size(); ++i) put_feature(kf.features[i], f[i]);
   put_image(kf.image, image, m.image);
+  put_appearance(kf, m);
   return out;
 }
 
@@ -482,6 +545,7 @@ Decoded<RobotKeyframe> from_msg(const parallax_RobotKeyframe& m) {
     for (uint32_t i = 0; i < m.features._length; ++i) kf.features.push_back(get_feature(m.features._buffer[i], features.at(i)));
     check_unique_ids(kf.features, [](const KeyframeFeature& f) { return f.id; }, "features", "id");
     kf.image = get_image(m.image, false, kf.intrinsics.width, kf.intrinsics.height, root("image"));
+    get_appearance(m, kf);
     return kf;
   });
 }

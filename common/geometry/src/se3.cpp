@@ -30,6 +30,14 @@ Mat4 SE3::matrix() const {
   return M;
 }
 
+Eigen::Matrix<double, 3, 6> point_in_camera_pose_jacobian(const SE3& T_w_c, const Vec3& d_w, double w) {
+  const Mat3 Rt = T_w_c.rotation().transpose();
+  Eigen::Matrix<double, 3, 6> J;
+  J.leftCols<3>() = -w * Rt;
+  J.rightCols<3>() = Rt * skew(d_w);
+  return J;
+}
+
 Mat6 SE3::adjoint() const {
   Mat6 A = Mat6::Zero();
   const Mat3 R = rotation();

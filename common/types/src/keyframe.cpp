@@ -13,6 +13,7 @@ const char* to_string(MatchStatus s) {
     case MatchStatus::kBehindCamera: return "behind_camera";
     case MatchStatus::kInvalidFeature: return "invalid_feature";
     case MatchStatus::kAnchor: return "anchor";
+    case MatchStatus::kUnverified: return "unverified";
   }
   return "unknown";
 }

@@ -24,10 +24,12 @@
 /// that the same frames give the same updates however far ahead a human process runs.
 ///
 /// Idempotent: a human keyframe (human_id, seq) already held is ignored; the node drops
-/// duplicated robot keyframes before they get here. Each human image is smoothed for BRIEF
-/// once, when it arrives, not once per robot keyframe it is matched against.
+/// duplicated robot keyframes before they get here. Each human image is prepared for the
+/// scorer (coop::prepare_view_image) once, when it arrives, not once per robot keyframe it is
+/// matched against.
 #include <deque>
 #include <map>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -93,7 +95,7 @@ class InitializerService {
   ServiceOptions options_;
   struct Held {
     HumanKeyframe kf;
-    cv::Mat smoothed;  ///< the BRIEF-smoothed image, computed once on arrival
+    std::shared_ptr<const coop::ViewImage> image;  ///< prepared once on arrival
     std::map<AgentId, PoseWithCovariance> aligned;  ///< per robot (remember_alignment)
   };
   /// Causal mode: drops each human's keyframes that no known robot can select any more.
@@ -101,7 +103,6 @@ class InitializerService {
 
   std::map<AgentId, std::deque<Held>> history_;
   std::map<AgentId, TimestampNs> robot_stamp_;  ///< causal mode: latest keyframe stamp per robot
-  vision::Brief brief_;
   ServiceCounters counters_;
 };
 

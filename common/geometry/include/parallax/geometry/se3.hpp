@@ -49,6 +49,15 @@ class SE3 {
   Vec3 t_;
 };
 
+/// Pose Jacobian of a point seen by a camera, under the pose-error convention above
+/// (c = ĉ + δp, R_w_c = exp(δθ)·R̂_w_c): for p_c = R_w_cᵀ (p_w − c),
+///     ∂p_c/∂δp = −R̂ᵀ,   ∂p_c/∂δθ = R̂ᵀ [p_w − ĉ]×.
+/// A point given in homogeneous form, p_c ∝ R_w_cᵀ d_w with d_w = w·(p_w − ĉ) (e.g. an
+/// inverse-depth feature, d_w = ρ(x0 − ĉ) + m and w = ρ), has ∂/∂δp = −w R̂ᵀ, ∂/∂δθ = R̂ᵀ [d_w]×.
+/// The one place this Jacobian is written: the matcher's pose band, the view alignment and
+/// the EKF's second-camera measurement use it.
+Eigen::Matrix<double, 3, 6> point_in_camera_pose_jacobian(const SE3& T_w_c, const Vec3& d_w, double w = 1.0);
+
 /// Is a 6×6 matrix a valid covariance (finite, symmetric within tol, positive semi-definite)?
 bool is_valid_covariance(const Eigen::Ref<const Eigen::MatrixXd>& P, double tol = 1e-9);
 

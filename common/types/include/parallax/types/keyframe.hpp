@@ -44,6 +44,13 @@ struct KeyframeFeature {
   /// An already converged map feature sent only to align the second view's reported pose
   /// (coop view alignment); it is answered kAnchor, never initialized.
   bool anchor = false;
+  /// Appearance for the warped-patch and SIFT scorers (coop::ScorerKind), empty when not sent:
+  /// `patch` is the RobotKeyframe::patch_side² gray levels (row-major) centred on round(uv) of
+  /// the robot image, `patch_half` the same centred on round(uv/2) of its half-resolution image
+  /// (cv::pyrDown) and `patch_quarter` on round(uv/4) of the quarter-resolution one (pyrDown
+  /// twice); `sift` is OpenCV's 128-byte SIFT descriptor (CV_8U) of the upright keypoint at uv
+  /// of diameter RobotKeyframe::sift_size.
+  std::vector<std::uint8_t> patch, patch_half, patch_quarter, sift;
   FeatureParametrization parametrization = FeatureParametrization::kInverseDepth;
   Vec6d inverse_depth = Vec6d::Zero();  ///< (x0, y0, z0, θ, φ, ρ); valid for kInverseDepth
   Mat6 inverse_depth_cov = Mat6::Zero();
@@ -58,7 +65,9 @@ struct RobotKeyframe {
   geometry::CameraIntrinsics intrinsics;
   PoseWithCovariance pose;  ///< estimated T_w_c of the robot camera at this keyframe
   std::vector<KeyframeFeature> features;
-  cv::Mat image;  ///< optional (empty or CV_8UC1), for display only
+  cv::Mat image;  ///< optional (empty or CV_8UC1): display, and the matcher's back-match
+  int patch_side = 0;       ///< side of every feature's patch (odd); 0: no patches
+  double sift_size = 0.0;   ///< keypoint diameter of the features' SIFT descriptors; 0: none
 };
 
 enum class ImageEncoding : std::uint8_t { kRaw = 0, kPng = 1, kJpeg = 2 };
@@ -83,9 +92,10 @@ enum class MatchStatus : std::uint8_t {
   kBehindCamera = 6,         ///< triangulated point behind either camera
   kInvalidFeature = 7,       ///< non-finite or inconsistent feature data
   kAnchor = 8,               ///< an anchor (KeyframeFeature::anchor): used to align the view, never initialized
+  kUnverified = 9,           ///< the best candidate failed a verification (sub-pixel alignment, back-match)
 };
 const char* to_string(MatchStatus s);
-inline constexpr int kMatchStatusCount = 9;
+inline constexpr int kMatchStatusCount = 10;
 
 /// The second camera of a landmark update (a human keyframe, or another robot's camera).
 struct SecondView {
