@@ -1,7 +1,7 @@
 # Libraries in dependency order. Algorithm libraries (geometry, types, sim, vision, ekf, coop,
-# eval) link neither CycloneDDS nor protobuf; config (protobuf text files), dataset (through
-# config), dds (transport and wire<->domain converters) and report (protobuf JSON) are the
-# only ones that do.
-foreach(lib base geometry types sim config dataset vision ekf coop eval dds report)
+# eval) link neither CycloneDDS nor protobuf; config (protobuf text files), its option
+# adapters config/ekf and config/coop, dataset (through config), dds (transport and
+# wire<->domain converters) and report (protobuf JSON) are the only ones that do.
+foreach(lib base geometry types sim config dataset vision ekf coop config/ekf config/coop eval dds report)
   add_subdirectory(${lib})
 endforeach()

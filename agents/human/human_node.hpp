@@ -24,7 +24,7 @@ struct NodeOptions {
   AgentId id = 0;
   std::string name;
   int domain = 0;
-  double keyframe_period_s = 0.5;  ///< 2 Hz
+  double keyframe_period_s = 0;    ///< > 0: resolved by the caller (CLI, agent config, scenario)
   dds::ImageOptions image;         ///< raw / PNG / JPEG
   bool realtime = true;
   bool wait_for_acks = false;      ///< deterministic mode

@@ -23,7 +23,7 @@ constexpr dds_attach_t kTokenRobot = 1, kTokenHuman = 2, kTokenShutdown = 3;
 InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutdown)
     : options_(std::move(options)),
       shutdown_(shutdown),
-      service_(options_.service),
+      service_(options_.config.service),
       participant_(options_.domain),
       status_(&participant_, AgentRole::kInitializer, options_.id, options_.name, options_.status_stdout),
       robot_topic_(participant_, dds::kRobotKeyframeTopic),
@@ -124,9 +124,9 @@ void InitializerNode::drop_vanished_humans() {
 bool InitializerNode::ready(const Pending& p) const {
   if (!options_.deterministic) return true;
   const auto waited = std::chrono::steady_clock::now() - p.received;
-  if (waited > std::chrono::duration<double>(options_.deterministic_wait_s)) {
+  if (waited > std::chrono::duration<double>(options_.config.deterministic_wait_s)) {
     log().warn("robot {} keyframe {}: human coverage not complete after {:.1f} s, serving anyway", p.kf.robot_id,
-               p.kf.seq, options_.deterministic_wait_s);
+               p.kf.seq, options_.config.deterministic_wait_s);
     return true;
   }
   for (AgentId h : service_.humans()) {
@@ -244,7 +244,7 @@ int InitializerNode::run() {
   status_.status().state = "running";
   status_.publish(true);
   log().info("initializer {} serving on domain {} ({} human keyframes per human, {} views per robot keyframe{})",
-             options_.id, options_.domain, options_.service.history_per_human, options_.service.max_views,
+             options_.id, options_.domain, options_.config.service.history_per_human, options_.config.service.max_views,
              options_.deterministic ? ", deterministic" : "");
 
   dds::WaitSet ws;

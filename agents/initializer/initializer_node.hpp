@@ -20,6 +20,7 @@
 #include <mutex>
 #include <set>
 
+#include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/initializer_service.hpp"
 #include "parallax/agent/status.hpp"
 #include "parallax/dds/entity.hpp"
@@ -31,9 +32,8 @@ struct NodeOptions {
   AgentId id = 0;
   std::string name = "initializer";
   int domain = 0;
-  ServiceOptions service;
+  agent::InitializerConfig config;  ///< the agent config's `initializer` section and coop options
   bool deterministic = false;
-  double deterministic_wait_s = 5.0;  ///< bound of the wait for human coverage
   std::filesystem::path out_dir;      ///< metrics.json, matches.csv, match.png; empty: none
   bool status_stdout = false;
 };

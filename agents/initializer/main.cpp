@@ -24,10 +24,9 @@ int main(int argc, char** argv) {
     o.id = args.id;
     o.name = "initializer";
     o.domain = args.domain;
-    o.service = cfg.initializer;
-    o.service.causal = args.deterministic;  // the same updates however far ahead a human runs
+    o.config = cfg.initializer;
+    o.config.service.causal = args.deterministic;  // the same updates however far ahead a human runs
     o.deterministic = args.deterministic;
-    o.deterministic_wait_s = cfg.initializer_deterministic_wait_s;
     o.out_dir = args.out;
     o.status_stdout = args.status_stdout;
     initializer::InitializerNode node(o, shutdown);

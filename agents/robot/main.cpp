@@ -25,14 +25,8 @@ int main(int argc, char** argv) {
     o.solo = solo;
     o.deterministic = args.deterministic;
     o.realtime = args.realtime;
-    o.keyframe_every_frames = cfg.robot.keyframe_every_frames;
-    o.min_keyframe_features = cfg.robot.min_keyframe_features;
-    o.keyframe_image_every = cfg.robot.keyframe_image_every;
-    o.keyframe_anchors = cfg.robot.keyframe_anchors;
-    o.deterministic_lag_frames = cfg.robot.deterministic_lag_frames;
-    o.update_wait_s = cfg.robot.update_wait_s;
-    o.initializer_wait_s = cfg.robot.initializer_wait_s;
-    o.ekf = src.ekf;
+    o.config = cfg.robot;
+    o.config.ekf = src.ekf;  // the scenario's per-robot file, at the scenario's frame rate
     o.brief = cfg.brief();
     o.out_dir = args.out;
     o.status_stdout = args.status_stdout;

@@ -45,7 +45,7 @@ RobotNode::RobotNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> 
     : options_(std::move(options)),
       source_(std::move(source)),
       shutdown_(shutdown),
-      slam_(source_->camera().intrinsics, options_.ekf, T_w_c0, std::move(known_points)),
+      slam_(source_->camera().intrinsics, options_.config.ekf, T_w_c0, std::move(known_points)),
       brief_(options_.brief) {
   if (!options_.solo) dds_ = std::make_unique<Dds>(options_.domain, options_.id, shutdown_.guard());
   status_ = std::make_unique<agent::StatusReporter>(dds_ ? &dds_->participant : nullptr, AgentRole::kRobot, options_.id,
@@ -112,7 +112,7 @@ void RobotNode::apply_update(const LandmarkUpdate& update) {
 
 void RobotNode::apply_parked(std::int64_t frames, bool all) {
   for (auto it = parked_.begin(); it != parked_.end();) {
-    if (!all && it->second.keyframe_frame + options_.deterministic_lag_frames > frames) {
+    if (!all && it->second.keyframe_frame + options_.config.deterministic_lag_frames > frames) {
       ++it;
       continue;
     }
@@ -122,12 +122,13 @@ void RobotNode::apply_parked(std::int64_t frames, bool all) {
 }
 
 void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
-  if (!dds_ || frame_index - last_keyframe_frame_ < options_.keyframe_every_frames) return;
+  if (!dds_ || frame_index - last_keyframe_frame_ < options_.config.keyframe_every_frames) return;
   if (!initializer_matched()) return;  // nobody listens: keyframes would be lost anyway
-  const bool with_image = options_.keyframe_image_every > 0 && next_seq_ % options_.keyframe_image_every == 0;
-  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, with_image, options_.keyframe_anchors);
+  const bool with_image =
+      options_.config.keyframe_image_every > 0 && next_seq_ % options_.config.keyframe_image_every == 0;
+  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, with_image, options_.config.keyframe_anchors);
   const auto uncertain = std::count_if(kf.features.begin(), kf.features.end(), [](const KeyframeFeature& f) { return !f.anchor; });
-  if (uncertain < options_.min_keyframe_features) return;
+  if (uncertain < options_.config.min_keyframe_features) return;
   dds_->keyframe_writer.write(*dds::to_msg(kf));
   awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};
   ++next_seq_;
@@ -144,10 +145,11 @@ int RobotNode::run() {
   status_->publish(true);
   log().info("robot {} ({}): {}", options_.id, options_.solo ? "solo" : "cooperative", source_->describe());
   if (dds_ && options_.deterministic) {
-    if (!dds_->keyframe_writer.wait_for_readers(1, std::chrono::duration_cast<dds::Duration>(
-                                                       std::chrono::duration<double>(options_.initializer_wait_s)))) {
+    if (!dds_->keyframe_writer.wait_for_readers(
+            1, std::chrono::duration_cast<dds::Duration>(
+                   std::chrono::duration<double>(options_.config.initializer_wait_s)))) {
       log().warn("no initializer within {:.0f} s: starting solo (cooperation resumes when one appears)",
-                 options_.initializer_wait_s);
+                 options_.config.initializer_wait_s);
     }
   }
 
@@ -175,13 +177,14 @@ int RobotNode::run() {
     poll_updates(false, {});
     if (options_.deterministic && dds_) {
       // Wait (bounded) for updates of keyframes sent `lag` frames ago or earlier.
-      while (!awaiting_.empty() && awaiting_.begin()->second.frame + options_.deterministic_lag_frames <= frames &&
+      while (!awaiting_.empty() &&
+             awaiting_.begin()->second.frame + options_.config.deterministic_lag_frames <= frames &&
              !shutdown_.requested()) {
         const auto& [seq, sent] = *awaiting_.begin();
         if (!initializer_matched() ||
-            std::chrono::steady_clock::now() - sent.at > std::chrono::duration<double>(options_.update_wait_s)) {
+            std::chrono::steady_clock::now() - sent.at > std::chrono::duration<double>(options_.config.update_wait_s)) {
           ++waits_timed_out_;
-          log().debug("keyframe {}: no update within {:.1f} s; going on", seq, options_.update_wait_s);
+          log().debug("keyframe {}: no update within {:.1f} s; going on", seq, options_.config.update_wait_s);
           awaiting_.erase(awaiting_.begin());  // a late update is still applied when it comes
           continue;
         }

@@ -17,6 +17,7 @@
 #include <set>
 #include <vector>
 
+#include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/status.hpp"
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/dds/entity.hpp"
@@ -32,14 +33,7 @@ struct NodeOptions {
   bool solo = false;
   bool deterministic = false;
   bool realtime = false;
-  int keyframe_every_frames = 10;   ///< at most one keyframe per this many frames
-  int min_keyframe_features = 3;    ///< uncertain features needed to publish a keyframe
-  int keyframe_image_every = 10;    ///< attach the image to every N-th keyframe (display only); 0: never
-  int keyframe_anchors = 20;        ///< converged features added for the view alignment; 0: none
-  int deterministic_lag_frames = 5;
-  double update_wait_s = 3.0;       ///< bound of the deterministic wait for one update
-  double initializer_wait_s = 10.0; ///< deterministic: wait this long for an initializer at start
-  ekf::EkfOptions ekf;
+  agent::RobotConfig config;  ///< the agent config's `robot` section; config.ekf: the EKF options used
   vision::BriefOptions brief;
   std::filesystem::path out_dir;
   bool status_stdout = false;

@@ -1,10 +1,13 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "parallax/agent/agent_config.hpp"
+#include "parallax/agent/agent_config_proto.hpp"
 #include "parallax/base/errors.hpp"
+#include "proto_defaults.hpp"
 
 namespace parallax::agent {
 namespace {
@@ -26,17 +29,26 @@ std::string error_of(const std::string& path) {
   return "";
 }
 
+// One source of truth: the defaults are the structs' (RobotConfig, HumanConfig — with
+// dds::ImageOptions —, InitializerConfig with initializer::ServiceOptions); every [default]
+// of idl/agent.proto must say the same, and so must what an empty file gives.
+TEST(AgentConfig, SchemaDefaultsAreTheStructs) {
+  EXPECT_THAT(test::default_mismatches(to_proto(AgentConfig{})), ::testing::IsEmpty());
+  const AgentConfig empty = load_agent_config(write_tmp("empty.pbtxt", ""));
+  EXPECT_EQ(to_proto(empty).DebugString(), to_proto(AgentConfig{}).DebugString());
+}
+
 TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
   const AgentConfig c = load_agent_config(std::string(PARALLAX_SOURCE_DIR) + "/deploy/config/agents.pbtxt");
   EXPECT_EQ(c.robot.keyframe_every_frames, 10);
   EXPECT_EQ(c.robot.deterministic_lag_frames, 5);
   EXPECT_EQ(c.robot.keyframe_image_every, 10);
   EXPECT_EQ(c.human.image.encoding, ImageEncoding::kRaw);
-  EXPECT_FALSE(c.human.keyframe_period_set);
-  EXPECT_EQ(c.initializer.history_per_human, 16);
-  EXPECT_EQ(c.initializer.max_views, 2);
+  EXPECT_FALSE(c.human.keyframe_period_s);
+  EXPECT_EQ(c.initializer.service.history_per_human, 16);
+  EXPECT_EQ(c.initializer.service.max_views, 2);
   EXPECT_EQ(c.robot.keyframe_anchors, 20);
-  EXPECT_TRUE(c.initializer.remember_alignment);
+  EXPECT_TRUE(c.initializer.service.remember_alignment);
 }
 
 TEST(AgentConfig, ValuesAreRead) {
@@ -46,12 +58,12 @@ TEST(AgentConfig, ValuesAreRead) {
   const AgentConfig c = load_agent_config(p);
   EXPECT_EQ(c.robot.keyframe_every_frames, 4);
   EXPECT_EQ(c.robot.keyframe_image_every, 0);
-  EXPECT_TRUE(c.human.keyframe_period_set);
-  EXPECT_DOUBLE_EQ(c.human.keyframe_period_s, 0.25);
+  ASSERT_TRUE(c.human.keyframe_period_s);
+  EXPECT_DOUBLE_EQ(*c.human.keyframe_period_s, 0.25);
   EXPECT_EQ(c.human.image.encoding, ImageEncoding::kJpeg);
-  EXPECT_EQ(c.initializer.max_views, 1);
+  EXPECT_EQ(c.initializer.service.max_views, 1);
   EXPECT_EQ(c.robot.keyframe_anchors, 0);
-  EXPECT_FALSE(c.initializer.remember_alignment);
+  EXPECT_FALSE(c.initializer.service.remember_alignment);
 }
 
 TEST(AgentConfig, ErrorsNameFileLineColumnOrField) {

@@ -2,11 +2,11 @@
 
 #include <filesystem>
 
+#include "parallax/agent/agent_config_proto.hpp"
 #include "parallax/base/errors.hpp"
 #include "parallax/config/coop_config.hpp"
 #include "parallax/config/ekf_config.hpp"
 #include "parallax/config/text_proto.hpp"
-#include "parallax/proto/agent.pb.h"
 
 namespace parallax::agent {
 
@@ -16,12 +16,8 @@ void require(bool ok, const std::string& file, const std::string& field, const s
 }
 }  // namespace
 
-AgentConfig load_agent_config(const std::string& path) {
+AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::string& path) {
   AgentConfig cfg;
-  if (path.empty()) return cfg;
-  proto::AgentConfig p;
-  config::load_text_proto(path, p);
-
   const auto& r = p.robot();
   require(r.keyframe_every_frames() >= 1, path, "robot.keyframe_every_frames", "must be ≥ 1");
   require(r.min_keyframe_features() >= 1, path, "robot.min_keyframe_features", "must be ≥ 1");
@@ -42,7 +38,6 @@ AgentConfig load_agent_config(const std::string& path) {
   if (h.has_keyframe_period_s()) {
     require(h.keyframe_period_s() > 0, path, "human.keyframe_period_s", "must be > 0");
     cfg.human.keyframe_period_s = h.keyframe_period_s();
-    cfg.human.keyframe_period_set = true;
   }
   require(h.jpeg_quality() >= 0 && h.jpeg_quality() <= 100, path, "human.jpeg_quality", "must be in [0, 100]");
   require(h.png_compression() >= 0 && h.png_compression() <= 9, path, "human.png_compression", "must be in [0, 9]");
@@ -57,11 +52,11 @@ AgentConfig load_agent_config(const std::string& path) {
   require(i.max_views() >= 1, path, "initializer.max_views", "must be ≥ 1");
   require(i.time_window_s() >= 0, path, "initializer.time_window_s", "must be ≥ 0");
   require(i.deterministic_wait_s() > 0, path, "initializer.deterministic_wait_s", "must be > 0");
-  cfg.initializer.history_per_human = i.history_per_human();
-  cfg.initializer.max_views = i.max_views();
-  cfg.initializer.time_window_s = i.time_window_s();
-  cfg.initializer.remember_alignment = i.remember_alignment();
-  cfg.initializer_deterministic_wait_s = i.deterministic_wait_s();
+  cfg.initializer.service.history_per_human = i.history_per_human();
+  cfg.initializer.service.max_views = i.max_views();
+  cfg.initializer.service.time_window_s = i.time_window_s();
+  cfg.initializer.service.remember_alignment = i.remember_alignment();
+  cfg.initializer.deterministic_wait_s = i.deterministic_wait_s();
 
   const auto dir = std::filesystem::path(path).parent_path();
   auto resolve = [&](const std::string& rel, const std::string& field) {
@@ -75,9 +70,46 @@ AgentConfig load_agent_config(const std::string& path) {
   }
   if (p.has_coop_config()) {
     cfg.coop_config = resolve(p.coop_config(), "coop_config");
-    cfg.initializer.coop = config::load_coop_config(cfg.coop_config);
+    cfg.initializer.service.coop = config::load_coop_config(cfg.coop_config);
   }
   return cfg;
+}
+
+proto::AgentConfig to_proto(const AgentConfig& cfg) {
+  proto::AgentConfig p;
+  auto* r = p.mutable_robot();
+  r->set_keyframe_every_frames(cfg.robot.keyframe_every_frames);
+  r->set_min_keyframe_features(cfg.robot.min_keyframe_features);
+  r->set_keyframe_image_every(cfg.robot.keyframe_image_every);
+  r->set_keyframe_anchors(cfg.robot.keyframe_anchors);
+  r->set_deterministic_lag_frames(cfg.robot.deterministic_lag_frames);
+  r->set_update_wait_s(cfg.robot.update_wait_s);
+  r->set_initializer_wait_s(cfg.robot.initializer_wait_s);
+  if (!cfg.robot.ekf_config.empty()) r->set_ekf_config(cfg.robot.ekf_config);
+
+  auto* h = p.mutable_human();
+  if (cfg.human.keyframe_period_s) h->set_keyframe_period_s(*cfg.human.keyframe_period_s);
+  h->set_encoding(cfg.human.image.encoding == ImageEncoding::kPng    ? proto::HumanAgentConfig::PNG
+                  : cfg.human.image.encoding == ImageEncoding::kJpeg ? proto::HumanAgentConfig::JPEG
+                                                                     : proto::HumanAgentConfig::RAW);
+  h->set_jpeg_quality(cfg.human.image.jpeg_quality);
+  h->set_png_compression(cfg.human.image.png_compression);
+
+  auto* i = p.mutable_initializer();
+  i->set_history_per_human(cfg.initializer.service.history_per_human);
+  i->set_max_views(cfg.initializer.service.max_views);
+  i->set_time_window_s(cfg.initializer.service.time_window_s);
+  i->set_deterministic_wait_s(cfg.initializer.deterministic_wait_s);
+  i->set_remember_alignment(cfg.initializer.service.remember_alignment);
+  if (!cfg.coop_config.empty()) p.set_coop_config(cfg.coop_config);
+  return p;
+}
+
+AgentConfig load_agent_config(const std::string& path) {
+  if (path.empty()) return AgentConfig{};
+  proto::AgentConfig p;
+  config::load_text_proto(path, p);
+  return agent_config_from_proto(p, path);
 }
 
 }  // namespace parallax::agent

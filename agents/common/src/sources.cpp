@@ -71,7 +71,7 @@ HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg) {
     const int idx = find_agent(*scenario, AgentRole::kHuman, args.id, args.scenario);
     const auto& opts = scenario->options[static_cast<std::size_t>(idx)];
     h.name = scenario->scenario.agents[static_cast<std::size_t>(idx)].name;
-    h.keyframe_period_s = cfg.human.keyframe_period_set ? cfg.human.keyframe_period_s : 1.0 / opts.keyframe_rate_hz;
+    h.keyframe_period_s = cfg.human.keyframe_period_s.value_or(1.0 / opts.keyframe_rate_hz);
     h.source = std::make_unique<dataset::SyntheticSource>(*scenario, idx, nullptr, max_frames);
     // The pose as the human's sensors report it: ground truth + the scenario's pose noise.
     h.pose = [scenario, idx](const dataset::Frame& f) -> std::optional<PoseWithCovariance> {
@@ -85,7 +85,7 @@ HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg) {
     }
     auto lookup = std::make_shared<dataset::KnownPoseLookup>(*cam.known_pose);
     h.name = "human-" + std::to_string(args.id);
-    h.keyframe_period_s = cfg.human.keyframe_period_s;
+    h.keyframe_period_s = cfg.human.keyframe_period_s.value_or(1.0 / config::AgentOptions{}.keyframe_rate_hz);
     h.pose = [lookup](const dataset::Frame& f) { return lookup->at(f.stamp); };
     h.source = std::move(source);
   }

@@ -33,7 +33,9 @@ struct HumanSource {
   std::string name;
   std::unique_ptr<dataset::FrameSource> source;
   std::function<std::optional<PoseWithCovariance>(const dataset::Frame&)> pose;
-  double keyframe_period_s = 0.5;
+  /// The agent config's human.keyframe_period_s, else 1 / the scenario's keyframe_rate_hz
+  /// (a dataset: 1 / its schema default, config::AgentOptions{}.keyframe_rate_hz).
+  double keyframe_period_s = 0;
 };
 
 /// Throws ConfigError when the scenario has no robot with args.id (listing the robots).

@@ -1,7 +1,8 @@
 #pragma once
 /// Options of the inverse-depth EKF. Defaults follow Civera's EKF monoSLAM code (per-frame
 /// noise at 30 Hz) where it has one; every field is configurable from proto text
-/// (idl/ekf.proto, common/config ekf_config.hpp).
+/// (idl/ekf.proto, common/config/ekf ekf_config.hpp; tests/config checks the schema's defaults
+/// against these).
 #include <cstdint>
 #include <string>
 

@@ -150,15 +150,16 @@ std::string check_texture_files(const World& world, const std::string& field = "
 // ---- Convenience builders (tests, default scenarios) --------------------------------------
 
 /// Room spanning [−sx/2, sx/2] × [−sy/2, sy/2] × [0, sz], procedural texture from `seed`.
-Room make_room(double sx, double sy, double sz, std::uint64_t seed, double metres_per_texel = 0.004);
+Room make_room(double sx, double sy, double sz, std::uint64_t seed,
+               double metres_per_texel = TextureSpec{}.metres_per_texel);
 /// Box standing on the floor (z = 0) at (x, y), procedural texture from `seed`.
 Box make_box(const std::string& name, double x, double y, double sx, double sy, double sz, double yaw,
-             std::uint64_t seed, double metres_per_texel = 0.004);
+             std::uint64_t seed, double metres_per_texel = TextureSpec{}.metres_per_texel);
 /// A textured wall (procedural, `seed`) of width × height standing on the floor with centre
 /// of its base at (x, y), front normal at `yaw`, with a marker of side `marker_size` and id
 /// `marker_id` at its centre, 1 mm in front of it. Adds both to `world`.
 void make_marker_wall(World& world, const std::string& name, double x, double y, double yaw, double width,
                       double height, int marker_id, double marker_size, std::uint64_t seed,
-                      double metres_per_texel = 0.004);
+                      double metres_per_texel = TextureSpec{}.metres_per_texel);
 
 }  // namespace parallax::sim

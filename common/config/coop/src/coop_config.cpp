@@ -2,17 +2,17 @@
 
 #include <cmath>
 
+#include "parallax/config/coop_config_proto.hpp"
 #include "parallax/config/text_proto.hpp"
 #include "parallax/config/validate.hpp"
-#include "parallax/proto/coop.pb.h"
 
 namespace parallax::config {
 
 namespace {
-
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
+}  // namespace
 
-coop::CoopOptions from_proto(const proto::CoopConfig& c, const std::string& file) {
+coop::CoopOptions coop_options_from_proto(const proto::CoopConfig& c, const std::string& file) {
   coop::CoopOptions o;
   if (!(c.min_parallax_deg() > 0.0 && c.min_parallax_deg() < 180.0)) {
     field_error(file, "min_parallax_deg", "must be in (0, 180) (got " + fmt_value(c.min_parallax_deg()) + ")");
@@ -77,21 +77,19 @@ coop::CoopOptions from_proto(const proto::CoopConfig& c, const std::string& file
   return o;
 }
 
-}  // namespace
-
 coop::CoopOptions load_coop_config(const std::string& path) {
   proto::CoopConfig c;
   load_text_proto(path, c);
-  return from_proto(c, path);
+  return coop_options_from_proto(c, path);
 }
 
 coop::CoopOptions parse_coop_config(const std::string& text, const std::string& source_name) {
   proto::CoopConfig c;
   parse_text_proto(text, source_name, c);
-  return from_proto(c, source_name);
+  return coop_options_from_proto(c, source_name);
 }
 
-std::string coop_config_text(const coop::CoopOptions& o) {
+proto::CoopConfig to_proto(const coop::CoopOptions& o) {
   proto::CoopConfig c;
   c.set_min_parallax_deg(o.min_parallax_rad / kDeg);
   switch (o.search_mode) {
@@ -121,7 +119,11 @@ std::string coop_config_text(const coop::CoopOptions& o) {
   c.set_align_min_matches(o.align_min_matches);
   c.set_half_scale_below(o.half_scale_below);
   c.set_threads(o.threads);
-  return to_text(c, true);
+  return c;
+}
+
+std::string coop_config_text(const coop::CoopOptions& o) {
+  return to_text(to_proto(o), true);
 }
 
 }  // namespace parallax::config

@@ -1,14 +1,12 @@
 #include "parallax/config/ekf_config.hpp"
 
+#include "parallax/config/ekf_config_proto.hpp"
 #include "parallax/config/text_proto.hpp"
 #include "parallax/config/validate.hpp"
-#include "parallax/proto/ekf.pb.h"
 
 namespace parallax::config {
 
-namespace {
-
-ekf::EkfOptions from_proto(const proto::EkfConfig& c, const std::string& file) {
+ekf::EkfOptions ekf_options_from_proto(const proto::EkfConfig& c, const std::string& file) {
   ekf::EkfOptions o;
   o.sigma_a_per_frame = c.sigma_a_per_frame();
   o.sigma_alpha_per_frame = c.sigma_alpha_per_frame();
@@ -53,21 +51,19 @@ ekf::EkfOptions from_proto(const proto::EkfConfig& c, const std::string& file) {
   return o;
 }
 
-}  // namespace
-
 ekf::EkfOptions load_ekf_config(const std::string& path) {
   proto::EkfConfig c;
   load_text_proto(path, c);
-  return from_proto(c, path);
+  return ekf_options_from_proto(c, path);
 }
 
 ekf::EkfOptions parse_ekf_config(const std::string& text, const std::string& source_name) {
   proto::EkfConfig c;
   parse_text_proto(text, source_name, c);
-  return from_proto(c, source_name);
+  return ekf_options_from_proto(c, source_name);
 }
 
-std::string ekf_config_text(const ekf::EkfOptions& o) {
+proto::EkfConfig to_proto(const ekf::EkfOptions& o) {
   proto::EkfConfig c;
   c.set_sigma_a_per_frame(o.sigma_a_per_frame);
   c.set_sigma_alpha_per_frame(o.sigma_alpha_per_frame);
@@ -103,7 +99,11 @@ std::string ekf_config_text(const ekf::EkfOptions& o) {
   c.set_keyframe_sigma_ratio(o.keyframe_sigma_ratio);
   c.set_coop_iterations(o.coop_iterations);
   c.set_coop_gate_chi2(o.coop_gate_chi2);
-  return to_text(c, true);
+  return c;
+}
+
+std::string ekf_config_text(const ekf::EkfOptions& o) {
+  return to_text(to_proto(o), true);
 }
 
 }  // namespace parallax::config
