@@ -75,8 +75,9 @@ int HumanNode::run() {
         kf.pose = *pose;
         kf.image = frame->gray;
         writer_.write(*dds::to_msg(kf, options_.image));
-        if (options_.wait_for_acks) {
-          dds::check(dds_wait_for_acks(writer_.handle(), DDS_SECS(5)), "dds_wait_for_acks(human keyframe)");
+        if (options_.wait_for_acks && writer_.wait_for_acks(std::chrono::seconds(5)) != dds::AckStatus::kAcknowledged) {
+          throw std::runtime_error("human keyframe " + std::to_string(kf.seq) +
+                                   ": not acknowledged by the matched readers within 5 s");
         }
         keyframes.emplace_back(kf.seq, kf.stamp);
         next_keyframe = frame->stamp + from_seconds(options_.keyframe_period_s) - from_seconds(1e-4);

@@ -16,7 +16,7 @@
 namespace parallax::initializer {
 
 namespace {
-constexpr dds_attach_t kTokenRobot = 1, kTokenHuman = 2, kTokenShutdown = 3;
+constexpr dds::AttachToken kTokenRobot{1}, kTokenHuman{2}, kTokenShutdown{3};
 
 }  // namespace
 
@@ -106,7 +106,7 @@ void InitializerNode::take_robot_keyframes() {
 }
 
 void InitializerNode::drop_vanished_humans() {
-  std::vector<dds_instance_handle_t> lost;
+  std::vector<dds::InstanceHandle> lost;
   {
     std::lock_guard lock(lost_mu_);
     lost.swap(lost_writers_);

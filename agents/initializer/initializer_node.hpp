@@ -70,8 +70,8 @@ class InitializerNode {
   // Liveliness events arrive on a Cyclone thread; the loop drains them (declared before the
   // reader whose listener fills them).
   std::mutex lost_mu_;
-  std::vector<dds_instance_handle_t> lost_writers_;
-  std::map<dds_instance_handle_t, AgentId> human_writers_;  ///< publication handle → human id
+  std::vector<dds::InstanceHandle> lost_writers_;
+  std::map<dds::InstanceHandle, AgentId> human_writers_;  ///< publication handle → human id
   dds::Reader<parallax_RobotKeyframe> robot_reader_;
   dds::Reader<parallax_HumanKeyframe> human_reader_;
   struct RobotLink {

@@ -14,10 +14,10 @@
 namespace parallax::robot {
 
 namespace {
-constexpr dds_attach_t kTokenUpdate = 1, kTokenShutdown = 2;
+constexpr dds::AttachToken kTokenUpdate{1}, kTokenShutdown{2};
 }  // namespace
 
-struct RobotNode::Dds {
+struct RobotNode::Transport {
   dds::Participant participant;
   dds::Topic<parallax_RobotKeyframe> keyframe_topic;
   dds::Topic<parallax_LandmarkUpdate> update_topic;
@@ -27,7 +27,7 @@ struct RobotNode::Dds {
   dds::WaitSet waitset;
   dds::ReadCondition update_ready;
 
-  Dds(int domain, AgentId id, const dds::GuardCondition& shutdown)
+  Transport(int domain, AgentId id, const dds::GuardCondition& shutdown)
       : participant(domain),
         keyframe_topic(participant, dds::kRobotKeyframeTopic),
         update_topic(participant, dds::kLandmarkUpdateTopic),
@@ -47,20 +47,22 @@ RobotNode::RobotNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> 
       shutdown_(shutdown),
       slam_(source_->camera().intrinsics, options_.config.ekf, T_w_c0, std::move(known_points)),
       brief_(options_.brief) {
-  if (!options_.solo) dds_ = std::make_unique<Dds>(options_.domain, options_.id, shutdown_.guard());
-  status_ = std::make_unique<agent::StatusReporter>(dds_ ? &dds_->participant : nullptr, AgentRole::kRobot, options_.id,
-                                                    options_.name, options_.status_stdout);
+  if (!options_.solo) transport_ = std::make_unique<Transport>(options_.domain, options_.id, shutdown_.guard());
+  status_ = std::make_unique<agent::StatusReporter>(transport_ ? &transport_->participant : nullptr, AgentRole::kRobot,
+                                                    options_.id, options_.name, options_.status_stdout);
 }
 
 RobotNode::~RobotNode() = default;
 
-bool RobotNode::initializer_matched() const { return dds_ && dds_->keyframe_writer.status().matched_readers > 0; }
+bool RobotNode::initializer_matched() const {
+  return transport_ && transport_->keyframe_writer.status().matched_readers > 0;
+}
 
 void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
-  if (!dds_) return;
-  if (block) dds_->waitset.wait(timeout);
+  if (!transport_) return;
+  if (block) transport_->waitset.wait(timeout);
   while (true) {
-    auto samples = dds_->update_reader.take(16);
+    auto samples = transport_->update_reader.take(16);
     if (samples.empty()) return;
     for (auto& s : samples) {
       if (!s.info.valid_data) continue;
@@ -122,14 +124,14 @@ void RobotNode::apply_parked(std::int64_t frames, bool all) {
 }
 
 void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
-  if (!dds_ || frame_index - last_keyframe_frame_ < options_.config.keyframe_every_frames) return;
+  if (!transport_ || frame_index - last_keyframe_frame_ < options_.config.keyframe_every_frames) return;
   if (!initializer_matched()) return;  // nobody listens: keyframes would be lost anyway
   const bool with_image =
       options_.config.keyframe_image_every > 0 && next_seq_ % options_.config.keyframe_image_every == 0;
   RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, with_image, options_.config.keyframe_anchors);
   const auto uncertain = std::count_if(kf.features.begin(), kf.features.end(), [](const KeyframeFeature& f) { return !f.anchor; });
   if (uncertain < options_.config.min_keyframe_features) return;
-  dds_->keyframe_writer.write(*dds::to_msg(kf));
+  transport_->keyframe_writer.write(*dds::to_msg(kf));
   awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};
   ++next_seq_;
   ++keyframes_sent_;
@@ -144,8 +146,8 @@ int RobotNode::run() {
   status_->extra()["mode"] = options_.solo ? "solo" : "coop";
   status_->publish(true);
   log().info("robot {} ({}): {}", options_.id, options_.solo ? "solo" : "cooperative", source_->describe());
-  if (dds_ && options_.deterministic) {
-    if (!dds_->keyframe_writer.wait_for_readers(
+  if (transport_ && options_.deterministic) {
+    if (!transport_->keyframe_writer.wait_for_readers(
             1, std::chrono::duration_cast<dds::Duration>(
                    std::chrono::duration<double>(options_.config.initializer_wait_s)))) {
       log().warn("no initializer within {:.0f} s: starting solo (cooperation resumes when one appears)",
@@ -175,7 +177,7 @@ int RobotNode::run() {
       }
     }
     poll_updates(false, {});
-    if (options_.deterministic && dds_) {
+    if (options_.deterministic && transport_) {
       // Wait (bounded) for updates of keyframes sent `lag` frames ago or earlier.
       while (!awaiting_.empty() &&
              awaiting_.begin()->second.frame + options_.config.deterministic_lag_frames <= frames &&
@@ -217,13 +219,13 @@ int RobotNode::run() {
     st.keyframes_sent = keyframes_sent_;
     st.updates_applied = updates_applied_;
     st.messages_rejected = updates_rejected_ + updates_foreign_ + rejected_frames;
-    st.bytes_sent = dds_ ? static_cast<long long>(dds_->keyframe_writer.bytes_written()) : 0;
+    st.bytes_sent = transport_ ? static_cast<long long>(transport_->keyframe_writer.bytes_written()) : 0;
     status_->extra()["fps"] = fps;
     status_->publish();
   }
   // Collect the updates still in flight (bounded) so the last keyframes count too.
   const auto drain_until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  while (dds_ && !awaiting_.empty() && initializer_matched() && std::chrono::steady_clock::now() < drain_until &&
+  while (transport_ && !awaiting_.empty() && initializer_matched() && std::chrono::steady_clock::now() < drain_until &&
          !shutdown_.requested()) {
     poll_updates(true, std::chrono::milliseconds(50));
   }
@@ -248,7 +250,7 @@ int RobotNode::run() {
   j["deterministic_waits_timed_out"] = waits_timed_out_;
   j["keyframes_unanswered"] = awaiting_.size();
   j["bytes_sent"] = nlohmann::json::object();
-  if (dds_) j["bytes_sent"][dds::kRobotKeyframeTopic] = dds_->keyframe_writer.bytes_written();
+  if (transport_) j["bytes_sent"][dds::kRobotKeyframeTopic] = transport_->keyframe_writer.bytes_written();
   j["duration_s"] = duration_s;
   j["sequence_s"] = stamp0 ? to_seconds(slam_.last_stamp() - *stamp0) : 0.0;
   j["latency_ms"] = latency_ms_;

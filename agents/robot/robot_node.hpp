@@ -47,7 +47,7 @@ class RobotNode {
   int run();
 
  private:
-  struct Dds;
+  struct Transport;  ///< the DDS entities
   void poll_updates(bool block, std::chrono::milliseconds timeout);
   void maybe_publish_keyframe(std::int64_t frame_index);
   bool initializer_matched() const;
@@ -57,7 +57,7 @@ class RobotNode {
   dds::ShutdownSignal& shutdown_;
   ekf::MonoSlam slam_;
   vision::Brief brief_;
-  std::unique_ptr<Dds> dds_;  ///< null in solo mode
+  std::unique_ptr<Transport> transport_;  ///< null in solo mode
   std::unique_ptr<agent::StatusReporter> status_;
 
   KeyframeSeq next_seq_ = 0;

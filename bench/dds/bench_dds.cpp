@@ -71,10 +71,10 @@ int run_pong(int domain, const std::string& sfx) {
   w_hpong.set_count_bytes(false);  // parent then shows what a real publisher pays
   ReadCondition c1(r_rping), c2(r_hping), c3(r_flood);
   WaitSet ws;
-  ws.attach(c1, 1);
-  ws.attach(c2, 2);
-  ws.attach(c3, 3);
-  ws.attach(shutdown.guard(), 0);
+  ws.attach(c1, AttachToken{1});
+  ws.attach(c2, AttachToken{2});
+  ws.attach(c3, AttachToken{3});
+  ws.attach(shutdown.guard(), AttachToken{0});
   auto status = to_msg(test::make_status());
   std::vector<Sample<parallax_RobotKeyframe>> rbuf(4);
   std::vector<Sample<parallax_HumanKeyframe>> hbuf(4), fbuf(kBurst);
@@ -149,7 +149,7 @@ void round_trip(benchmark::State& state, Writer<T>& w, Reader<T>& r, const Domai
   w.set_count_bytes(count_bytes);
   ReadCondition rc(r);
   WaitSet ws;
-  ws.attach(rc, 1);
+  ws.attach(rc, AttachToken{1});
   auto msg = make_msg(domain);
   std::vector<double> us;
   us.reserve(100000);
@@ -250,7 +250,7 @@ void BM_ThroughputHumanKeyframeRaw(benchmark::State& state) {
   auto& r = *g_rig->r_ack;
   ReadCondition rc(r);
   WaitSet ws;
-  ws.attach(rc, 1);
+  ws.attach(rc, AttachToken{1});
   std::int64_t seq = 0;
   std::vector<Sample<parallax_AgentStatus>> ack(1);
   for (auto _ : state) {

@@ -79,7 +79,7 @@ struct Rig {
       args.push_back(std::filesystem::absolute(config).string());
     }
     group.spawn(cli::ChildSpec{"initializer", args, "bench_latency_initializer.log"});
-    waitset.attach(update_ready, 1);
+    waitset.attach(update_ready, dds::AttachToken{1});
     if (!robot_writer.wait_for_readers(1, std::chrono::seconds(20))) {
       throw std::runtime_error("parallax-initializer did not appear on domain " + std::to_string(domain) +
                                " (see bench_latency_initializer.log)");

@@ -9,6 +9,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <thread>
 
 #include <dds/ddsi/ddsi_serdata.h>
@@ -45,7 +47,7 @@ std::vector<Sample<T>> take_n(Reader<T>& r, std::size_t n, Duration timeout) {
   std::vector<Sample<T>> got;
   WaitSet ws;
   ReadCondition rc(r);
-  ws.attach(rc, 1);
+  ws.attach(rc, AttachToken{1});
   const auto end = std::chrono::steady_clock::now() + timeout;
   while (got.size() < n && std::chrono::steady_clock::now() < end) {
     ws.wait(std::chrono::duration_cast<Duration>(end - std::chrono::steady_clock::now()));
@@ -129,7 +131,7 @@ TEST_F(DdsEntities, ReliableKeepLastDeliversInOrderAndCountsBytes) {
   for (int i = 0; i < 10; ++i) {
     EXPECT_EQ(got[static_cast<std::size_t>(i)].data->seq, i);
     EXPECT_EQ(got[static_cast<std::size_t>(i)].info.instance_state, InstanceState::kAlive);
-    EXPECT_NE(got[static_cast<std::size_t>(i)].info.publication_handle, 0u);
+    EXPECT_TRUE(got[static_cast<std::size_t>(i)].info.publication_handle);
   }
   const auto decoded = from_msg(*got[3].data);
   ASSERT_TRUE(decoded.ok()) << decoded.reason();
@@ -150,7 +152,7 @@ TEST_F(DdsEntities, WriterByteCountEqualsReceivedSerializedSize) {
   w.write(msg);
   ReadCondition rc(r);
   WaitSet ws;
-  ws.attach(rc, 1);
+  ws.attach(rc, AttachToken{1});
   ASSERT_FALSE(ws.wait(5s).empty());
   ddsi_serdata* sd = nullptr;
   dds_sample_info_t si;
@@ -296,6 +298,66 @@ TEST_F(DdsEntities, VanishedWriterIsNoticed) {
   EXPECT_TRUE(saw_not_alive);
 }
 
+// The layer's own types for what agents keep of Cyclone: a writer's publication handle is
+// what its readers see in SampleInfo and in status events (the initializer maps it to a human).
+TEST_F(DdsEntities, PublicationHandleIsWhatReadersSee) {
+  Participant p(test::isolated_domain_id());
+  Topic<parallax_AgentStatus> t(p, topic(kAgentStatusTopic));
+  std::mutex mu;
+  std::vector<InstanceHandle> matched;
+  Reader<parallax_AgentStatus> r(p, t, agent_status_qos(), [&](const StatusEvent& e) {
+    std::lock_guard lock(mu);
+    if (e.kind == StatusKind::kSubscriptionMatched && e.change > 0) matched.push_back(e.handle);
+  });
+  Writer<parallax_AgentStatus> w1(p, t, agent_status_qos());
+  Writer<parallax_AgentStatus> w2(p, t, agent_status_qos());
+  ASSERT_TRUE(r.wait_for_writers(2, 5s));
+  EXPECT_TRUE(w1.publication_handle());
+  EXPECT_NE(w1.publication_handle(), w2.publication_handle());
+  EXPECT_FALSE(InstanceHandle{});
+  w1.write(status_msg(1, 5));
+  w2.write(status_msg(1, 6));
+  std::map<InstanceHandle, AgentId> writer_of;
+  for (const auto& s : take_n(r, 2, 5s)) writer_of[s.info.publication_handle] = s.data->agent_id;
+  EXPECT_EQ(writer_of.size(), 2u);
+  EXPECT_EQ(writer_of[w1.publication_handle()], 5);
+  EXPECT_EQ(writer_of[w2.publication_handle()], 6);
+  std::lock_guard lock(mu);
+  EXPECT_THAT(matched, ::testing::UnorderedElementsAre(w1.publication_handle(), w2.publication_handle()));
+}
+
+TEST(WaitSet, ReportsTheTokensOfTriggeredConditions) {
+  GuardCondition a, b;
+  WaitSet ws;
+  ws.attach(a, AttachToken{3});
+  ws.attach(b, AttachToken{9});
+  EXPECT_TRUE(ws.wait(10ms).empty());  // timeout: no token
+  b.trigger();
+  EXPECT_THAT(ws.wait(1s), ::testing::ElementsAre(AttachToken{9}));
+  a.trigger();
+  EXPECT_THAT(ws.wait(1s), ::testing::UnorderedElementsAre(AttachToken{3}, AttachToken{9}));
+  b.reset();
+  ws.detach(a);
+  EXPECT_TRUE(ws.wait(10ms).empty());
+  EXPECT_EQ(AttachToken{4}.value(), 4);
+}
+
+// A timeout is a status (kTimedOut), not an exception; every sample acknowledged: kAcknowledged.
+TEST_F(DdsEntities, WaitForAcksReturnsAStatus) {
+  Participant p(test::isolated_domain_id());
+  Topic<parallax_AgentStatus> t(p, topic(kAgentStatusTopic));
+  Writer<parallax_AgentStatus> w(p, t, Qos::reliable_keep_last(8));
+  w.write(status_msg(1));
+  EXPECT_EQ(w.wait_for_acks(100ms), AckStatus::kAcknowledged);  // no reader: nothing to wait for
+  Reader<parallax_AgentStatus> r(p, t, Qos::reliable_keep_last(8));
+  ASSERT_TRUE(w.wait_for_readers(1, 5s));
+  for (int i = 2; i < 6; ++i) w.write(status_msg(i));
+  EXPECT_EQ(w.wait_for_acks(5s), AckStatus::kAcknowledged);
+  EXPECT_EQ(take_n(r, 4, 1s).size(), 4u);
+  EXPECT_STREQ(to_string(AckStatus::kAcknowledged), "acknowledged");
+  EXPECT_STREQ(to_string(AckStatus::kTimedOut), "timed out");
+}
+
 TEST_F(DdsEntities, DeadlineMissedIsCounted) {
   Participant p(test::isolated_domain_id());
   Topic<parallax_AgentStatus> t(p, topic(kAgentStatusTopic));
@@ -313,7 +375,7 @@ TEST_F(DdsEntities, DeadlineMissedIsCounted) {
 TEST(ShutdownSignal, SigtermWakesWaitSet) {
   ShutdownSignal shutdown;
   WaitSet ws;
-  ws.attach(shutdown.guard(), 7);
+  ws.attach(shutdown.guard(), AttachToken{7});
   EXPECT_TRUE(ws.wait(50ms).empty());
   EXPECT_FALSE(shutdown.requested());
   std::thread killer([] {
@@ -325,7 +387,7 @@ TEST(ShutdownSignal, SigtermWakesWaitSet) {
   killer.join();
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
   ASSERT_EQ(woke.size(), 1u);
-  EXPECT_EQ(woke[0], 7);
+  EXPECT_EQ(woke[0], AttachToken{7});
   EXPECT_TRUE(shutdown.requested());
   EXPECT_EQ(shutdown.signal_number(), SIGTERM);
 }
@@ -334,7 +396,7 @@ TEST(ShutdownSignal, SigintAndRequestAlsoWake) {
   {
     ShutdownSignal shutdown;
     WaitSet ws;
-    ws.attach(shutdown.guard(), 1);
+    ws.attach(shutdown.guard(), AttachToken{1});
     ::raise(SIGINT);
     ASSERT_EQ(ws.wait(5s).size(), 1u);
     EXPECT_EQ(shutdown.signal_number(), SIGINT);
@@ -342,7 +404,7 @@ TEST(ShutdownSignal, SigintAndRequestAlsoWake) {
   }
   ShutdownSignal again;  // the first one is gone: allowed again
   WaitSet ws;
-  ws.attach(again.guard(), 2);
+  ws.attach(again.guard(), AttachToken{2});
   again.request();
   ASSERT_EQ(ws.wait(5s).size(), 1u);
   EXPECT_TRUE(again.requested());

@@ -57,7 +57,9 @@ int main(int argc, char** argv) {
     st.keyframes_sent = robots + humans;
     st.bytes_sent = static_cast<std::int64_t>(wr.bytes_written() + wh.bytes_written());
     ws.write(dds::to_msg(st));
-    if (!wr.wait_for_acks(30s) || !wh.wait_for_acks(30s) || !ws.wait_for_acks(30s)) {
+    if (wr.wait_for_acks(30s) != dds::AckStatus::kAcknowledged ||
+        wh.wait_for_acks(30s) != dds::AckStatus::kAcknowledged ||
+        ws.wait_for_acks(30s) != dds::AckStatus::kAcknowledged) {
       std::cerr << "publisher: samples not acknowledged within 30 s\n";
       return kExitFailure;
     }
@@ -65,7 +67,7 @@ int main(int argc, char** argv) {
               << " human keyframes (" << wh.bytes_written() << " B)" << std::endl;
     if (hold) {
       dds::WaitSet waitset;
-      waitset.attach(shutdown.guard(), 0);
+      waitset.attach(shutdown.guard(), dds::AttachToken{0});
       while (!shutdown.requested()) waitset.wait(10s);
     }
     return kExitOk;

@@ -111,13 +111,13 @@ struct Fixture {
   Topic<parallax_RobotKeyframe> tr;
   Topic<parallax_HumanKeyframe> th;
   Topic<parallax_AgentStatus> ts;
-  std::atomic<dds_instance_handle_t> lost_writer{0};  // set by rs's liveliness callback
+  std::atomic<InstanceHandle> lost_writer{};  // set by rs's liveliness callback
   Reader<parallax_RobotKeyframe> rr;
   Reader<parallax_HumanKeyframe> rh;
   Reader<parallax_AgentStatus> rs;
 };
 
-std::optional<AgentStatus> take_n_status(Fixture& f, dds_instance_handle_t* writer = nullptr) {
+std::optional<AgentStatus> take_n_status(Fixture& f, InstanceHandle* writer = nullptr) {
   const auto end = Clock::now() + 5s;
   while (Clock::now() < end) {
     for (auto& s : f.rs.take()) {
@@ -140,8 +140,8 @@ TEST(TwoProcess, EveryKeyframeArrivesIntact) {
 
   WaitSet ws;
   ReadCondition cr(f.rr), ch(f.rh);
-  ws.attach(cr, 1);
-  ws.attach(ch, 2);
+  ws.attach(cr, AttachToken{1});
+  ws.attach(ch, AttachToken{2});
   std::set<KeyframeSeq> robot_seqs, human_seqs;
   int robot_bad = 0, human_bad = 0;
   std::string first_problem;
@@ -241,7 +241,7 @@ TEST(TwoProcess, KilledPublisherIsNoticedWithinTheLease) {
   ASSERT_TRUE(f.set);
   Child child(f.argv(1, 10, 0, true));
   ASSERT_GT(child.pid(), 0);
-  dds_instance_handle_t writer = 0;
+  InstanceHandle writer;
   ASSERT_TRUE(take_n_status(f, &writer).has_value());
   ASSERT_EQ(f.rs.status().alive_writers, 1);
   child.kill(SIGKILL);  // no clean-up: only the lease can tell

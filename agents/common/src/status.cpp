@@ -40,11 +40,7 @@ void StatusReporter::claim_id(std::chrono::milliseconds discovery) {
   if (!participant_) return;
   // Transient-local status samples of agents already running reach us after discovery.
   const auto deadline = std::chrono::steady_clock::now() + discovery;
-  const dds_instance_handle_t own = [&] {
-    dds_instance_handle_t h = 0;
-    dds::check(dds_get_instance_handle(writer_->handle(), &h), "dds_get_instance_handle");
-    return h;
-  }();
+  const dds::InstanceHandle own = writer_->publication_handle();
   while (std::chrono::steady_clock::now() < deadline) {
     for (auto& s : reader_->read(256)) {
       if (!s.info.valid_data || s.info.publication_handle == own) continue;

@@ -66,6 +66,16 @@ Subscriber::Subscriber(const Participant& p, const std::vector<std::string>& par
     : Entity(check(dds_create_subscriber(p.handle(), partitions.empty() ? nullptr : partition_qos(partitions).get(), nullptr),
                    "dds_create_subscriber")) {}
 
+static_assert(sizeof(dds_instance_handle_t) == sizeof(std::uint64_t) && sizeof(dds_attach_t) == sizeof(std::intptr_t));
+
+const char* to_string(AckStatus s) {
+  switch (s) {
+    case AckStatus::kAcknowledged: return "acknowledged";
+    case AckStatus::kTimedOut: return "timed out";
+  }
+  return "unknown";
+}
+
 const char* to_string(StatusKind k) {
   switch (k) {
     case StatusKind::kPublicationMatched: return "publication_matched";
@@ -84,8 +94,8 @@ SampleInfo to_sample_info(const dds_sample_info_t& si) {
   out.instance_state = si.instance_state == DDS_IST_ALIVE                ? InstanceState::kAlive
                        : si.instance_state == DDS_IST_NOT_ALIVE_DISPOSED ? InstanceState::kDisposed
                                                                          : InstanceState::kNoWriters;
-  out.instance_handle = si.instance_handle;
-  out.publication_handle = si.publication_handle;
+  out.instance_handle = InstanceHandle(si.instance_handle);
+  out.publication_handle = InstanceHandle(si.publication_handle);
   out.source_timestamp = si.source_timestamp;
   out.reception_timestamp = 0;  // not exposed by Cyclone 0.10's dds_sample_info_t
   return out;
@@ -117,21 +127,24 @@ void on_publication_matched(dds_entity_t, const dds_publication_matched_status_t
     st(arg)->writer.matched_readers = static_cast<int32_t>(s.current_count);
     st(arg)->writer.matched_total = s.total_count;
   }
-  st(arg)->notify({StatusKind::kPublicationMatched, s.last_subscription_handle, static_cast<int32_t>(s.current_count), s.current_count_change});
+  st(arg)->notify({StatusKind::kPublicationMatched, InstanceHandle(s.last_subscription_handle),
+                   static_cast<int32_t>(s.current_count), s.current_count_change});
 }
 void on_liveliness_lost(dds_entity_t, const dds_liveliness_lost_status_t s, void* arg) {
   {
     std::lock_guard lock(st(arg)->mu);
     st(arg)->writer.liveliness_lost = s.total_count;
   }
-  st(arg)->notify({StatusKind::kLivelinessLost, 0, static_cast<int32_t>(s.total_count), s.total_count_change});
+  st(arg)->notify(
+      {StatusKind::kLivelinessLost, InstanceHandle{}, static_cast<int32_t>(s.total_count), s.total_count_change});
 }
 void on_offered_deadline_missed(dds_entity_t, const dds_offered_deadline_missed_status_t s, void* arg) {
   {
     std::lock_guard lock(st(arg)->mu);
     st(arg)->writer.deadline_missed = s.total_count;
   }
-  st(arg)->notify({StatusKind::kDeadlineMissed, s.last_instance_handle, static_cast<int32_t>(s.total_count), s.total_count_change});
+  st(arg)->notify({StatusKind::kDeadlineMissed, InstanceHandle(s.last_instance_handle),
+                   static_cast<int32_t>(s.total_count), s.total_count_change});
 }
 void on_subscription_matched(dds_entity_t, const dds_subscription_matched_status_t s, void* arg) {
   {
@@ -139,7 +152,8 @@ void on_subscription_matched(dds_entity_t, const dds_subscription_matched_status
     st(arg)->reader.matched_writers = static_cast<int32_t>(s.current_count);
     st(arg)->reader.matched_total = s.total_count;
   }
-  st(arg)->notify({StatusKind::kSubscriptionMatched, s.last_publication_handle, static_cast<int32_t>(s.current_count), s.current_count_change});
+  st(arg)->notify({StatusKind::kSubscriptionMatched, InstanceHandle(s.last_publication_handle),
+                   static_cast<int32_t>(s.current_count), s.current_count_change});
 }
 void on_liveliness_changed(dds_entity_t, const dds_liveliness_changed_status_t s, void* arg) {
   {
@@ -148,22 +162,24 @@ void on_liveliness_changed(dds_entity_t, const dds_liveliness_changed_status_t s
     st(arg)->reader.not_alive_writers = static_cast<int32_t>(s.not_alive_count);
     ++st(arg)->reader.liveliness_changes;
   }
-  st(arg)->notify({StatusKind::kLivelinessChanged, s.last_publication_handle, static_cast<int32_t>(s.alive_count),
-                   s.alive_count_change});
+  st(arg)->notify({StatusKind::kLivelinessChanged, InstanceHandle(s.last_publication_handle),
+                   static_cast<int32_t>(s.alive_count), s.alive_count_change});
 }
 void on_requested_deadline_missed(dds_entity_t, const dds_requested_deadline_missed_status_t s, void* arg) {
   {
     std::lock_guard lock(st(arg)->mu);
     st(arg)->reader.deadline_missed = s.total_count;
   }
-  st(arg)->notify({StatusKind::kDeadlineMissed, s.last_instance_handle, static_cast<int32_t>(s.total_count), s.total_count_change});
+  st(arg)->notify({StatusKind::kDeadlineMissed, InstanceHandle(s.last_instance_handle),
+                   static_cast<int32_t>(s.total_count), s.total_count_change});
 }
 void on_sample_lost(dds_entity_t, const dds_sample_lost_status_t s, void* arg) {
   {
     std::lock_guard lock(st(arg)->mu);
     st(arg)->reader.samples_lost = s.total_count;
   }
-  st(arg)->notify({StatusKind::kSampleLost, 0, static_cast<int32_t>(s.total_count), s.total_count_change});
+  st(arg)->notify(
+      {StatusKind::kSampleLost, InstanceHandle{}, static_cast<int32_t>(s.total_count), s.total_count_change});
 }
 
 struct ListenerDeleter {
@@ -199,6 +215,12 @@ dds_entity_t create_writer(dds_entity_t parent, dds_entity_t topic, const Qos& q
 dds_entity_t create_reader(dds_entity_t parent, dds_entity_t topic, const Qos& qos, EndpointState* state) {
   ListenerPtr l(make_reader_listener(state));
   return check(dds_create_reader(parent, topic, qos.get(), l.get()), "dds_create_reader");
+}
+
+InstanceHandle instance_handle_of(dds_entity_t entity) {
+  dds_instance_handle_t h = 0;
+  check(dds_get_instance_handle(entity, &h), "dds_get_instance_handle");
+  return InstanceHandle(h);
 }
 
 bool wait_matched(const EndpointState& s, bool writer, int n, Duration timeout) {
@@ -257,17 +279,20 @@ bool GuardCondition::triggered() const {
 
 WaitSet::WaitSet() : Entity(check(dds_create_waitset(DDS_CYCLONEDDS_HANDLE), "dds_create_waitset")) {}
 
-void WaitSet::attach(const Entity& condition, dds_attach_t token) {
-  check(dds_waitset_attach(handle(), condition.handle(), token), "dds_waitset_attach");
+void WaitSet::attach(const Entity& condition, AttachToken token) {
+  check(dds_waitset_attach(handle(), condition.handle(), token.value()), "dds_waitset_attach");
 }
 
 void WaitSet::detach(const Entity& condition) {
   check(dds_waitset_detach(handle(), condition.handle()), "dds_waitset_detach");
 }
 
-std::vector<dds_attach_t> WaitSet::wait(Duration timeout) {
+std::vector<AttachToken> WaitSet::wait(Duration timeout) {
   const auto n = check(dds_waitset_wait(handle(), buf_.data(), buf_.size(), to_dds(timeout)), "dds_waitset_wait");
-  return {buf_.begin(), buf_.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(static_cast<std::size_t>(n), buf_.size()))};
+  std::vector<AttachToken> out;
+  for (std::size_t i = 0; i < std::min<std::size_t>(static_cast<std::size_t>(n), buf_.size()); ++i)
+    out.emplace_back(buf_[i]);
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------

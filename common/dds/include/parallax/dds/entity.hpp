@@ -19,6 +19,10 @@
 /// ReaderStatus: matched peers, liveliness, deadlines, lost samples) and forwards each
 /// event to an optional callback (called on a Cyclone thread: keep it short, no DDS calls
 /// that block on the same entity).
+///
+/// Users of this layer (the agents) see none of Cyclone's types: instance and publication
+/// handles are InstanceHandle, wait-set tokens AttachToken, and the waits return a status
+/// (AckStatus, bool for matches) instead of a return code.
 #include <dds/dds.h>
 
 #include <atomic>
@@ -36,6 +40,39 @@
 #include "parallax/dds/wire.hpp"
 
 namespace parallax::dds {
+
+/// A Cyclone instance handle: an instance of a keyed topic, or a matched writer (publication
+/// handle) or reader (subscription handle). Only compared, ordered and stored by users; 0
+/// (default-constructed) is none.
+class InstanceHandle {
+ public:
+  constexpr InstanceHandle() = default;
+  constexpr explicit InstanceHandle(std::uint64_t value) : value_(value) {}
+  constexpr std::uint64_t value() const { return value_; }
+  constexpr explicit operator bool() const { return value_ != 0; }
+  friend constexpr auto operator<=>(InstanceHandle, InstanceHandle) = default;
+
+ private:
+  std::uint64_t value_ = 0;
+};
+
+/// What a WaitSet reports for a triggered condition: the token it was attached with.
+class AttachToken {
+ public:
+  constexpr explicit AttachToken(std::intptr_t value) : value_(value) {}
+  constexpr std::intptr_t value() const { return value_; }
+  friend constexpr bool operator==(AttachToken, AttachToken) = default;
+
+ private:
+  std::intptr_t value_;
+};
+
+/// The outcome of Writer::wait_for_acks().
+enum class AckStatus {
+  kAcknowledged,  ///< every matched reliable reader acknowledged every sample written so far
+  kTimedOut,      ///< some did not within the timeout
+};
+const char* to_string(AckStatus s);
 
 /// Owns one dds_entity_t (deleted on destruction). Move-only.
 class Entity {
@@ -103,7 +140,7 @@ const char* to_string(StatusKind k);
 
 struct StatusEvent {
   StatusKind kind;
-  dds_instance_handle_t handle = 0;  ///< publication/subscription (matched, liveliness) or instance (deadline)
+  InstanceHandle handle;             ///< publication/subscription (matched, liveliness) or instance (deadline)
   std::int32_t current = 0;          ///< current matched / alive count where meaningful
   std::int32_t change = 0;           ///< change of that count
 };
@@ -162,6 +199,7 @@ class CdrSizer {
 dds_entity_t create_writer(dds_entity_t parent, dds_entity_t topic, const Qos& qos, EndpointState* state);
 dds_entity_t create_reader(dds_entity_t parent, dds_entity_t topic, const Qos& qos, EndpointState* state);
 bool wait_matched(const EndpointState& s, bool writer, int n, Duration timeout);
+InstanceHandle instance_handle_of(dds_entity_t entity);
 
 }  // namespace detail
 
@@ -190,14 +228,19 @@ class Writer {
     check(dds_unregister_instance(entity_.handle(), &sample), "dds_unregister_instance(" + topic_ + ")");
   }
 
-  /// Waits until every matched reliable reader acknowledged everything written so far;
-  /// false on timeout. Call before a publisher process exits.
-  bool wait_for_acks(Duration timeout) {
+  /// Waits until every matched reliable reader acknowledged everything written so far (call
+  /// before a publisher process exits, or to pace a writer by its readers). A timeout is a
+  /// status, any other failure a DdsError.
+  [[nodiscard]] AckStatus wait_for_acks(Duration timeout) {
     const dds_return_t rc = dds_wait_for_acks(entity_.handle(), to_dds(timeout));
-    if (rc == DDS_RETCODE_TIMEOUT) return false;
+    if (rc == DDS_RETCODE_TIMEOUT) return AckStatus::kTimedOut;
     check(rc, "dds_wait_for_acks(" + topic_ + ")");
-    return true;
+    return AckStatus::kAcknowledged;
   }
+
+  /// This writer's publication handle: what readers see as SampleInfo::publication_handle
+  /// (and StatusEvent::handle) for its samples.
+  InstanceHandle publication_handle() const { return detail::instance_handle_of(entity_.handle()); }
 
   std::uint64_t samples_written() const { return samples_.load(std::memory_order_relaxed); }
   /// Sum of the CDR sizes of the samples written (see CdrSizer); 0 if counting is off.
@@ -230,8 +273,8 @@ enum class InstanceState { kAlive, kDisposed, kNoWriters };
 struct SampleInfo {
   bool valid_data = false;  ///< false: only the key fields are set (dispose / unregister)
   InstanceState instance_state = InstanceState::kAlive;
-  dds_instance_handle_t instance_handle = 0;
-  dds_instance_handle_t publication_handle = 0;  ///< the writer that wrote it
+  InstanceHandle instance_handle;
+  InstanceHandle publication_handle;  ///< the writer that wrote it
   dds_time_t source_timestamp = 0;
   dds_time_t reception_timestamp = 0;
 };
@@ -334,11 +377,11 @@ class WaitSet : public Entity {
  public:
   WaitSet();
   /// Attaches a condition (or entity); wait() reports `token` when it triggers.
-  void attach(const Entity& condition, dds_attach_t token);
+  void attach(const Entity& condition, AttachToken token);
   void detach(const Entity& condition);
   /// Blocks until at least one attached condition triggers or the timeout passes; returns
   /// the tokens of the triggered conditions (empty on timeout).
-  std::vector<dds_attach_t> wait(Duration timeout);
+  std::vector<AttachToken> wait(Duration timeout);
 
  private:
   std::vector<dds_attach_t> buf_ = std::vector<dds_attach_t>(64);
