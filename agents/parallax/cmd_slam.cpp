@@ -21,6 +21,7 @@
 #include "parallax/config/scenario.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
+#include "parallax/ekf/known_points.hpp"
 #include "parallax/ekf/mono_slam.hpp"
 #include "parallax/ekf/recorder.hpp"
 
@@ -139,10 +140,7 @@ int run_slam(const SlamArgs& a) {
       if (!target_w.empty()) {
         if (!f->T_w_c) throw ConfigError(a.scenario, "known target needs the first frame's ground-truth pose");
         T0 = *f->T_w_c;
-        for (const Vec3& p : target_w) {
-          Vec2 uv;
-          if (cam.project(T0.inverse() * p, uv) && cam.in_image(uv, options.patch_size)) known.push_back({p, uv});
-        }
+        known = ekf::known_points_in_view(cam, T0, target_w, options);
         log().info("slam: known target: {} of {} points in the first frame", known.size(), target_w.size());
       }
       slam = std::make_unique<ekf::MonoSlam>(intrinsics, options, T0, known);

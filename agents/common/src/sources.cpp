@@ -7,6 +7,7 @@
 #include "parallax/dataset/known_pose.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
+#include "parallax/ekf/known_points.hpp"
 #include "parallax/sim/scenario.hpp"
 
 namespace parallax::agent {
@@ -42,12 +43,8 @@ RobotSource open_robot_source(const CommonArgs& args, const AgentConfig& cfg) {
     auto source = std::make_unique<dataset::SyntheticSource>(scenario, idx, nullptr, max_frames);
     r.T_w_c0 = sim::true_pose(agent, 0);
     if (opts.known_target.kind != config::KnownTarget::Kind::kNone) {
-      const geometry::Camera camera(agent.intrinsics);
-      const geometry::SE3 T_c_w = r.T_w_c0.inverse();
-      for (const Vec3& p_w : opts.known_target.points_w) {
-        Vec2 uv;
-        if (camera.project(T_c_w * p_w, uv) && camera.in_image(uv, 2.0)) r.known_points.push_back({p_w, uv});
-      }
+      r.known_points =
+          ekf::known_points_in_view(geometry::Camera(agent.intrinsics), r.T_w_c0, opts.known_target.points_w, r.ekf);
       if (r.known_points.size() < opts.known_target.points_w.size()) {
         log().warn("{}: only {} of the {} known target points are in the first image", r.name, r.known_points.size(),
                    opts.known_target.points_w.size());
