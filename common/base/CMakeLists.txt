@@ -1,3 +1,3 @@
 parallax_library(base
-  SOURCES src/log.cpp
+  SOURCES src/log.cpp src/printf.cpp
   PUBLIC_LINKS spdlog::spdlog)

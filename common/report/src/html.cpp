@@ -1,9 +1,9 @@
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <set>
 
 #include "page.hpp"
+#include "parallax/base/printf.hpp"
 
 namespace parallax::report {
 namespace {
@@ -53,10 +53,7 @@ const char* kScript = R"js(
 )js";
 
 std::string num(double v, const char* f = "%.3f") {
-  if (!std::isfinite(v)) return "—";
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
+  return std::isfinite(v) ? printf_string(f, v) : "—";
 }
 
 std::string td(const std::string& s, bool left = false) { return std::string(left ? "<td class=\"l\">" : "<td>") + s + "</td>"; }

@@ -14,6 +14,7 @@
 #include "page.hpp"
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/base/printf.hpp"
 #include "parallax/eval/map_metrics.hpp"
 #include "parallax/eval/stats.hpp"
 #include "run_data.hpp"
@@ -117,12 +118,6 @@ std::vector<Vec2> project(const std::vector<Vec3>& p, const GroundPlane& g, std:
   return out;
 }
 
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
 std::string iso_now() {
   const std::time_t t = std::time(nullptr);
   std::tm tm{};
@@ -140,12 +135,12 @@ std::string RunSummary::text() const {
     if (a.role != "robot") continue;
     o << a.name << " (" << a.mode << "): ";
     if (a.has_ate) {
-      o << "ATE " << fmt("%.3f", a.ate_m) << " m, Sim(3) " << fmt("%.3f", a.ate_sim3_m) << " m, scale error "
-        << fmt("%.3f", a.scale_error);
+      o << "ATE " << printf_string("%.3f", a.ate_m) << " m, Sim(3) " << printf_string("%.3f", a.ate_sim3_m)
+        << " m, scale error " << printf_string("%.3f", a.scale_error);
     } else {
       o << "no ATE";
     }
-    if (a.has_depth) o << ", mean depth error " << fmt("%.3f", a.mean_depth_error_m) << " m";
+    if (a.has_depth) o << ", mean depth error " << printf_string("%.3f", a.mean_depth_error_m) << " m";
     o << "\n";
   }
   o << problems.size() << " problem(s)";
@@ -280,7 +275,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
             s.points = std::move(d);
           }
           s.width = 1.8;
-          s.tooltip = e.name + ": RMSE " + fmt("%.3f", none.translation_m.rmse) + " m";
+          s.tooltip = e.name + ": RMSE " + printf_string("%.3f", none.translation_m.rmse) + " m";
           err.series.push_back(std::move(s));
         }
       }

@@ -3,29 +3,24 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <numbers>
+
+#include "parallax/base/printf.hpp"
 
 namespace parallax::report {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
+std::string px(double v) {
+  return printf_string("%.1f", v);
 }
-
-std::string px(double v) { return fmt("%.1f", v); }
 
 std::string tick_label(double v, double step) {
   if (std::abs(v) < step * 1e-6) v = 0.0;
   const int decimals = std::clamp(static_cast<int>(std::ceil(-std::log10(step) + 1e-9)), 0, 6);
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
+  return printf_string("%.*f", decimals, v);
 }
 
 struct Range {
@@ -177,7 +172,7 @@ std::string render_svg(const PlotOptions& o, const std::vector<PlotSeries>& seri
     std::string label;
     if (o.log_y) {
       const double v = std::pow(10.0, t);
-      label = fmt(v >= 1.0 ? "%.0f" : (v >= 0.01 ? "%.2g" : "%.0e"), v);
+      label = printf_string(v >= 1.0 ? "%.0f" : (v >= 0.01 ? "%.2g" : "%.0e"), v);
     } else {
       label = tick_label(t, ystep);
     }
@@ -262,8 +257,8 @@ std::string render_svg(const PlotOptions& o, const std::vector<PlotSeries>& seri
       }
       const char* dash = se.kind == K::kDashed ? " stroke-dasharray=\"7 4\"" : (se.kind == K::kDotted ? " stroke-dasharray=\"2 3\"" : "");
       if (!d.empty()) {
-        s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + se.color + "\" stroke-width=\"" + fmt("%.2f", se.width) +
-             "\" stroke-linejoin=\"round\"" + dash + "/>\n";
+        s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + se.color + "\" stroke-width=\"" +
+             printf_string("%.2f", se.width) + "\" stroke-linejoin=\"round\"" + dash + "/>\n";
       }
     }
     s += "</g>\n";

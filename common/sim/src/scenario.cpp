@@ -1,10 +1,10 @@
 #include "parallax/sim/scenario.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <random>
 #include <set>
 
+#include "parallax/base/printf.hpp"
 #include "parallax/geometry/so3.hpp"
 #include "parallax/sim/renderer.hpp"
 
@@ -47,11 +47,7 @@ std::string agent_field(const AgentSpec& a, std::size_t i) {
   return "agents[" + std::to_string(i) + "] ('" + a.name + "')";
 }
 
-std::string fmt_time(double t) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", t);
-  return buf;
-}
+std::string fmt_time(double t) { return printf_string("%.3f", t); }
 
 constexpr std::uint64_t kImageNoiseSalt = 0x1D4A6E5ULL;
 constexpr std::uint64_t kPoseNoiseSalt = 0x905E0ULL;

@@ -1,0 +1,27 @@
+#include "parallax/base/printf.hpp"
+
+#include <cstdarg>
+#include <cstdio>
+
+namespace parallax {
+
+std::string printf_string(const char* format, ...) {
+  char small[64];
+  std::va_list args;
+  va_start(args, format);
+  std::va_list again;
+  va_copy(again, args);
+  const int n = std::vsnprintf(small, sizeof small, format, args);
+  va_end(args);
+  std::string out;
+  if (n > 0 && static_cast<std::size_t>(n) < sizeof small) {
+    out.assign(small, static_cast<std::size_t>(n));
+  } else if (n > 0) {
+    out.resize(static_cast<std::size_t>(n));
+    std::vsnprintf(out.data(), out.size() + 1, format, again);
+  }
+  va_end(again);
+  return out;
+}
+
+}  // namespace parallax

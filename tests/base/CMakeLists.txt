@@ -1,0 +1,1 @@
+parallax_gtest(base SOURCES test_printf.cpp LINKS parallax::base)
