@@ -59,7 +59,7 @@ void save_features(const fs::path& p, const RobotKeyframe& kf) {
   out << "id,u,v,inverse_depth,sigma_inverse_depth,ox,oy,oz,dx,dy,dz\n";
   char buf[512];
   for (const auto& f : kf.features) {
-    const Vec6d& y = f.inverse_depth;
+    const Vec6& y = f.inverse_depth;
     const double th = y(3), ph = y(4);
     const Vec3 d(std::cos(ph) * std::sin(th), -std::sin(ph), std::cos(ph) * std::cos(th));
     std::snprintf(buf, sizeof buf, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",

@@ -24,7 +24,7 @@ std::optional<FeatureRay> feature_ray(const KeyframeFeature& f, const Vec3& robo
   FeatureRay r;
   if (!(k_sigma >= 0.0) || !robot_centre.allFinite()) return std::nullopt;
   if (f.parametrization == FeatureParametrization::kInverseDepth) {
-    const Vec6d& y = f.inverse_depth;
+    const Vec6& y = f.inverse_depth;
     const double var = f.inverse_depth_cov(5, 5);
     if (!y.allFinite() || !std::isfinite(var) || var < 0.0) return std::nullopt;
     const double theta = y[3], phi = y[4], rho = y[5];

@@ -20,7 +20,6 @@
 
 namespace parallax {
 
-using Vec6d = Eigen::Matrix<double, 6, 1>;
 using Descriptor = std::array<std::uint8_t, 32>;  ///< 256-bit BRIEF
 
 enum class AgentRole : std::uint8_t { kRobot = 0, kHuman = 1, kInitializer = 2 };
@@ -45,7 +44,7 @@ struct KeyframeFeature {
   /// (coop view alignment); it is answered kAnchor, never initialized.
   bool anchor = false;
   FeatureParametrization parametrization = FeatureParametrization::kInverseDepth;
-  Vec6d inverse_depth = Vec6d::Zero();  ///< (x0, y0, z0, θ, φ, ρ); valid for kInverseDepth
+  Vec6 inverse_depth = Vec6::Zero();  ///< (x0, y0, z0, θ, φ, ρ); valid for kInverseDepth
   Mat6 inverse_depth_cov = Mat6::Zero();
   Vec3 p_w = Vec3::Zero();              ///< valid for kXyz
   Mat3 p_w_cov = Mat3::Zero();
