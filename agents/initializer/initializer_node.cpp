@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <numbers>
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -189,8 +190,9 @@ void InitializerNode::serve(Pending& p) {
                  << (v ? v->seq : -1) << ',' << m.feature_id << ',' << to_string(m.status);
     if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax ||
         m.status == MatchStatus::kBehindCamera) {
-      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.0f},{:.4f},{:.6f},{:.6f},{:.6f}\n", m.uv_second.x(), m.uv_second.y(),
-                                  m.cost, m.parallax_rad * 180.0 / M_PI, m.p_w.x(), m.p_w.y(), m.p_w.z());
+      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.0f},{:.4f},{:.6f},{:.6f},{:.6f}\n", m.uv_second.x(),
+                                  m.uv_second.y(), m.cost, m.parallax_rad * 180.0 / std::numbers::pi, m.p_w.x(),
+                                  m.p_w.y(), m.p_w.z());
     } else {
       matches_csv_ << ",nan,nan,nan,nan,nan,nan,nan\n";
     }

@@ -10,6 +10,7 @@
 // ends with status invalid_feature.
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -139,7 +140,7 @@ int run_match(const MatchArgs& a) {
   const config::CameraSpec rc = config::load_camera_file(a.robot_camera);
   const config::CameraSpec hc = config::load_camera_file(a.human_camera);
   coop::CoopOptions options = a.config.empty() ? coop::CoopOptions{} : config::load_coop_config(a.config);
-  if (a.min_parallax_deg > 0) options.min_parallax_rad = a.min_parallax_deg * M_PI / 180.0;
+  if (a.min_parallax_deg > 0) options.min_parallax_rad = a.min_parallax_deg * std::numbers::pi / 180.0;
   if (a.k_sigma > 0) options.k_sigma = a.k_sigma;
   if (a.parallax_clip) options.clip_to_parallax_region = true;
   if (a.mode == "polytope") options.search_mode = coop::SearchMode::kPolytope;
@@ -177,7 +178,7 @@ int run_match(const MatchArgs& a) {
   nlohmann::json j;
   j["robot_image"] = a.robot_image;
   j["human_image"] = a.human_image;
-  j["options"] = {{"min_parallax_deg", options.min_parallax_rad * 180 / M_PI},
+  j["options"] = {{"min_parallax_deg", options.min_parallax_rad * 180 / std::numbers::pi},
                   {"search_mode", coop::to_string(options.search_mode)},
                   {"steering", coop::to_string(options.steering)},
                   {"k_sigma", options.k_sigma},
@@ -213,7 +214,7 @@ int run_match(const MatchArgs& a) {
       f["match"] = vec(m.uv_second);
       f["xyz"] = vec(m.p_w);
       f["covariance"] = vec(Eigen::Map<const Eigen::Matrix<double, 9, 1>>(m.p_w_cov.data()));
-      f["parallax_deg"] = m.parallax_rad * 180 / M_PI;
+      f["parallax_deg"] = m.parallax_rad * 180 / std::numbers::pi;
     }
     feats.push_back(f);
   }

@@ -4,6 +4,8 @@
 // and quote the median (single thread; the renderer never spawns threads).
 #include <benchmark/benchmark.h>
 
+#include <numbers>
+
 #include "parallax/sim/renderer.hpp"
 
 namespace {
@@ -19,7 +21,7 @@ World room20() {
   Wall a;
   a.name = "partition";
   a.centre_w = Vec3(2.5, 1.5, 1.0);
-  a.yaw = M_PI;
+  a.yaw = std::numbers::pi;
   a.width = 1.5;
   a.height = 2.0;
   a.texture.seed = 102;

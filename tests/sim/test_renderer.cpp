@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <random>
 
 #include <opencv2/aruco.hpp>
@@ -60,7 +61,7 @@ World office_world(std::uint64_t seed) {
   w.room = make_room(7.0, 5.0, 2.8, seed, 0.008);
   w.boxes.push_back(make_box("crate", 1.2, 0.6, 0.6, 0.5, 0.7, 0.4, seed + 1, 0.008));
   w.boxes.push_back(make_box("table", -1.0, -0.9, 1.2, 0.7, 0.75, -0.2, seed + 2, 0.008));
-  make_marker_wall(w, "panel", 2.5, -1.5, M_PI, 1.2, 1.6, 7, 0.5, seed + 3, 0.008);
+  make_marker_wall(w, "panel", 2.5, -1.5, std::numbers::pi, 1.2, 1.6, 7, 0.5, seed + 3, 0.008);
   return w;
 }
 
@@ -137,7 +138,7 @@ void check_depth_against_ray_cast(const CameraIntrinsics& K) {
     do {
       c = Vec3(-3.3 + 6.6 * U(g), -2.3 + 4.6 * U(g), 0.15 + 2.4 * U(g));
     } while (inside_box(w.boxes[0], c, 0.05) || inside_box(w.boxes[1], c, 0.05));
-    const double yaw = 2 * M_PI * U(g), pitch = 0.8 * (U(g) - 0.5);
+    const double yaw = 2 * std::numbers::pi * U(g), pitch = 0.8 * (U(g) - 0.5);
     const SE3 T = look_at(c, c + Vec3(std::cos(yaw), std::sin(yaw), std::tan(pitch)), 0.4 * (U(g) - 0.5));
     const RenderOutput out = r.render(rays, T);
     for (int k = 0; k < 400; ++k) {
@@ -172,7 +173,7 @@ TEST(Renderer, BoxOccludesWall) {
   Wall wall;
   wall.name = "wall";
   wall.centre_w = Vec3(3.0, 0.0, 1.0);
-  wall.yaw = M_PI;  // facing −x, toward the camera
+  wall.yaw = std::numbers::pi;  // facing −x, toward the camera
   wall.width = 6.0;
   wall.height = 2.0;
   wall.texture = constant(20);
@@ -216,7 +217,7 @@ TEST(Renderer, NothingHitGivesZeroDepth) {
   World w;
   Wall wall;
   wall.centre_w = Vec3(2, 0, 1);
-  wall.yaw = M_PI;
+  wall.yaw = std::numbers::pi;
   w.walls.push_back(wall);
   const Renderer r(w);
   const RayMap rays(pinhole());
@@ -273,7 +274,7 @@ TEST(Renderer, NoFlatRegionsAtPatchScale) {
 TEST(Renderer, MarkerIsDetectedWhereItsCornersProject) {
   World w;
   w.room = make_room(6, 6, 3, 3);
-  make_marker_wall(w, "mw", 2.0, 0.0, M_PI, 1.5, 1.5, 17, 0.6, 9);
+  make_marker_wall(w, "mw", 2.0, 0.0, std::numbers::pi, 1.5, 1.5, 17, 0.6, 9);
   const Renderer r(w);
   const RayMap rays(pinhole());
   const SE3 T = look_at(Vec3(0.2, 0.3, 0.9), Vec3(2.0, 0.0, 0.75));
@@ -303,7 +304,7 @@ TEST(Renderer, ImageFileTextureMatchesInMemoryTexture) {
     World w;
     Wall wall;
     wall.centre_w = Vec3(2, 0, 1);
-    wall.yaw = M_PI;
+    wall.yaw = std::numbers::pi;
     wall.texture = t;
     w.walls.push_back(wall);
     return w;

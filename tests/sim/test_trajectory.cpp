@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "parallax/geometry/so3.hpp"
 #include "parallax/sim/trajectory.hpp"
@@ -37,7 +38,7 @@ std::vector<Case> robot_cases() {
   // Gerono lemniscate (a sin θ, b sin θ cos θ): κ = |x'y'' − y'x''| / |c'|³, maximised densely.
   double kmax = 0.0;
   for (int i = 0; i < 100000; ++i) {
-    const double th = 2 * M_PI * i / 100000.0, a = 2.0, b = 1.5;
+    const double th = 2 * std::numbers::pi * i / 100000.0, a = 2.0, b = 1.5;
     const double x1 = a * std::cos(th), y1 = b * std::cos(2 * th), x2 = -a * std::sin(th), y2 = -2 * b * std::sin(2 * th);
     kmax = std::max(kmax, std::abs(x1 * y2 - y1 * x2) / std::pow(x1 * x1 + y1 * y1, 1.5));
   }
@@ -92,14 +93,14 @@ TEST(Trajectory, PathLengthOfCircleAndPeriodicity) {
   TrajectorySpec s = robot_trajectory_defaults();
   s.radius_x = s.radius_y = 1.5;
   const Trajectory traj(s);
-  EXPECT_NEAR(traj.path_length(), 2 * M_PI * 1.5, 1e-9);
+  EXPECT_NEAR(traj.path_length(), 2 * std::numbers::pi * 1.5, 1e-9);
   const double period = traj.path_length() / s.speed;
   EXPECT_LT((traj.position_w(0.3) - traj.position_w(0.3 + period)).norm(), 1e-9);
   // Ellipse perimeter against Ramanujan's second approximation (error ~1e-10 here).
   s.radius_x = 2.0;
   s.radius_y = 1.0;
   const double a = 2.0, b = 1.0, h = (a - b) * (a - b) / ((a + b) * (a + b));
-  const double ramanujan = M_PI * (a + b) * (1 + 3 * h / (10 + std::sqrt(4 - 3 * h)));
+  const double ramanujan = std::numbers::pi * (a + b) * (1 + 3 * h / (10 + std::sqrt(4 - 3 * h)));
   EXPECT_NEAR(Trajectory(s).path_length(), ramanujan, 1e-5);
 }
 
@@ -114,7 +115,7 @@ TEST(Trajectory, BackAndForthRunsBetweenEndpointsAtMeanSpeed) {
   EXPECT_LT((traj.position_w(0).head<2>() - s.start_xy).norm(), 1e-12);
   EXPECT_LT((traj.position_w(run).head<2>() - s.end_xy).norm(), 1e-9);
   EXPECT_LT((traj.position_w(2 * run).head<2>() - s.start_xy).norm(), 1e-9);
-  EXPECT_NEAR(traj.velocity_w(0.5 * run).norm(), 0.6 * M_PI / 2, 1e-6);  // peak speed
+  EXPECT_NEAR(traj.velocity_w(0.5 * run).norm(), 0.6 * std::numbers::pi / 2, 1e-6);  // peak speed
   // Facing from start toward end throughout.
   for (double t = 0; t < 2 * run; t += 0.37)
     EXPECT_NEAR(traj.T_w_c(t).rotation().col(2).x(), 1.0, 1e-12);

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <algorithm>
+#include <numbers>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -108,7 +109,7 @@ TEST(Brief, SteeringMakesItRotationInvariant) {
     cv::Mat rotated;
     cv::warpAffine(img, rotated, M, img.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT_101);
     const cv::Mat s2 = brief.smooth(rotated);
-    const double a = -deg * M_PI / 180.0;
+    const double a = -deg * std::numbers::pi / 180.0;
     for (int k = 0; k < 10; ++k) {
       const Vec2 p1(uc(rng), uc(rng));
       const Vec2 p2(M.at<double>(0, 0) * p1.x() + M.at<double>(0, 1) * p1.y() + M.at<double>(0, 2),

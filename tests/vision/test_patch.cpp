@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -146,7 +147,7 @@ TEST(Patch, WarpReproducesARotatedScaledView) {
   ASSERT_TRUE(extract_patch(img, Vec2(100, 100), 11, plain));
   EXPECT_EQ(cv::norm(w, plain, cv::NORM_INF), 0.0);
   // the image rotated by 30° and scaled by 1.25 about (100, 100): the warped source predicts it
-  const double a = 30.0 * CV_PI / 180.0, s = 1.25;
+  const double a = 30.0 * std::numbers::pi / 180.0, s = 1.25;
   const cv::Mat M = cv::getRotationMatrix2D(cv::Point2f(100, 100), 30.0, s);
   cv::Mat rotated;
   cv::warpAffine(img, rotated, M, img.size(), cv::INTER_LINEAR);

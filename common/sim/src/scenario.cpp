@@ -1,6 +1,7 @@
 #include "parallax/sim/scenario.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <set>
 
@@ -32,9 +33,9 @@ class Normal {
     while (u1 <= 0.0);
     const double u2 = static_cast<double>(g_() >> 11) * 0x1.0p-53;
     const double r = std::sqrt(-2.0 * std::log(u1));
-    spare_ = r * std::sin(2.0 * M_PI * u2);
+    spare_ = r * std::sin(2.0 * std::numbers::pi * u2);
     has_spare_ = true;
-    return r * std::cos(2.0 * M_PI * u2);
+    return r * std::cos(2.0 * std::numbers::pi * u2);
   }
 
  private:

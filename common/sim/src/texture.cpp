@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -67,7 +68,7 @@ cv::Mat procedural_texture(std::uint64_t seed, int width, int height, double con
     for (int i = 0; i < count; ++i) {
       const double cx = rnd.in(0, width), cy = rnd.in(0, height);
       const double a = size * rnd.in(0.4, 1.0), b = size * rnd.in(0.25, 1.0);
-      const double ang = rnd.in(0, M_PI);
+      const double ang = rnd.in(0, std::numbers::pi);
       const double ca = std::cos(ang), sa = std::sin(ang);
       const int gray = static_cast<int>(std::lround(rnd.in(10.0, 245.0)));
       const double kind = rnd();
@@ -77,12 +78,12 @@ cv::Mat procedural_texture(std::uint64_t seed, int width, int height, double con
           pts.emplace_back(cx + 0.5 * (ca * u * a - sa * v * b), cy + 0.5 * (sa * u * a + ca * v * b));
       } else if (kind < 0.85) {  // triangle
         for (int k = 0; k < 3; ++k) {
-          const double t = ang + k * 2.0 * M_PI / 3.0 + rnd.in(-0.5, 0.5);
+          const double t = ang + k * 2.0 * std::numbers::pi / 3.0 + rnd.in(-0.5, 0.5);
           pts.emplace_back(cx + 0.5 * a * std::cos(t), cy + 0.5 * b * std::sin(t));
         }
       } else {  // ellipse (blob) as a 12-gon
         for (int k = 0; k < 12; ++k) {
-          const double t = k * 2.0 * M_PI / 12.0;
+          const double t = k * 2.0 * std::numbers::pi / 12.0;
           const double u = 0.5 * a * std::cos(t), v = 0.5 * b * std::sin(t);
           pts.emplace_back(cx + ca * u - sa * v, cy + sa * u + ca * v);
         }

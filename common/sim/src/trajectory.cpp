@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -81,7 +82,7 @@ std::string TrajectorySpec::validate(const std::string& field) const {
       break;
   }
   if (look == LookMode::kAtTarget && !target_w.allFinite()) return f + "target: must be finite";
-  if (!(std::abs(pitch) < M_PI / 2)) return f + "pitch: must be in (-pi/2, pi/2) (got " + num(pitch) + ")";
+  if (!(std::abs(pitch) < std::numbers::pi / 2)) return f + "pitch: must be in (-pi/2, pi/2) (got " + num(pitch) + ")";
   if (head.bob_amplitude < 0 || head.sway_amplitude < 0 || head.rotation_amplitude < 0)
     return f + "head: amplitudes must be >= 0";
   if (!(head.step_frequency_hz > 0.0)) return f + "head.step_frequency_hz: must be > 0";
@@ -109,19 +110,19 @@ TrajectorySpec human_trajectory_defaults(const Vec3& target_w) {
   s.target_w = target_w;
   s.head.bob_amplitude = 0.02;
   s.head.sway_amplitude = 0.015;
-  s.head.rotation_amplitude = 0.5 * M_PI / 180.0;
+  s.head.rotation_amplitude = 0.5 * std::numbers::pi / 180.0;
   return s;
 }
 
 Trajectory::Trajectory(const TrajectorySpec& spec) : spec_(spec) {
   if (auto e = spec.validate(); !e.empty()) throw std::invalid_argument(e);
   std::mt19937_64 g(spec.seed ^ 0xC0FFEE1234567ULL);
-  for (double& p : phase_) p = static_cast<double>(g() >> 11) * 0x1.0p-53 * 2.0 * M_PI;
+  for (double& p : phase_) p = static_cast<double>(g() >> 11) * 0x1.0p-53 * 2.0 * std::numbers::pi;
   if (spec.path == PathKind::kEllipse || spec.path == PathKind::kFigureEight) {
     table_theta_.resize(kTableIntervals + 1);
     table_s_.resize(kTableIntervals + 1);
     table_s_[0] = 0.0;
-    const double h = 2.0 * M_PI / kTableIntervals;
+    const double h = 2.0 * std::numbers::pi / kTableIntervals;
     for (int i = 0; i <= kTableIntervals; ++i) table_theta_[i] = i * h;
     for (int i = 0; i < kTableIntervals; ++i) {
       double acc = 0.0;
@@ -183,15 +184,17 @@ Vec2 Trajectory::path_xy(double t, Vec2* v) const {
       return spec_.position_w.head<2>();
     case PathKind::kBackAndForth: {
       const Vec2 ab = spec_.end_xy - spec_.start_xy;
-      const double w = M_PI * spec_.speed / ab.norm();
+      const double w = std::numbers::pi * spec_.speed / ab.norm();
       if (v) *v = 0.5 * ab * w * std::sin(w * t);
       return spec_.start_xy + 0.5 * ab * (1.0 - std::cos(w * t));
     }
     case PathKind::kEllipse:
     case PathKind::kFigureEight: {
       // Arc length at the start phase, by the same table + Newton machinery inverted.
-      const double th0 = std::fmod(std::fmod(spec_.start_phase, 2.0 * M_PI) + 2.0 * M_PI, 2.0 * M_PI);
-      const int i = std::clamp(static_cast<int>(th0 / (2.0 * M_PI) * kTableIntervals), 0, kTableIntervals - 1);
+      const double th0 = std::fmod(std::fmod(spec_.start_phase, 2.0 * std::numbers::pi) + 2.0 * std::numbers::pi,
+                                   2.0 * std::numbers::pi);
+      const int i =
+          std::clamp(static_cast<int>(th0 / (2.0 * std::numbers::pi) * kTableIntervals), 0, kTableIntervals - 1);
       const double hh = th0 - table_theta_[i];
       double acc = 0.0;
       for (int k = 0; k < 5; ++k) {
@@ -231,8 +234,8 @@ Vec3 Trajectory::position_w(double t) const {
   fwd.normalize();
   const Vec3 lateral(fwd.y(), -fwd.x(), 0.0);  // to the right
   const double f = h.step_frequency_hz;
-  p.z() += k * h.bob_amplitude * std::sin(2.0 * M_PI * f * t + phase_[0]);
-  p += k * h.sway_amplitude * std::sin(M_PI * f * t + phase_[1]) * lateral;
+  p.z() += k * h.bob_amplitude * std::sin(2.0 * std::numbers::pi * f * t + phase_[0]);
+  p += k * h.sway_amplitude * std::sin(std::numbers::pi * f * t + phase_[1]) * lateral;
   return p;
 }
 
@@ -263,7 +266,7 @@ geometry::SE3 Trajectory::T_w_c(double t) const {
   Mat3 R = look_rotation(forward, spec_.heading);
   const auto& h = spec_.head;
   if (h.rotation_amplitude > 0.0) {
-    const double w = 2.0 * M_PI * h.step_frequency_hz;
+    const double w = 2.0 * std::numbers::pi * h.step_frequency_hz;
     const Vec3 wobble = h.rotation_amplitude * Vec3(std::sin(0.37 * w * t + phase_[2]), std::sin(0.53 * w * t + phase_[3]),
                                                     std::sin(0.71 * w * t + phase_[4]));
     R = R * geometry::so3_exp(wobble);

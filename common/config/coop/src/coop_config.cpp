@@ -1,6 +1,7 @@
 #include "parallax/config/coop_config.hpp"
 
 #include <cmath>
+#include <numbers>
 
 #include "parallax/config/coop_config_proto.hpp"
 #include "parallax/config/text_proto.hpp"
@@ -9,7 +10,7 @@
 namespace parallax::config {
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 }  // namespace
 
 coop::CoopOptions coop_options_from_proto(const proto::CoopConfig& c, const std::string& file) {
