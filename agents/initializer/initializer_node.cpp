@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <numbers>
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -16,14 +17,14 @@
 namespace parallax::initializer {
 
 namespace {
-constexpr dds_attach_t kTokenRobot = 1, kTokenHuman = 2, kTokenShutdown = 3;
+constexpr dds::AttachToken kTokenRobot{1}, kTokenHuman{2}, kTokenShutdown{3};
 
 }  // namespace
 
 InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutdown)
     : options_(std::move(options)),
       shutdown_(shutdown),
-      service_(options_.service),
+      service_(options_.config.service),
       participant_(options_.domain),
       status_(&participant_, AgentRole::kInitializer, options_.id, options_.name, options_.status_stdout),
       robot_topic_(participant_, dds::kRobotKeyframeTopic),
@@ -106,7 +107,7 @@ void InitializerNode::take_robot_keyframes() {
 }
 
 void InitializerNode::drop_vanished_humans() {
-  std::vector<dds_instance_handle_t> lost;
+  std::vector<dds::InstanceHandle> lost;
   {
     std::lock_guard lock(lost_mu_);
     lost.swap(lost_writers_);
@@ -124,9 +125,9 @@ void InitializerNode::drop_vanished_humans() {
 bool InitializerNode::ready(const Pending& p) const {
   if (!options_.deterministic) return true;
   const auto waited = std::chrono::steady_clock::now() - p.received;
-  if (waited > std::chrono::duration<double>(options_.deterministic_wait_s)) {
+  if (waited > std::chrono::duration<double>(options_.config.deterministic_wait_s)) {
     log().warn("robot {} keyframe {}: human coverage not complete after {:.1f} s, serving anyway", p.kf.robot_id,
-               p.kf.seq, options_.deterministic_wait_s);
+               p.kf.seq, options_.config.deterministic_wait_s);
     return true;
   }
   for (AgentId h : service_.humans()) {
@@ -189,8 +190,9 @@ void InitializerNode::serve(Pending& p) {
                  << (v ? v->seq : -1) << ',' << m.feature_id << ',' << to_string(m.status);
     if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax ||
         m.status == MatchStatus::kBehindCamera) {
-      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.0f},{:.4f},{:.6f},{:.6f},{:.6f}\n", m.uv_second.x(), m.uv_second.y(),
-                                  m.cost, m.parallax_rad * 180.0 / M_PI, m.p_w.x(), m.p_w.y(), m.p_w.z());
+      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.0f},{:.4f},{:.6f},{:.6f},{:.6f}\n", m.uv_second.x(),
+                                  m.uv_second.y(), m.cost, m.parallax_rad * 180.0 / std::numbers::pi, m.p_w.x(),
+                                  m.p_w.y(), m.p_w.z());
     } else {
       matches_csv_ << ",nan,nan,nan,nan,nan,nan,nan\n";
     }
@@ -244,7 +246,7 @@ int InitializerNode::run() {
   status_.status().state = "running";
   status_.publish(true);
   log().info("initializer {} serving on domain {} ({} human keyframes per human, {} views per robot keyframe{})",
-             options_.id, options_.domain, options_.service.history_per_human, options_.service.max_views,
+             options_.id, options_.domain, options_.config.service.history_per_human, options_.config.service.max_views,
              options_.deterministic ? ", deterministic" : "");
 
   dds::WaitSet ws;

@@ -7,6 +7,7 @@
 #include "parallax/dataset/known_pose.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
+#include "parallax/ekf/known_points.hpp"
 #include "parallax/sim/scenario.hpp"
 
 namespace parallax::agent {
@@ -42,12 +43,8 @@ RobotSource open_robot_source(const CommonArgs& args, const AgentConfig& cfg) {
     auto source = std::make_unique<dataset::SyntheticSource>(scenario, idx, nullptr, max_frames);
     r.T_w_c0 = sim::true_pose(agent, 0);
     if (opts.known_target.kind != config::KnownTarget::Kind::kNone) {
-      const geometry::Camera camera(agent.intrinsics);
-      const geometry::SE3 T_c_w = r.T_w_c0.inverse();
-      for (const Vec3& p_w : opts.known_target.points_w) {
-        Vec2 uv;
-        if (camera.project(T_c_w * p_w, uv) && camera.in_image(uv, 2.0)) r.known_points.push_back({p_w, uv});
-      }
+      r.known_points =
+          ekf::known_points_in_view(geometry::Camera(agent.intrinsics), r.T_w_c0, opts.known_target.points_w, r.ekf);
       if (r.known_points.size() < opts.known_target.points_w.size()) {
         log().warn("{}: only {} of the {} known target points are in the first image", r.name, r.known_points.size(),
                    opts.known_target.points_w.size());
@@ -71,7 +68,7 @@ HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg) {
     const int idx = find_agent(*scenario, AgentRole::kHuman, args.id, args.scenario);
     const auto& opts = scenario->options[static_cast<std::size_t>(idx)];
     h.name = scenario->scenario.agents[static_cast<std::size_t>(idx)].name;
-    h.keyframe_period_s = cfg.human.keyframe_period_set ? cfg.human.keyframe_period_s : 1.0 / opts.keyframe_rate_hz;
+    h.keyframe_period_s = cfg.human.keyframe_period_s.value_or(1.0 / opts.keyframe_rate_hz);
     h.source = std::make_unique<dataset::SyntheticSource>(*scenario, idx, nullptr, max_frames);
     // The pose as the human's sensors report it: ground truth + the scenario's pose noise.
     h.pose = [scenario, idx](const dataset::Frame& f) -> std::optional<PoseWithCovariance> {
@@ -85,7 +82,7 @@ HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg) {
     }
     auto lookup = std::make_shared<dataset::KnownPoseLookup>(*cam.known_pose);
     h.name = "human-" + std::to_string(args.id);
-    h.keyframe_period_s = cfg.human.keyframe_period_s;
+    h.keyframe_period_s = cfg.human.keyframe_period_s.value_or(1.0 / config::AgentOptions{}.keyframe_rate_hz);
     h.pose = [lookup](const dataset::Frame& f) { return lookup->at(f.stamp); };
     h.source = std::move(source);
   }

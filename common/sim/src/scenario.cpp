@@ -1,10 +1,11 @@
 #include "parallax/sim/scenario.hpp"
 
 #include <cmath>
-#include <cstdio>
+#include <numbers>
 #include <random>
 #include <set>
 
+#include "parallax/base/printf.hpp"
 #include "parallax/geometry/so3.hpp"
 #include "parallax/sim/renderer.hpp"
 
@@ -32,9 +33,9 @@ class Normal {
     while (u1 <= 0.0);
     const double u2 = static_cast<double>(g_() >> 11) * 0x1.0p-53;
     const double r = std::sqrt(-2.0 * std::log(u1));
-    spare_ = r * std::sin(2.0 * M_PI * u2);
+    spare_ = r * std::sin(2.0 * std::numbers::pi * u2);
     has_spare_ = true;
-    return r * std::cos(2.0 * M_PI * u2);
+    return r * std::cos(2.0 * std::numbers::pi * u2);
   }
 
  private:
@@ -47,11 +48,7 @@ std::string agent_field(const AgentSpec& a, std::size_t i) {
   return "agents[" + std::to_string(i) + "] ('" + a.name + "')";
 }
 
-std::string fmt_time(double t) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3f", t);
-  return buf;
-}
+std::string fmt_time(double t) { return printf_string("%.3f", t); }
 
 constexpr std::uint64_t kImageNoiseSalt = 0x1D4A6E5ULL;
 constexpr std::uint64_t kPoseNoiseSalt = 0x905E0ULL;
