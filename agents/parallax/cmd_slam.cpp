@@ -21,9 +21,9 @@
 #include "parallax/config/scenario.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
-#include "parallax/ekf/known_points.hpp"
-#include "parallax/ekf/mono_slam.hpp"
-#include "parallax/ekf/recorder.hpp"
+#include "parallax/slam/known_points.hpp"
+#include "parallax/slam/mono_slam.hpp"
+#include "parallax/slam/recorder.hpp"
 
 namespace parallax::cli {
 namespace {
@@ -122,8 +122,8 @@ int run_slam(const SlamArgs& a) {
   log().info("slam: {}", source->describe());
   log().info("slam: effective EKF options:\n{}", config::ekf_config_text(options));
 
-  ekf::SlamRecorder recorder(a.out);
-  std::unique_ptr<ekf::MonoSlam> slam;
+  slam::SlamRecorder recorder(a.out);
+  std::unique_ptr<slam::MonoSlam> slam;
   const auto& intrinsics = source->camera().intrinsics;
   const geometry::Camera cam(intrinsics);
   const std::int64_t total = a.frames > 0 ? std::min<std::int64_t>(a.frames, source->size().value_or(a.frames))
@@ -136,22 +136,22 @@ int run_slam(const SlamArgs& a) {
     ++n;
     if (!slam) {
       geometry::SE3 T0;
-      std::vector<ekf::KnownPoint> known;
+      std::vector<slam::KnownPoint> known;
       if (!target_w.empty()) {
         if (!f->T_w_c) throw ConfigError(a.scenario, "known target needs the first frame's ground-truth pose");
         T0 = *f->T_w_c;
-        known = ekf::known_points_in_view(cam, T0, target_w, options);
+        known = slam::known_points_in_view(cam, T0, target_w, options);
         log().info("slam: known target: {} of {} points in the first frame", known.size(), target_w.size());
       }
-      slam = std::make_unique<ekf::MonoSlam>(intrinsics, options, T0, known);
+      slam = std::make_unique<slam::MonoSlam>(intrinsics, options, T0, known);
     }
-    const ekf::FrameStats st = slam->process_frame(f->stamp, f->gray);
+    const slam::FrameStats st = slam->process_frame(f->stamp, f->gray);
     recorder.on_frame(*slam, st, f->T_w_c, f->depth);
     if (st.accepted) progress.update(st.frame, st.predicted, st.time_ms);
   }
   progress.done();
   if (!slam) throw ConfigError(a.dataset.empty() ? a.scenario : a.dataset, "no frames");
-  ekf::RunSummary summary;
+  slam::RunSummary summary;
   summary.agent = agent_name;
   summary.mode = "solo";
   summary.duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -1,5 +1,5 @@
 add_library(parallax_robot_node STATIC robot_node.cpp)
 target_include_directories(parallax_robot_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(parallax_robot_node PUBLIC parallax::agent parallax::ekf parallax::vision parallax::dataset parallax::dds)
+target_link_libraries(parallax_robot_node PUBLIC parallax::agent parallax::slam parallax::coop parallax::dataset parallax::dds)
 parallax_target_defaults(parallax_robot_node)
 parallax_executable(parallax-robot SOURCES main.cpp LINKS parallax_robot_node)

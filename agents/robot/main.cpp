@@ -4,6 +4,7 @@
 #include "parallax/agent/isa_check.hpp"
 #include "parallax/agent/sources.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/coop/scorer.hpp"
 #include "robot_node.hpp"
 
 int main(int argc, char** argv) {
@@ -27,7 +28,8 @@ int main(int argc, char** argv) {
     o.realtime = args.realtime;
     o.config = cfg.robot;
     o.config.ekf = src.ekf;  // the scenario's per-robot file, at the scenario's frame rate
-    o.brief = cfg.brief();
+    o.describe = coop::describe_options(cfg.initializer.service.coop);
+    o.every_keyframe_image = coop::needs_robot_image(cfg.initializer.service.coop);
     o.out_dir = args.out;
     o.status_stdout = args.status_stdout;
     robot::RobotNode node(o, std::move(src.source), src.T_w_c0, std::move(src.known_points), shutdown);

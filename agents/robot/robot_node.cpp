@@ -9,7 +9,7 @@
 #include "parallax/base/log.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/topics.hpp"
-#include "parallax/ekf/recorder.hpp"
+#include "parallax/slam/keyframe.hpp"
 
 namespace parallax::robot {
 
@@ -41,12 +41,12 @@ struct RobotNode::Transport {
 };
 
 RobotNode::RobotNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> source, geometry::SE3 T_w_c0,
-                     std::vector<ekf::KnownPoint> known_points, dds::ShutdownSignal& shutdown)
+                     std::vector<slam::KnownPoint> known_points, dds::ShutdownSignal& shutdown)
     : options_(std::move(options)),
       source_(std::move(source)),
       shutdown_(shutdown),
-      slam_(source_->camera().intrinsics, options_.config.ekf, T_w_c0, std::move(known_points)),
-      brief_(options_.brief) {
+      slam_(source_->camera().intrinsics, options_.config.ekf, T_w_c0, std::move(known_points)) {
+  if (!options_.out_dir.empty()) recorder_.emplace(options_.out_dir.string(), options_.config.ekf.converged_sigma_ratio);
   if (!options_.solo) transport_ = std::make_unique<Transport>(options_.domain, options_.id, shutdown_.guard());
   status_ = std::make_unique<agent::StatusReporter>(transport_ ? &transport_->participant : nullptr, AgentRole::kRobot,
                                                     options_.id, options_.name, options_.status_stdout);
@@ -103,7 +103,8 @@ void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
 }
 
 void RobotNode::apply_update(const LandmarkUpdate& update) {
-  const ekf::CoopStats cs = slam_.apply_cooperative(update);
+  const slam::CoopStats cs = slam_.apply_cooperative(update);
+  if (recorder_) recorder_->on_cooperative(slam_);
   applied_log_.emplace_back(update.keyframe_seq, frames_processed_);
   ++updates_applied_;
   coop_features_applied_ += cs.applied;
@@ -123,12 +124,20 @@ void RobotNode::apply_parked(std::int64_t frames, bool all) {
   }
 }
 
-void RobotNode::maybe_publish_keyframe(std::int64_t frame_index) {
+RobotKeyframe RobotNode::build_keyframe(const cv::Mat& gray, bool with_image) {
+  RobotKeyframe kf = slam::select_keyframe(slam_, options_.id, next_seq_, {options_.config.ekf.keyframe_sigma_ratio, -1});
+  kf.image = gray;
+  coop::describe_keyframe(kf, options_.describe, options_.config.keyframe_anchors);
+  kf.image = with_image ? gray.clone() : cv::Mat();
+  return kf;
+}
+
+void RobotNode::maybe_publish_keyframe(std::int64_t frame_index, const cv::Mat& gray) {
   if (!transport_ || frame_index - last_keyframe_frame_ < options_.config.keyframe_every_frames) return;
   if (!initializer_matched()) return;  // nobody listens: keyframes would be lost anyway
-  const bool with_image =
-      options_.config.keyframe_image_every > 0 && next_seq_ % options_.config.keyframe_image_every == 0;
-  RobotKeyframe kf = slam_.make_keyframe(options_.id, next_seq_, brief_, with_image, options_.config.keyframe_anchors);
+  const bool with_image = options_.every_keyframe_image || (options_.config.keyframe_image_every > 0 &&
+                                                            next_seq_ % options_.config.keyframe_image_every == 0);
+  RobotKeyframe kf = build_keyframe(gray, with_image);
   const auto uncertain = std::count_if(kf.features.begin(), kf.features.end(), [](const KeyframeFeature& f) { return !f.anchor; });
   if (uncertain < options_.config.min_keyframe_features) return;
   transport_->keyframe_writer.write(*dds::to_msg(kf));
@@ -155,8 +164,6 @@ int RobotNode::run() {
     }
   }
 
-  std::optional<ekf::SlamRecorder> recorder;
-  if (!options_.out_dir.empty()) recorder.emplace(options_.out_dir.string());
   const auto wall0 = std::chrono::steady_clock::now();
   std::optional<TimestampNs> stamp0;
   std::int64_t frames = 0, rejected_frames = 0;
@@ -194,17 +201,17 @@ int RobotNode::run() {
       }
       apply_parked(frames, false);
     }
-    const ekf::FrameStats stats = slam_.process_frame(frame->stamp, frame->gray);
+    const slam::FrameStats stats = slam_.process_frame(frame->stamp, frame->gray);
     ++frames;
     frames_processed_ = frames;
-    if (recorder) recorder->on_frame(slam_, stats, frame->T_w_c, frame->depth);
+    if (recorder_) recorder_->on_frame(slam_, stats, frame->T_w_c, frame->depth);
     if (!stats.accepted) {
       ++rejected_frames;
       ++rejected_["frame." + agent::rejection_key(stats.reject_reason)];
       log().warn("frame {} rejected: {}", frame->index, stats.reject_reason);
       continue;
     }
-    maybe_publish_keyframe(stats.frame);
+    maybe_publish_keyframe(stats.frame, frame->gray);
 
     ++fps_frames;
     const auto now = std::chrono::steady_clock::now();
@@ -257,14 +264,14 @@ int RobotNode::run() {
   j["updates_log"] = nlohmann::json::array();
   for (const auto& [seq, at] : applied_log_) j["updates_log"].push_back({{"keyframe_seq", seq}, {"frame", at}});
   j["latency"] = agent::summarize(latency_ms_);
-  if (recorder) {
-    ekf::RunSummary summary;
+  if (recorder_) {
+    slam::RunSummary summary;
     summary.agent = options_.name;
     summary.mode = options_.solo ? "solo" : "coop";
     summary.keyframes_sent = keyframes_sent_;
     summary.messages_rejected = updates_rejected_ + updates_foreign_ + rejected_frames;
     summary.duration_s = duration_s;
-    recorder->write(slam_, summary, j);
+    recorder_->write(slam_, summary, j);
   }
 
   status_->status().state = "finished";

@@ -21,8 +21,9 @@
 #include "parallax/agent/status.hpp"
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/dds/entity.hpp"
-#include "parallax/ekf/mono_slam.hpp"
-#include "parallax/vision/brief.hpp"
+#include "parallax/coop/initializer.hpp"
+#include "parallax/slam/mono_slam.hpp"
+#include "parallax/slam/recorder.hpp"
 
 namespace parallax::robot {
 
@@ -34,7 +35,10 @@ struct NodeOptions {
   bool deterministic = false;
   bool realtime = false;
   agent::RobotConfig config;  ///< the agent config's `robot` section; config.ekf: the EKF options used
-  vision::BriefOptions brief;
+  /// What the keyframes' features carry (BRIEF, patches, SIFT), from the initializer's options
+  /// (coop::describe_options); with_robot_image: every keyframe carries the image.
+  coop::DescribeOptions describe;
+  bool every_keyframe_image = false;
   std::filesystem::path out_dir;
   bool status_stdout = false;
 };
@@ -42,21 +46,23 @@ struct NodeOptions {
 class RobotNode {
  public:
   RobotNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> source, geometry::SE3 T_w_c0,
-            std::vector<ekf::KnownPoint> known_points, dds::ShutdownSignal& shutdown);
+            std::vector<slam::KnownPoint> known_points, dds::ShutdownSignal& shutdown);
   ~RobotNode();
   int run();
 
  private:
   struct Transport;  ///< the DDS entities
   void poll_updates(bool block, std::chrono::milliseconds timeout);
-  void maybe_publish_keyframe(std::int64_t frame_index);
+  void maybe_publish_keyframe(std::int64_t frame_index, const cv::Mat& gray);
+  /// The keyframe of the last frame: selected from the filter, described from its image.
+  RobotKeyframe build_keyframe(const cv::Mat& gray, bool with_image);
   bool initializer_matched() const;
 
   NodeOptions options_;
   std::unique_ptr<dataset::FrameSource> source_;
   dds::ShutdownSignal& shutdown_;
-  ekf::MonoSlam slam_;
-  vision::Brief brief_;
+  slam::MonoSlam slam_;
+  std::optional<slam::SlamRecorder> recorder_;
   std::unique_ptr<Transport> transport_;  ///< null in solo mode
   std::unique_ptr<agent::StatusReporter> status_;
 

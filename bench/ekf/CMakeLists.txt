@@ -1,1 +1,1 @@
-parallax_benchmark(bench_ekf SOURCES bench_ekf.cpp LINKS parallax::ekf parallax::sim)
+parallax_benchmark(bench_ekf SOURCES bench_ekf.cpp LINKS parallax::slam parallax::sim)

@@ -7,7 +7,7 @@
 #include <memory>
 #include <random>
 
-#include "parallax/ekf/mono_slam.hpp"
+#include "parallax/slam/mono_slam.hpp"
 #include "parallax/sim/renderer.hpp"
 #include "parallax/sim/scenario.hpp"
 #include "parallax/sim/trajectory.hpp"
@@ -65,7 +65,7 @@ ekf::EkfOptions options_for(int n, int corner_grid) {
 void BM_FrameCost(benchmark::State& bs) {
   const int n = static_cast<int>(bs.range(0)), grid = static_cast<int>(bs.range(1));
   const Frames& f = frames();
-  auto slam = std::make_unique<ekf::MonoSlam>(f.K, options_for(n, grid));
+  auto slam = std::make_unique<slam::MonoSlam>(f.K, options_for(n, grid));
   // warm-up: fill the map
   int i = 0;
   for (; i < 20; ++i) slam->process_frame(f.stamps[i], f.gray[i]);
@@ -74,11 +74,11 @@ void BM_FrameCost(benchmark::State& bs) {
   for (auto _ : bs) {
     if (i >= static_cast<int>(f.gray.size())) {  // restart the sequence (fresh filter, untimed)
       bs.PauseTiming();
-      slam = std::make_unique<ekf::MonoSlam>(f.K, options_for(n, grid));
+      slam = std::make_unique<slam::MonoSlam>(f.K, options_for(n, grid));
       for (i = 0; i < 20; ++i) slam->process_frame(f.stamps[i], f.gray[i]);
       bs.ResumeTiming();
     }
-    const ekf::FrameStats st = slam->process_frame(f.stamps[i], f.gray[i]);
+    const slam::FrameStats st = slam->process_frame(f.stamps[i], f.gray[i]);
     ++i;
     in_state += st.features_in_state;
     predict += st.predict_ms;

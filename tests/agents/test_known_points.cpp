@@ -1,12 +1,12 @@
-// The known target's points in the first image (ekf::known_points_in_view), shared by the robot
+// The known target's points in the first image (slam::known_points_in_view), shared by the robot
 // agent (agents/common sources.cpp) and `parallax slam`: a point is kept when it projects at
 // least patch_size pixels inside the image, where the filter has both its patch and the
 // (2·patch_size + 1) source it warps from.
 #include <gtest/gtest.h>
 
-#include "parallax/ekf/known_points.hpp"
+#include "parallax/slam/known_points.hpp"
 
-namespace parallax::ekf {
+namespace parallax::slam {
 namespace {
 
 TEST(KnownPoints, KeptFromPatchSizeInsideTheImage) {
@@ -45,4 +45,4 @@ TEST(KnownPoints, UsesThePoseOfTheFirstImage) {
 }
 
 }  // namespace
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

@@ -102,12 +102,18 @@ TEST(SyntheticSource, KnownTargetVisibleAtStartAndHumansSeeWhatRobotsLookAt) {
       Vec3 centre = Vec3::Zero();
       for (const Vec3& c : target.points_w) centre += c / 4.0;
       for (const Vec3& c : target.points_w) EXPECT_TRUE(visible(r, f0, c + 0.05 * (centre - c), 10.0)) << "known target occluded or out of view";
-      ASSERT_EQ(r.trajectory.look, sim::LookMode::kAtTarget);
+      // What the robot looks at: its target, or (looking along its path) the point 4 m ahead
+      // on its optical axis at that frame.
+      auto look_point = [&](int k) {
+        if (r.trajectory.look == sim::LookMode::kAtTarget) return Vec3(r.trajectory.target_w);
+        return Vec3(sim::true_pose(r, k) * Vec3(0, 0, 4.0));
+      };
       for (std::size_t j = 0; j < s.scenario.agents.size(); ++j) {
         const sim::AgentSpec& h = s.scenario.agents[j];
         if (h.role != AgentRole::kHuman) continue;
         for (int k : {0, sim::num_frames(h) / 2, sim::num_frames(h) - 1}) {
-          EXPECT_TRUE(projects_inside(h, sim::true_pose(h, k), r.trajectory.target_w, 40.0)) << h.name << " frame " << k;
+          EXPECT_TRUE(projects_inside(h, sim::true_pose(h, k), look_point(std::min(k, sim::num_frames(r) - 1)), 40.0))
+              << h.name << " frame " << k;
         }
       }
     }

@@ -7,7 +7,7 @@
 #include "parallax/dataset/known_pose.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
-#include "parallax/ekf/known_points.hpp"
+#include "parallax/slam/known_points.hpp"
 #include "parallax/sim/scenario.hpp"
 
 namespace parallax::agent {
@@ -44,7 +44,7 @@ RobotSource open_robot_source(const CommonArgs& args, const AgentConfig& cfg) {
     r.T_w_c0 = sim::true_pose(agent, 0);
     if (opts.known_target.kind != config::KnownTarget::Kind::kNone) {
       r.known_points =
-          ekf::known_points_in_view(geometry::Camera(agent.intrinsics), r.T_w_c0, opts.known_target.points_w, r.ekf);
+          slam::known_points_in_view(geometry::Camera(agent.intrinsics), r.T_w_c0, opts.known_target.points_w, r.ekf);
       if (r.known_points.size() < opts.known_target.points_w.size()) {
         log().warn("{}: only {} of the {} known target points are in the first image", r.name, r.known_points.size(),
                    opts.known_target.points_w.size());

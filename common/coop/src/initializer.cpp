@@ -176,6 +176,7 @@ std::string CoopOptions::validate() const {
   if (!(min_parallax_rad > 0.0 && min_parallax_rad < std::numbers::pi)) return "min_parallax must be in (0, 180) degrees";
   if (!(k_sigma > 0.0) || !std::isfinite(k_sigma)) return "k_sigma must be > 0";
   if (!(epsilon_px > 0.0) || !std::isfinite(epsilon_px)) return "epsilon_px must be > 0";
+  if (!(pose_band_k >= 0.0) || !std::isfinite(pose_band_k)) return "pose_band_k must be >= 0";
   if (brief.patch_size < 5 || brief.patch_size % 2 == 0) return "brief.patch_size must be odd and >= 5";
   if (max_cost < 0 || max_cost > vision::Brief::kBits) return "max_cost must be in [0, 256]";
   if (!(uniqueness_ratio > 0.0 && uniqueness_ratio <= 1.0)) return "uniqueness_ratio must be in (0, 1]";
@@ -207,6 +208,7 @@ std::string CoopOptions::validate() const {
   if (!(lk.uniqueness_ratio > 0.0 && lk.uniqueness_ratio <= 1.0)) return "lk.uniqueness_ratio must be in (0, 1]";
   if (ncc.min_pixels < 9) return "ncc.min_pixels must be >= 9";
   if (!(back_match_px > 0.0) || !std::isfinite(back_match_px)) return "back_match_px must be > 0";
+  if (patch_side < 9 || patch_side > 63 || patch_side % 2 == 0) return "patch_side must be odd and in [9, 63]";
   return {};
 }
 
@@ -254,6 +256,21 @@ std::vector<std::size_t> describe_features(RobotKeyframe& robot, const DescribeO
     for (std::size_t i = 0; i < robot.features.size(); ++i) robot.features[i].sift = std::move(sift[i]);
   }
   return failed;
+}
+
+void describe_keyframe(RobotKeyframe& kf, const DescribeOptions& options, int max_anchors) {
+  const std::vector<std::size_t> failed = describe_features(kf, options);
+  std::vector<KeyframeFeature> kept;
+  int anchors = 0;
+  for (std::size_t i = 0, k = 0; i < kf.features.size(); ++i) {
+    if (k < failed.size() && failed[k] == i) {
+      ++k;
+      continue;
+    }
+    if (kf.features[i].anchor && anchors++ >= max_anchors) continue;
+    kept.push_back(std::move(kf.features[i]));
+  }
+  kf.features = std::move(kept);
 }
 
 LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views, const CoopOptions& options,

@@ -38,6 +38,14 @@ std::unique_ptr<Scorer> make_scorer(const CoopOptions& options, const vision::Br
   throw std::invalid_argument("make_scorer: unknown scorer");
 }
 
+DescribeOptions describe_options(const CoopOptions& o) {
+  DescribeOptions d;
+  d.brief = o.brief;
+  d.patch_side = o.scorer == ScorerKind::kPatchNcc || o.lk.enabled || o.back_match ? o.patch_side : 0;
+  d.sift_size = o.scorer == ScorerKind::kSift ? o.sift.keypoint_size : 0.0;
+  return d;
+}
+
 std::string scorer_input_problem(const RobotKeyframe& kf, const CoopOptions& o) {
   const bool patches = o.scorer == ScorerKind::kPatchNcc || o.lk.enabled;
   if (patches) {

@@ -202,10 +202,7 @@ bool project_inverse_depth_second(const geometry::Camera& cam2, const geometry::
     J_y->col(4) = J_p * (Rt * dm_dp);
     J_y->col(5) = J_p * (Rt * (x0 - t));
   }
-  if (J_pose) {
-    J_pose->leftCols<3>() = -rho * J_p * Rt;
-    J_pose->rightCols<3>() = J_p * Rt * geometry::skew(d);
-  }
+  if (J_pose) *J_pose = J_p * geometry::point_in_camera_pose_jacobian(T_w_c2, d, rho);
   return true;
 }
 
@@ -216,10 +213,7 @@ bool project_xyz_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c
   Mat23 J_p;
   if (!cam2.project(Rt * d, uv, (J_y || J_pose) ? &J_p : nullptr)) return false;
   if (J_y) *J_y = J_p * Rt;
-  if (J_pose) {
-    J_pose->leftCols<3>() = -J_p * Rt;
-    J_pose->rightCols<3>() = J_p * Rt * geometry::skew(d);
-  }
+  if (J_pose) *J_pose = J_p * geometry::point_in_camera_pose_jacobian(T_w_c2, d);
   return true;
 }
 

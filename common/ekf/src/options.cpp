@@ -49,6 +49,9 @@ std::string EkfOptions::validate() const {
   if (!nonneg(keyframe_sigma_ratio)) return bad("keyframe_sigma_ratio", "must be >= 0", keyframe_sigma_ratio);
   if (coop_iterations < 1) return bad("coop_iterations", "must be >= 1", coop_iterations);
   if (!pos(coop_gate_chi2)) return bad("coop_gate_chi2", "must be > 0", coop_gate_chi2);
+  if (coop_probation_frames < 0) return bad("coop_probation_frames", "must be >= 0", coop_probation_frames);
+  if (coop_probation_misses < 1) return bad("coop_probation_misses", "must be >= 1", coop_probation_misses);
+  if (coop_max_reverts < 0) return bad("coop_max_reverts", "must be >= 0", coop_max_reverts);
   return "";
 }
 

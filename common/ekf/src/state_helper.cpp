@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <limits>
 
 namespace parallax::ekf {
 
@@ -262,6 +263,47 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   normalize_quaternion(s);
   res.applied = true;
   return res;
+}
+
+bool StateHelper::remove_feature_measurement(State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R) {
+  if (feature < 0 || feature >= s.feature_count() || !z.allFinite() || !R.allFinite()) return false;
+  const FeatureBlock f = s.features_[feature];
+  const int k = f.size();
+  const Eigen::VectorXd y = s.x_.segment(f.offset, k);
+  Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, k);
+  Vec2 h;
+  if (!model(y, h, H) || !h.allFinite() || !H.allFinite()) return false;
+  const Mat2 Pzz = H * s.P_.block(f.offset, f.offset, k, k) * H.transpose();
+  Mat2 negS = R - Pzz;
+  negS = 0.5 * (negS + negS.transpose()).eval();
+  Eigen::LLT<Mat2> llt(negS);
+  if (llt.info() != Eigen::Success) return false;
+  const Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
+  const Vec2 nu = z - h;
+  const Eigen::VectorXd dx = -PHt * llt.solve(nu);
+  Eigen::MatrixXd Mt = PHt.transpose();
+  llt.matrixL().solveInPlace(Mt);
+  if (!dx.allFinite() || !Mt.allFinite()) return false;
+  s.x_ += dx;
+  s.P_.selfadjointView<Eigen::Lower>().rankUpdate(Mt.transpose(), 1.0);
+  s.P_.triangularView<Eigen::StrictlyUpper>() = s.P_.transpose();
+  normalize_quaternion(s);
+  return true;
+}
+
+double StateHelper::feature_measurement_chi2(const State& s, int feature, const FeatureModel& model, const Vec2& z,
+                                             const Mat2& R) {
+  if (feature < 0 || feature >= s.feature_count()) return std::numeric_limits<double>::quiet_NaN();
+  const FeatureBlock f = s.features_[feature];
+  const int k = f.size();
+  Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, k);
+  Vec2 h;
+  if (!model(s.x_.segment(f.offset, k), h, H) || !h.allFinite()) return std::numeric_limits<double>::quiet_NaN();
+  const Mat2 S = H * s.P_.block(f.offset, f.offset, k, k) * H.transpose() + R;
+  const Eigen::LLT<Mat2> llt(S);
+  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::quiet_NaN();
+  const Vec2 nu = z - h;
+  return nu.dot(llt.solve(nu));
 }
 
 }  // namespace parallax::ekf

@@ -74,7 +74,43 @@ coop::CoopOptions coop_options_from_proto(const proto::CoopConfig& c, const std:
     field_error(file, "threads", "must be in [0, 64] (got " + std::to_string(c.threads()) + ")");
   }
   o.threads = c.threads();
-  if (auto err = o.validate(); !err.empty()) field_error(file, "coop", err);
+  switch (c.scorer()) {
+    case proto::CoopConfig::PATCH_NCC: o.scorer = coop::ScorerKind::kPatchNcc; break;
+    case proto::CoopConfig::SIFT: o.scorer = coop::ScorerKind::kSift; break;
+    default: o.scorer = coop::ScorerKind::kBrief; break;
+  }
+  o.ncc.window = c.ncc().window();
+  o.ncc.min_pixels = c.ncc().min_pixels();
+  o.ncc.min_ncc = c.ncc().min_ncc();
+  o.ncc.uniqueness_ratio = c.ncc().uniqueness_ratio();
+  o.ncc.half_scale_below = c.ncc().half_scale_below();
+  o.ncc.coarse_margin = c.ncc().coarse_margin();
+  o.sift.keypoint_size = c.sift().keypoint_size();
+  o.sift.max_distance = c.sift().max_distance();
+  o.sift.uniqueness_ratio = c.sift().uniqueness_ratio();
+  o.sift.coarse_margin = c.sift().coarse_margin();
+  o.lk.enabled = c.lk().enabled();
+  o.lk.window = c.lk().window();
+  o.lk.max_iterations = c.lk().max_iterations();
+  o.lk.converge_px = c.lk().converge_px();
+  o.lk.affine_damping = c.lk().affine_damping();
+  o.lk.max_shift_px = c.lk().max_shift_px();
+  o.lk.min_ncc = c.lk().min_ncc();
+  o.lk.candidates = c.lk().candidates();
+  o.lk.uniqueness_ratio = c.lk().uniqueness_ratio();
+  o.uniqueness_basin_px = c.uniqueness_basin_px();
+  o.back_match = c.back_match();
+  o.back_match_px = c.back_match_px();
+  o.patch_side = c.patch_side();
+  o.steering = c.steering() == proto::CoopConfig::ROTATION ? coop::Steering::kRotation : coop::Steering::kAffine;
+  o.pose_band_k = c.pose_band_k();
+  o.snap_to_segment = c.snap_to_segment();
+  if (auto err = o.validate(); !err.empty()) {
+    // validate() names the field first ("ncc.window must be ..."): report it under that name.
+    const auto space = err.find(' ');
+    if (space == std::string::npos) field_error(file, "coop", err);
+    field_error(file, err.substr(0, space), err.substr(space + 1));
+  }
   return o;
 }
 
@@ -120,6 +156,40 @@ proto::CoopConfig to_proto(const coop::CoopOptions& o) {
   c.set_align_min_matches(o.align_min_matches);
   c.set_half_scale_below(o.half_scale_below);
   c.set_threads(o.threads);
+  switch (o.scorer) {
+    case coop::ScorerKind::kBrief: c.set_scorer(proto::CoopConfig::BRIEF); break;
+    case coop::ScorerKind::kPatchNcc: c.set_scorer(proto::CoopConfig::PATCH_NCC); break;
+    case coop::ScorerKind::kSift: c.set_scorer(proto::CoopConfig::SIFT); break;
+  }
+  auto* n = c.mutable_ncc();
+  n->set_window(o.ncc.window);
+  n->set_min_pixels(o.ncc.min_pixels);
+  n->set_min_ncc(o.ncc.min_ncc);
+  n->set_uniqueness_ratio(o.ncc.uniqueness_ratio);
+  n->set_half_scale_below(o.ncc.half_scale_below);
+  n->set_coarse_margin(o.ncc.coarse_margin);
+  auto* s = c.mutable_sift();
+  s->set_keypoint_size(o.sift.keypoint_size);
+  s->set_max_distance(o.sift.max_distance);
+  s->set_uniqueness_ratio(o.sift.uniqueness_ratio);
+  s->set_coarse_margin(o.sift.coarse_margin);
+  auto* l = c.mutable_lk();
+  l->set_enabled(o.lk.enabled);
+  l->set_window(o.lk.window);
+  l->set_max_iterations(o.lk.max_iterations);
+  l->set_converge_px(o.lk.converge_px);
+  l->set_affine_damping(o.lk.affine_damping);
+  l->set_max_shift_px(o.lk.max_shift_px);
+  l->set_min_ncc(o.lk.min_ncc);
+  l->set_candidates(o.lk.candidates);
+  l->set_uniqueness_ratio(o.lk.uniqueness_ratio);
+  c.set_uniqueness_basin_px(o.uniqueness_basin_px);
+  c.set_back_match(o.back_match);
+  c.set_back_match_px(o.back_match_px);
+  c.set_patch_side(o.patch_side);
+  c.set_steering(o.steering == coop::Steering::kRotation ? proto::CoopConfig::ROTATION : proto::CoopConfig::AFFINE);
+  c.set_pose_band_k(o.pose_band_k);
+  c.set_snap_to_segment(o.snap_to_segment);
   return c;
 }
 

@@ -42,6 +42,9 @@ ekf::EkfOptions ekf_options_from_proto(const proto::EkfConfig& c, const std::str
   o.keyframe_sigma_ratio = c.keyframe_sigma_ratio();
   o.coop_iterations = c.coop_iterations();
   o.coop_gate_chi2 = c.coop_gate_chi2();
+  o.coop_probation_frames = c.coop_probation_frames();
+  o.coop_probation_misses = c.coop_probation_misses();
+  o.coop_max_reverts = c.coop_max_reverts();
   // EkfOptions::validate() names the field as "ekf.<field>: <rule> (got v)".
   if (const std::string err = o.validate(); !err.empty()) {
     const auto colon = err.find(": ");
@@ -99,6 +102,9 @@ proto::EkfConfig to_proto(const ekf::EkfOptions& o) {
   c.set_keyframe_sigma_ratio(o.keyframe_sigma_ratio);
   c.set_coop_iterations(o.coop_iterations);
   c.set_coop_gate_chi2(o.coop_gate_chi2);
+  c.set_coop_probation_frames(o.coop_probation_frames);
+  c.set_coop_probation_misses(o.coop_probation_misses);
+  c.set_coop_max_reverts(o.coop_max_reverts);
   return c;
 }
 

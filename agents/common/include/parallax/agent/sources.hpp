@@ -17,7 +17,7 @@
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
 #include "parallax/dataset/frame_source.hpp"
-#include "parallax/ekf/mono_slam.hpp"
+#include "parallax/slam/mono_slam.hpp"
 
 namespace parallax::agent {
 
@@ -25,7 +25,7 @@ struct RobotSource {
   std::string name;
   std::unique_ptr<dataset::FrameSource> source;
   geometry::SE3 T_w_c0;
-  std::vector<ekf::KnownPoint> known_points;
+  std::vector<slam::KnownPoint> known_points;
   ekf::EkfOptions ekf;  ///< the agent config's, overridden by the scenario's per-robot file
 };
 

@@ -108,6 +108,10 @@ struct DescribeOptions {
 /// image (their descriptor is left unchanged). Throws std::invalid_argument for an
 /// empty/non-gray image.
 std::vector<std::size_t> describe_features(RobotKeyframe& robot, const DescribeOptions& options);
+/// describe_features, then the robot's keyframe rule: a feature whose BRIEF patch leaves the
+/// image is dropped, and of the anchors (in order, the most certain first) the first
+/// max_anchors described ones are kept.
+void describe_keyframe(RobotKeyframe& robot, const DescribeOptions& options, int max_anchors);
 /// BRIEF only (patch_side 0, no SIFT).
 std::vector<std::size_t> describe_features(RobotKeyframe& robot, const vision::BriefOptions& options);
 

@@ -131,6 +131,9 @@ struct CoopOptions {
   /// the feature, else kUnverified. Needs the robot keyframe's image; skipped without one.
   bool back_match = false;
   double back_match_px = 2.0;
+  /// Side of the patches robots send with each feature (full, half and quarter resolution)
+  /// for the warped-patch scorer and the alignment (odd, ≥ 9).
+  int patch_side = 21;
 
   /// Empty when valid; otherwise one sentence naming the offending field.
   std::string validate() const;

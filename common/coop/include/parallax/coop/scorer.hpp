@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "parallax/coop/initializer.hpp"
 #include "parallax/coop/local_map.hpp"
 #include "parallax/coop/options.hpp"
 #include "parallax/coop/view.hpp"
@@ -45,6 +46,12 @@ class Scorer {
 
 /// The scorer of options.scorer (BRIEF uses `brief`, which must outlive it).
 std::unique_ptr<Scorer> make_scorer(const CoopOptions& options, const vision::Brief& brief);
+
+/// What a robot must attach to its keyframes' features for these options: BRIEF always,
+/// patches for the warped-patch scorer or the alignment, SIFT for the SIFT scorer.
+DescribeOptions describe_options(const CoopOptions& options);
+/// Whether the robot's keyframes must carry the robot image (the back-match).
+inline bool needs_robot_image(const CoopOptions& options) { return options.back_match; }
 
 /// What a scorer needs from a robot feature, for a keyframe check before matching: BRIEF
 /// always has its descriptor; kPatchNcc needs patch (or patch_half) of patch_side ≥ the

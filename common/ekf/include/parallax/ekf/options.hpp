@@ -71,6 +71,16 @@ struct EkfOptions {
   double keyframe_sigma_ratio = 0.1;    ///< keyframes carry features with σ_ρ/ρ above this
   int coop_iterations = 5;
   double coop_gate_chi2 = 5.99;
+  /// Probation of a cooperative update (docs/method.md, "Cooperation that never hurts"): a
+  /// feature's cooperative depth is a hypothesis for the next coop_probation_frames frames in
+  /// which the feature is searched. If in coop_probation_misses of them the robot's own
+  /// measurement does not agree (not found in the now narrow search ellipse, or rejected by
+  /// RANSAC and the χ² rescue), the update's information is removed again
+  /// (StateHelper::remove_feature_measurement) and the feature goes on on its own evidence.
+  int coop_probation_frames = 15;
+  int coop_probation_misses = 3;
+  /// A feature reverted this many times gets no more cooperative updates.
+  int coop_max_reverts = 1;
 
   /// Empty when valid; else one sentence naming the field.
   std::string validate() const;

@@ -64,6 +64,18 @@ class StateHelper {
   static IteratedResult iterated_feature_update(State& s, int feature, const FeatureModel& model, const Vec2& z,
                                                 const Mat2& R, int max_iterations, double gate_chi2);
 
+  /// Removes the information of such a measurement again (a revert): the EKF update with −R,
+  /// linearised at the current estimate, ν = z − h(ŷ):
+  ///     S = H P_yy Hᵀ − R (negative definite while the measurement's information is in the
+  ///     state), x ← x + P H_yᵀ S⁻¹ ν, P ← P − P H_yᵀ S⁻¹ H_y P (P grows).
+  /// For a linear measurement of a static feature this exactly undoes its update, whatever was
+  /// fused since: the measurement's factor involves only the feature, which prediction never
+  /// touches. Returns false (state unchanged) if −S is not positive definite or the model fails.
+  static bool remove_feature_measurement(State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R);
+  /// χ² of the measurement against the current estimate: νᵀ (H P_yy Hᵀ + R)⁻¹ ν; NaN if the
+  /// model fails.
+  static double feature_measurement_chi2(const State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R);
+
  private:
   static void normalize_quaternion(State& s);
   static void remove_rows_cols(State& s, int offset, int count);

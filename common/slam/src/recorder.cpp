@@ -1,4 +1,4 @@
-#include "parallax/ekf/recorder.hpp"
+#include "parallax/slam/recorder.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <stdexcept>
 
-namespace parallax::ekf {
+namespace parallax::slam {
 
 namespace {
 
@@ -63,7 +63,8 @@ bool spans_depth_discontinuity(const cv::Mat& depth, int u, int v, int r) {
   return false;
 }
 
-SlamRecorder::SlamRecorder(std::string out_dir) : dir_(std::move(out_dir)) {
+SlamRecorder::SlamRecorder(std::string out_dir, double converged_sigma_ratio)
+    : dir_(std::move(out_dir)), ledger_(converged_sigma_ratio) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec || !std::filesystem::is_directory(dir_)) {
@@ -71,15 +72,17 @@ SlamRecorder::SlamRecorder(std::string out_dir) : dir_(std::move(out_dir)) {
   }
 }
 
-void SlamRecorder::on_frame(MonoSlam& slam, const FrameStats& st, const std::optional<geometry::SE3>& T_gt,
+void SlamRecorder::on_frame(const MonoSlam& slam, const FrameStats& st, const std::optional<geometry::SE3>& T_gt,
                             const cv::Mat& depth) {
   if (!st.accepted) return;
+  ledger_.on_frame(slam);
   frames_.push_back(st);
   trajectory_.emplace_back(st.stamp, slam.state().pose());
   if (T_gt) groundtruth_.emplace_back(st.stamp, *T_gt);
   if (depth.empty() || depth.type() != CV_32FC1) return;
-  for (FeatureId id : slam.born_last_frame()) {
-    const auto& rec = slam.landmarks()[id];
+  for (const auto& born : slam.events().born) {
+    const FeatureId id = born.id;
+    const auto& rec = ledger_.records()[static_cast<std::size_t>(id)];
     const int u = static_cast<int>(std::lround(rec.birth_uv.x())), v = static_cast<int>(std::lround(rec.birth_uv.y()));
     if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
     const double z = depth.at<float>(v, u);
@@ -89,18 +92,19 @@ void SlamRecorder::on_frame(MonoSlam& slam, const FrameStats& st, const std::opt
       ++gt_undefined_;  // the tracked patch mixes two surfaces: its 3-D point is not defined
       continue;
     }
-    slam.set_ground_truth_depth(id, z * ray.norm());
+    ledger_.set_ground_truth_depth(id, z * ray.norm());
     if (T_gt) gt_points_[id] = *T_gt * (z * ray);
   }
 }
 
-void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra) const {
+void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra) {
+  ledger_.on_cooperative(slam);  // updates applied after the last frame
   namespace fs = std::filesystem;
   const fs::path dir(dir_);
   write_tum((dir / "trajectory.txt").string(), trajectory_);
   if (!groundtruth_.empty()) write_tum((dir / "groundtruth.txt").string(), groundtruth_);
 
-  const auto& records = slam.landmarks();
+  const auto& records = ledger_.records();
   {  // map.csv: landmarks in the state at the end
     auto f = open_out((dir / "map.csv").string());
     f << "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z\n";
@@ -163,6 +167,11 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
     j["updates_ignored"] = k.coop.ignored_deleted;
     j["updates_rejected"] = k.coop.rejected;
     j["updates_gated"] = k.coop.gated;
+    j["coop_refused"] = k.coop.refused;              // feature already failed its probation
+    j["coop_on_probation_skipped"] = k.coop.on_probation;
+    j["coop_reverted"] = k.coop_reverted;            // probation failed: information removed
+    j["coop_revert_failed"] = k.coop_revert_failed;  // … could not be removed: feature deleted
+    j["coop_confirmed"] = k.coop_confirmed;
     j["messages_rejected"] = summary.messages_rejected;
     j["bytes_sent"] = nlohmann::json::object();
     j["bytes_received"] = nlohmann::json::object();
@@ -181,4 +190,4 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
   }
 }
 
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

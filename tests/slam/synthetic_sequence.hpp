@@ -7,11 +7,12 @@
 
 #include <opencv2/core/mat.hpp>
 
-#include "parallax/ekf/mono_slam.hpp"
+#include "parallax/slam/landmark_ledger.hpp"
+#include "parallax/slam/mono_slam.hpp"
 #include "parallax/sim/renderer.hpp"
 #include "parallax/sim/scenario.hpp"
 
-namespace parallax::ekf::test {
+namespace parallax::slam::test {
 
 struct SyntheticSequence {
   sim::Scenario scenario;
@@ -50,8 +51,9 @@ struct RunResult {
   double predict_ms = 0, search_ms = 0, update_ms = 0, map_ms = 0;  ///< means
   double max_position_error = 0.0;
   SlamCounters counters;
+  std::vector<LandmarkRecord> landmarks;  ///< the run's LandmarkLedger, with true depths
 };
 
 RunResult run_sequence(const SyntheticSequence& seq, const RunOptions& options, MonoSlam** keep = nullptr);
 
-}  // namespace parallax::ekf::test
+}  // namespace parallax::slam::test

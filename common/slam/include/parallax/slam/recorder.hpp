@@ -14,9 +14,10 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>
 
-#include "parallax/ekf/mono_slam.hpp"
+#include "parallax/slam/landmark_ledger.hpp"
+#include "parallax/slam/mono_slam.hpp"
 
-namespace parallax::ekf {
+namespace parallax::slam {
 
 /// True if the (2r+1)² window of the CV_32FC1 z-depth map around (u, v) crosses an occlusion
 /// boundary (neighbouring pixels whose depths differ by > 5 %) or holds no depth: a corner
@@ -36,21 +37,26 @@ struct RunSummary {
 class SlamRecorder {
  public:
   /// Creates `out_dir` (and parents). Throws std::runtime_error if it cannot.
-  explicit SlamRecorder(std::string out_dir);
+  explicit SlamRecorder(std::string out_dir, double converged_sigma_ratio = ekf::EkfOptions{}.converged_sigma_ratio);
 
   /// Call after every MonoSlam::process_frame (accepted or not). T_w_c_gt and depth (CV_32FC1
   /// z-depth, may be empty) are optional ground truth; the depth sets the landmarks' true depth.
-  void on_frame(MonoSlam& slam, const FrameStats& stats, const std::optional<geometry::SE3>& T_w_c_gt,
+  void on_frame(const MonoSlam& slam, const FrameStats& stats, const std::optional<geometry::SE3>& T_w_c_gt,
                 const cv::Mat& depth);
+  /// Call after every MonoSlam::apply_cooperative.
+  void on_cooperative(const MonoSlam& slam) { ledger_.on_cooperative(slam); }
 
   /// Write every file. `extra` is merged into metrics.json (e.g. bytes_sent, latency_ms).
-  void write(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra = {}) const;
+  void write(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra = {});
+
+  const LandmarkLedger& ledger() const { return ledger_; }
 
   const std::string& out_dir() const { return dir_; }
   const std::vector<FrameStats>& frames() const { return frames_; }
 
  private:
   std::string dir_;
+  LandmarkLedger ledger_;
   std::vector<FrameStats> frames_;
   std::vector<std::pair<TimestampNs, geometry::SE3>> trajectory_;
   std::vector<std::pair<TimestampNs, geometry::SE3>> groundtruth_;
@@ -58,4 +64,4 @@ class SlamRecorder {
   long long gt_undefined_ = 0;  ///< landmarks born on an occlusion boundary (no ground truth)
 };
 
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

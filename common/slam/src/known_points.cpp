@@ -1,6 +1,6 @@
-#include "parallax/ekf/known_points.hpp"
+#include "parallax/slam/known_points.hpp"
 
-namespace parallax::ekf {
+namespace parallax::slam {
 
 std::vector<KnownPoint> known_points_in_view(const geometry::Camera& camera, const geometry::SE3& T_w_c,
                                              const std::vector<Vec3>& points_w, const EkfOptions& options) {
@@ -13,4 +13,4 @@ std::vector<KnownPoint> known_points_in_view(const geometry::Camera& camera, con
   return out;
 }
 
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

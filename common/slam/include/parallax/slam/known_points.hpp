@@ -4,12 +4,12 @@
 /// which target points are seen (the robot agent and `parallax slam` both call it).
 #include <vector>
 
-#include "parallax/ekf/mono_slam.hpp"
+#include "parallax/slam/mono_slam.hpp"
 #include "parallax/ekf/options.hpp"
 #include "parallax/geometry/camera.hpp"
 #include "parallax/geometry/se3.hpp"
 
-namespace parallax::ekf {
+namespace parallax::slam {
 
 /// The points of `points_w` in front of the camera at T_w_c whose pixel lies at least
 /// options.patch_size pixels inside the image, with that pixel, in the order given.
@@ -20,4 +20,4 @@ namespace parallax::ekf {
 std::vector<KnownPoint> known_points_in_view(const geometry::Camera& camera, const geometry::SE3& T_w_c,
                                              const std::vector<Vec3>& points_w, const EkfOptions& options);
 
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

@@ -1,4 +1,4 @@
-#include "parallax/ekf/mono_slam.hpp"
+#include "parallax/slam/mono_slam.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,14 +8,18 @@
 #include <opencv2/imgproc.hpp>
 
 #include "parallax/base/log.hpp"
-#include "parallax/vision/brief.hpp"
+#include "parallax/ekf/models.hpp"
 #include "parallax/vision/corners.hpp"
 #include "parallax/vision/patch.hpp"
 
-namespace parallax::ekf {
+namespace parallax::slam {
+
+using ekf::FeatureMeasurement;
+using ekf::StateHelper;
+using ekf::Mat13;
+using ekf::Vec13;
 
 namespace {
-constexpr int kHistoryFrames = 100;
 
 geometry::Camera make_camera(const geometry::CameraIntrinsics& k) {
   const std::string err = k.validate();
@@ -78,9 +82,9 @@ PoseWithCovariance MonoSlam::pose() const {
   return p;
 }
 
-void MonoSlam::set_ground_truth_depth(FeatureId id, double depth) {
-  if (id < 0 || id >= static_cast<FeatureId>(records_.size()) || !std::isfinite(depth)) return;
-  records_[id].gt_depth = depth;
+bool MonoSlam::has_cooperative_information(FeatureId id) const {
+  const auto it = coop_fused_.find(id);
+  return it != coop_fused_.end() && it->second > 0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -106,7 +110,8 @@ FrameStats MonoSlam::process_frame(TimestampNs stamp, const cv::Mat& gray) {
                   std::to_string(to_seconds(last_stamp_)) + " s)");
   }
   st.accepted = true;
-  born_.clear();
+  events_ = std::move(pending_);
+  pending_.clear();
   tracked_.clear();
   const double dt = frame_ >= 0 ? to_seconds(stamp - last_stamp_) : 0.0;
   ++frame_;
@@ -130,13 +135,12 @@ FrameStats MonoSlam::process_frame(TimestampNs stamp, const cv::Mat& gray) {
     search(gray, cands, st);
     st.search_ms = lap();
     ransac_update(cands, st);
+    check_probation(st);
     st.update_ms = lap();
   }
   const auto tm = std::chrono::steady_clock::now();
   manage_map(gray, st);
-  update_records();
   st.map_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tm).count();
-  gray.copyTo(last_gray_);
   st.features_in_state = state_->feature_count();
   st.coop_applied = coop_since_frame_;
   coop_since_frame_ = 0;
@@ -168,15 +172,7 @@ void MonoSlam::initialize(const cv::Mat& gray) {
     const FeatureId id = next_id_++;
     StateHelper::add_xyz(*state_, id, kp.p_w, s2 * Mat3::Identity());
     tracks_.emplace(id, std::move(t));
-    LandmarkRecord rec;
-    rec.id = id;
-    rec.known = true;
-    rec.birth_frame = frame_;
-    rec.birth_uv = kp.uv;
-    rec.anchor_w = state_->r();
-    rec.ray_w = (kp.p_w - state_->r()).normalized();
-    records_.push_back(rec);
-    born_.push_back(id);
+    events_.born.push_back({id, kp.uv, true});
     ++counters_.features_created;
   }
 }
@@ -186,17 +182,17 @@ bool MonoSlam::predict_pixel(const Eigen::VectorXd& x, int feature, Vec2& uv) co
   const Vec3 r = x.segment<3>(0);
   const Quat q(x(3), x(4), x(5), x(6));
   if (f.param == FeatureParametrization::kInverseDepth) {
-    return project_inverse_depth(camera_, r, q, x.segment<6>(f.offset), uv);
+    return ekf::project_inverse_depth(camera_, r, q, x.segment<6>(f.offset), uv);
   }
-  return project_xyz(camera_, r, q, x.segment<3>(f.offset), uv);
+  return ekf::project_xyz(camera_, r, q, x.segment<3>(f.offset), uv);
 }
 
 bool MonoSlam::project_current(int feature, Vec2& uv) const {
   const State& s = *state_;
   if (s.features()[feature].param == FeatureParametrization::kInverseDepth) {
-    return project_inverse_depth(camera_, s.r(), s.q(), s.inverse_depth(feature), uv);
+    return ekf::project_inverse_depth(camera_, s.r(), s.q(), s.inverse_depth(feature), uv);
   }
-  return project_xyz(camera_, s.r(), s.q(), s.point(feature), uv);
+  return ekf::project_xyz(camera_, s.r(), s.q(), s.point(feature), uv);
 }
 
 bool MonoSlam::linearise(int feature, const Vec2& z, FeatureMeasurement& m, Vec2* h_out) const {
@@ -209,11 +205,11 @@ bool MonoSlam::linearise(int feature, const Vec2& z, FeatureMeasurement& m, Vec2
   bool ok;
   if (f.param == FeatureParametrization::kInverseDepth) {
     Mat26 J_y;
-    ok = project_inverse_depth(camera_, s.r(), s.q(), s.inverse_depth(feature), h, &m.H_c, &J_y);
+    ok = ekf::project_inverse_depth(camera_, s.r(), s.q(), s.inverse_depth(feature), h, &m.H_c, &J_y);
     m.H_f = J_y;
   } else {
     Mat23 J_y;
-    ok = project_xyz(camera_, s.r(), s.q(), s.point(feature), h, &m.H_c, &J_y);
+    ok = ekf::project_xyz(camera_, s.r(), s.q(), s.point(feature), h, &m.H_c, &J_y);
     m.H_f.leftCols<3>() = J_y;
   }
   if (!ok) return false;
@@ -230,7 +226,7 @@ bool MonoSlam::predicted_patch(const Track& t, int feature, const Vec2& uv_pred,
   const State& s = *state_;
   const Vec3 p = s.point(feature);
   const Vec3 n = (p - t.r0).normalized();
-  const Mat3 R = rotation_bilinear(s.q());
+  const Mat3 R = ekf::rotation_bilinear(s.q());
   const Mat3 R0t = t.q0.toRotationMatrix().transpose();
   const Vec3 r = s.r();
   auto to_init = [&](const Vec2& uv, Vec2& uv0) {
@@ -379,13 +375,7 @@ void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
                      t.found < options_.delete_min_ratio * t.predicted;
     bool ok = true;
     if (s.features()[i].param == FeatureParametrization::kInverseDepth) ok = s.inverse_depth(i).allFinite();
-    if (bad || !ok) {
-      StateHelper::remove(s, i);
-      tracks_.erase(id);
-      records_[id].deleted_frame = frame_;
-      ++st.deleted;
-      ++counters_.features_deleted;
-    }
+    if (bad || !ok) remove_feature(i, st);
   }
   // bounded state: evict the features unseen for longest
   if (options_.max_features_in_state > 0 && s.feature_count() > options_.max_features_in_state) {
@@ -396,19 +386,12 @@ void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
     }
     std::sort(age.begin(), age.end());
     const int excess = s.feature_count() - options_.max_features_in_state;
-    for (int k = 0; k < excess && k < static_cast<int>(age.size()); ++k) {
-      const FeatureId id = age[k].second;
-      StateHelper::remove(s, s.find(id));
-      tracks_.erase(id);
-      records_[id].deleted_frame = frame_;
-      ++st.deleted;
-      ++counters_.features_deleted;
-    }
+    for (int k = 0; k < excess && k < static_cast<int>(age.size()); ++k) remove_feature(s.find(age[k].second), st);
   }
   // inverse depth → XYZ
   for (int i = 0; i < s.feature_count(); ++i) {
     if (s.features()[i].param != FeatureParametrization::kInverseDepth) continue;
-    const double L = linearity_index(s.inverse_depth(i), s.sigma_rho(i), s.r());
+    const double L = ekf::linearity_index(s.inverse_depth(i), s.sigma_rho(i), s.r());
     if (L < options_.linearity_threshold && s.inverse_depth(i)(5) > 0) {
       StateHelper::convert_to_xyz(s, i);
       ++st.converted;
@@ -416,6 +399,17 @@ void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
     }
   }
   add_features(gray, st);
+}
+
+void MonoSlam::remove_feature(int index, FrameStats& st) {
+  const FeatureId id = state_->features()[index].id;
+  StateHelper::remove(*state_, index);
+  tracks_.erase(id);
+  probation_.erase(id);
+  coop_fused_.erase(id);
+  events_.deleted.push_back(id);
+  ++st.deleted;
+  ++counters_.features_deleted;
 }
 
 int MonoSlam::add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv) {
@@ -454,15 +448,7 @@ int MonoSlam::add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv) {
   t.q0 = s.q();
   t.last_predicted_frame = frame_;
   tracks_.emplace(id, std::move(t));
-  LandmarkRecord rec;
-  rec.id = id;
-  rec.birth_frame = frame_;
-  rec.birth_uv = uv;
-  rec.anchor_w = s.r();
-  const Vec6 y = s.inverse_depth(idx);
-  rec.ray_w = ray_direction(y(3), y(4));
-  records_.push_back(rec);
-  born_.push_back(id);
+  events_.born.push_back({id, uv, false});
   ++counters_.features_created;
   return idx;
 }
@@ -515,178 +501,104 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
   }
 }
 
-void MonoSlam::update_records() {
-  const State& s = *state_;
-  for (int i = 0; i < s.feature_count(); ++i) {
-    const auto& f = s.features()[i];
-    LandmarkRecord& rec = records_[f.id];
-    if (f.param == FeatureParametrization::kInverseDepth) {
-      const double rho = s.inverse_depth(i)(5);
-      rec.depth = 1.0 / rho;
-      rec.depth_sigma = s.sigma_rho(i) / (rho * rho);
-      rec.anchor_w = s.inverse_depth(i).head<3>();
-      rec.ray_w = ray_direction(s.inverse_depth(i)(3), s.inverse_depth(i)(4));
-    } else {
-      const Vec3 d = s.point(i) - rec.anchor_w;
-      rec.depth = rec.ray_w.dot(d);
-      rec.depth_sigma = std::sqrt(std::max(0.0, rec.ray_w.dot(s.point_covariance(i) * rec.ray_w)));
-    }
-    if (rec.converged_frame < 0 && rec.depth > 0 && rec.depth_sigma / rec.depth < options_.converged_sigma_ratio) {
-      rec.converged_frame = frame_;
-    }
-    const std::int64_t age = frame_ - rec.birth_frame;
-    if (age < kHistoryFrames && static_cast<std::int64_t>(rec.history.size()) == age) {
-      rec.history.emplace_back(rec.depth, rec.depth_sigma);
-    }
+bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, CoopStats& cs) {
+  if (match.status != MatchStatus::kInitialized) {
+    ++cs.not_initialized;
+    return false;
   }
+  if (!state_) {
+    ++cs.ignored_deleted;
+    return false;
+  }
+  if (match.view_index < 0 || match.view_index >= static_cast<int>(update.views.size())) {
+    ++cs.rejected;
+    return false;
+  }
+  const int idx = state_->find(match.feature_id);
+  if (idx < 0) {
+    ++cs.ignored_deleted;
+    return false;
+  }
+  if (probation_.count(match.feature_id)) {
+    ++cs.on_probation;
+    return false;
+  }
+  if (const auto r = reverts_.find(match.feature_id); r != reverts_.end() && r->second >= options_.coop_max_reverts) {
+    ++cs.refused;
+    return false;
+  }
+  ekf::SecondViewMeasurement m;
+  if (!ekf::make_second_view_measurement(*state_, idx, update.views[static_cast<std::size_t>(match.view_index)],
+                                         match.uv_second, match.p_w, options_.pixel_sigma, m)) {
+    ++cs.rejected;
+    return false;
+  }
+  const auto r = StateHelper::iterated_feature_update(*state_, idx, ekf::second_view_model(*state_, idx, m), m.z, m.R,
+                                                      options_.coop_iterations, options_.coop_gate_chi2);
+  if (!r.applied) {
+    ++(r.gated_out ? cs.gated : cs.rejected);
+    return false;
+  }
+  ++cs.applied;
+  ++coop_fused_[match.feature_id];
+  if (options_.coop_probation_frames > 0) probation_[match.feature_id] = Probation{m, 0, 0};
+  pending_.coop_applied.push_back({match.feature_id, frame_, ++coop_event_seq_});
+  return true;
 }
-
-// ---------------------------------------------------------------------------------------------
 
 CoopStats MonoSlam::apply_cooperative(const LandmarkUpdate& update) {
   CoopStats cs;
-  for (const auto& match : update.matches) {
-    if (match.status != MatchStatus::kInitialized) {
-      ++cs.not_initialized;
-      continue;
-    }
-    if (!state_) {
-      ++cs.ignored_deleted;
-      continue;
-    }
-    if (match.view_index < 0 || match.view_index >= static_cast<int>(update.views.size())) {
-      ++cs.rejected;
-      continue;
-    }
-    const SecondView& view = update.views[match.view_index];
-    if (!match.uv_second.allFinite() || !view.pose.T_w_c.is_finite() || !view.pose.cov.allFinite() ||
-        !geometry::is_valid_covariance(view.pose.cov) || !view.intrinsics.validate().empty()) {
-      ++cs.rejected;
-      continue;
-    }
-    const int idx = state_->find(match.feature_id);
-    if (idx < 0) {
-      ++cs.ignored_deleted;
-      continue;
-    }
-    const geometry::Camera cam2(view.intrinsics);
-    const geometry::SE3& T = view.pose.T_w_c;
-    const FeatureParametrization param = state_->features()[idx].param;
-    // R = σ² I + J_pose Σ J_poseᵀ, J_pose at the triangulated point when given, else the estimate
-    Vec3 p_lin = match.p_w.allFinite() && match.p_w.norm() > 0 ? match.p_w : state_->point(idx);
-    Vec2 uv_lin;
-    Mat26 J_pose;
-    if (!project_xyz_second(cam2, T, p_lin, uv_lin, nullptr, &J_pose)) {
-      p_lin = state_->point(idx);
-      if (!project_xyz_second(cam2, T, p_lin, uv_lin, nullptr, &J_pose)) {
-        ++cs.rejected;
-        continue;
-      }
-    }
-    const Mat2 R = options_.pixel_sigma * options_.pixel_sigma * Mat2::Identity() +
-                   J_pose * view.pose.cov * J_pose.transpose();
-    StateHelper::FeatureModel model = [&](const Eigen::VectorXd& y, Vec2& h,
-                                          Eigen::Matrix<double, 2, Eigen::Dynamic>& H) {
-      if (param == FeatureParametrization::kInverseDepth) {
-        Mat26 J;
-        if (!(y(5) > 0) || !project_inverse_depth_second(cam2, T, Vec6(y), h, &J)) return false;
-        H = J;
-      } else {
-        Mat23 J;
-        if (!project_xyz_second(cam2, T, Vec3(y), h, &J)) return false;
-        H = J;
-      }
-      return true;
-    };
-    const auto r = StateHelper::iterated_feature_update(*state_, idx, model, match.uv_second, R,
-                                                        options_.coop_iterations, options_.coop_gate_chi2);
-    if (r.applied) {
-      ++cs.applied;
-      LandmarkRecord& rec = records_[match.feature_id];
-      ++rec.coop_updates;
-      if (rec.coop_frame < 0) rec.coop_frame = frame_;
-    } else if (r.gated_out) {
-      ++cs.gated;
-    } else {
-      ++cs.rejected;
-    }
-  }
-  if (cs.applied > 0) update_records();
+  for (const auto& match : update.matches) apply_match(match, update, cs);
   coop_since_frame_ += cs.applied;
   counters_.coop.applied += cs.applied;
   counters_.coop.ignored_deleted += cs.ignored_deleted;
   counters_.coop.rejected += cs.rejected;
   counters_.coop.gated += cs.gated;
   counters_.coop.not_initialized += cs.not_initialized;
+  counters_.coop.refused += cs.refused;
+  counters_.coop.on_probation += cs.on_probation;
   return cs;
 }
 
-// ---------------------------------------------------------------------------------------------
-
-RobotKeyframe MonoSlam::make_keyframe(AgentId robot_id, KeyframeSeq seq, const vision::Brief& brief,
-                                      bool with_image, int anchors) const {
-  RobotKeyframe kf;
-  kf.robot_id = robot_id;
-  kf.seq = seq;
-  kf.stamp = last_stamp_;
-  kf.intrinsics = camera_.intrinsics();
-  kf.pose = pose();
-  if (!state_ || last_gray_.empty()) return kf;
-  const cv::Mat smoothed = brief.smooth(last_gray_), smoothed_half = brief.smooth_half(last_gray_);
-  const State& s = *state_;
-  std::vector<std::pair<double, const TrackedFeature*>> converged;  // (σ_d/d, feature)
-  for (const auto& tf : tracked_) {
-    if (!tf.inlier) continue;
-    const int i = s.find(tf.id);
-    if (i < 0) continue;
-    if (s.features()[i].param != FeatureParametrization::kInverseDepth) {
-      const double d = (s.point(i) - s.r()).norm();
-      if (d > 0) converged.emplace_back(std::sqrt(std::max(0.0, s.point_covariance(i).trace())) / d, &tf);
-      continue;
+void MonoSlam::check_probation(FrameStats& st) {
+  if (probation_.empty()) return;
+  std::vector<FeatureId> failed, passed;
+  for (const TrackedFeature& tf : tracked_) {
+    auto it = probation_.find(tf.id);
+    if (it == probation_.end() || !tf.predicted) continue;
+    Probation& p = it->second;
+    ++p.searched;
+    if (!tf.inlier) ++p.misses;
+    if (p.misses >= options_.coop_probation_misses) {
+      failed.push_back(tf.id);
+    } else if (p.searched >= options_.coop_probation_frames) {
+      passed.push_back(tf.id);
     }
-    const Vec6 y = s.inverse_depth(i);
-    if (!(y(5) > 0)) continue;
-    if (s.sigma_rho(i) / y(5) <= options_.keyframe_sigma_ratio) {
-      converged.emplace_back(s.sigma_rho(i) / y(5), &tf);
-      continue;
-    }
-    KeyframeFeature f;
-    f.id = tf.id;
-    f.uv = tf.uv;
-    if (!brief.describe(smoothed, f.uv, 0.0, f.descriptor)) continue;
-    f.has_descriptor_half = brief.describe_half(smoothed_half, f.uv, f.descriptor_half);
-    f.parametrization = FeatureParametrization::kInverseDepth;
-    f.inverse_depth = y;
-    f.inverse_depth_cov = s.inverse_depth_covariance(i);
-    f.p_w = s.point(i);
-    f.p_w_cov = s.point_covariance(i);
-    kf.features.push_back(f);
   }
-  std::sort(converged.begin(), converged.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  int added = 0;
-  for (const auto& [ratio, tf] : converged) {
-    if (added >= anchors) break;
-    const int i = s.find(tf->id);
-    KeyframeFeature f;
-    f.id = tf->id;
-    f.uv = tf->uv;
-    f.anchor = true;
-    if (!brief.describe(smoothed, f.uv, 0.0, f.descriptor)) continue;
-    f.has_descriptor_half = brief.describe_half(smoothed_half, f.uv, f.descriptor_half);
-    f.p_w = s.point(i);
-    f.p_w_cov = s.point_covariance(i);
-    if (s.features()[i].param == FeatureParametrization::kInverseDepth) {
-      f.parametrization = FeatureParametrization::kInverseDepth;
-      f.inverse_depth = s.inverse_depth(i);
-      f.inverse_depth_cov = s.inverse_depth_covariance(i);
+  for (FeatureId id : passed) {
+    probation_.erase(id);
+    events_.coop_confirmed.push_back({id, frame_, ++coop_event_seq_});
+    ++counters_.coop_confirmed;
+  }
+  for (FeatureId id : failed) {
+    const Probation p = probation_.at(id);
+    probation_.erase(id);
+    ++reverts_[id];
+    const int idx = state_->find(id);
+    if (idx < 0) continue;
+    if (StateHelper::remove_feature_measurement(*state_, idx, ekf::second_view_model(*state_, idx, p.measurement),
+                                                p.measurement.z, p.measurement.R)) {
+      if (--coop_fused_[id] <= 0) coop_fused_.erase(id);
+      events_.coop_reverted.push_back({id, frame_, ++coop_event_seq_});
+      ++counters_.coop_reverted;
+      ++st.coop_reverted;
+      log().debug("slam: cooperative update of feature {} reverted ({} misses in {} frames)", id, p.misses, p.searched);
     } else {
-      f.parametrization = FeatureParametrization::kXyz;
+      // The information cannot be removed (the linearisation is far off): drop the feature.
+      ++counters_.coop_revert_failed;
+      remove_feature(idx, st);
     }
-    kf.features.push_back(f);
-    ++added;
   }
-  if (with_image) kf.image = last_gray_.clone();
-  return kf;
 }
 
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include "parallax/ekf/recorder.hpp"
+#include "parallax/slam/recorder.hpp"
 
-namespace parallax::ekf {
+namespace parallax::slam {
 namespace {
 
 /// z-depth of a plane through (0, 0, z0) tilted by `angle` about the camera's y axis, for a
@@ -51,4 +51,4 @@ TEST(RecorderTruth, MissingDepthInsideThePatchIsUndefined) {
 }
 
 }  // namespace
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

@@ -1,6 +1,7 @@
 #pragma once
 /// Inverse-depth monocular EKF SLAM with 1-point RANSAC (Civera, Davison, Montiel T-RO 2008;
-/// Civera, Grasa, Davison, Montiel JFR 2010), as a library: feed frames, read the state.
+/// Civera, Grasa, Davison, Montiel JFR 2010), as a library: feed frames and cooperative
+/// updates, read the state (docs/method.md, "The robot's filter").
 ///
 /// Per frame (process_frame):
 ///  1. validate (CV_8UC1 of the camera's size, strictly increasing stamp; else rejected,
@@ -13,13 +14,17 @@
 ///     (|z − h| < threshold px) is applied as one EKF update ("low-innovation inliers"), then the
 ///     remaining matches are re-predicted and those inside the χ² gate ("rescued high-innovation
 ///     inliers") are applied in a second, partial update;
-///  5. map management: delete features found in < 50 % of > 5 searches; convert inverse depth
+///  5. probation of the cooperative updates (see apply_cooperative);
+///  6. map management: delete features found in < 50 % of > 5 searches; convert inverse depth
 ///     → XYZ when the linearity index drops below 0.1; add Shi–Tomasi corners (masked around
 ///     predicted features) by undelayed inverse-depth initialisation until ≥ min features are
 ///     in view.
 /// Scale: with known points (a starting target, e.g. a marker's corners with their pixels in
 /// the first frame) the world frame and metric scale are fixed; without, the first camera is
 /// the world origin (or the given initial pose) and the scale is set by ρ0 (Sim(3) evaluation).
+///
+/// The filter keeps no evaluation bookkeeping: observers (LandmarkLedger) read events() and
+/// the state after each frame.
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -31,16 +36,16 @@
 #include <opencv2/core/mat.hpp>
 
 #include "parallax/ekf/options.hpp"
+#include "parallax/ekf/second_view.hpp"
 #include "parallax/ekf/state.hpp"
 #include "parallax/ekf/state_helper.hpp"
 #include "parallax/geometry/camera.hpp"
 #include "parallax/types/keyframe.hpp"
 
-namespace parallax::vision {
-class Brief;
-}
+namespace parallax::slam {
 
-namespace parallax::ekf {
+using ekf::EkfOptions;
+using ekf::State;
 
 /// A point of a known starting target: its world position and its pixel in the first frame.
 struct KnownPoint {
@@ -61,29 +66,11 @@ struct FrameStats {
   int new_features = 0;
   int deleted = 0;
   int converted = 0;
-  int coop_applied = 0;  ///< cooperative updates applied since the previous frame
+  int coop_applied = 0;   ///< cooperative updates applied since the previous frame
+  int coop_reverted = 0;  ///< cooperative updates reverted in this frame's probation
   double time_ms = 0.0;
   /// Breakdown of time_ms: prediction, active search, RANSAC + updates, map management.
   double predict_ms = 0.0, search_ms = 0.0, update_ms = 0.0, map_ms = 0.0;
-};
-
-/// Life of one landmark (for landmarks.csv / convergence.csv, docs/run_folder.md).
-struct LandmarkRecord {
-  FeatureId id = 0;
-  bool known = false;              ///< a starting-target point
-  std::int64_t birth_frame = 0;
-  Vec2 birth_uv = Vec2::Zero();
-  Vec3 anchor_w = Vec3::Zero();    ///< camera centre at birth (estimate)
-  Vec3 ray_w = Vec3::UnitZ();      ///< unit birth ray (estimate)
-  std::int64_t deleted_frame = -1;
-  std::int64_t converged_frame = -1;
-  std::int64_t coop_frame = -1;
-  int coop_updates = 0;
-  double depth = 0.0;              ///< latest depth along the birth ray from the anchor
-  double depth_sigma = 0.0;
-  std::optional<double> gt_depth;  ///< exact depth along the birth ray, when known
-  /// (depth, depth σ) for the first 100 frames of life (index = age).
-  std::vector<std::pair<double, double>> history;
 };
 
 struct CoopStats {
@@ -92,6 +79,8 @@ struct CoopStats {
   int rejected = 0;         ///< non-finite or inconsistent input
   int gated = 0;            ///< failed the χ² gate
   int not_initialized = 0;  ///< match status other than kInitialized (nothing to apply)
+  int refused = 0;          ///< the feature already failed a probation coop_max_reverts times
+  int on_probation = 0;     ///< the feature is on probation from an earlier update
 };
 
 struct SlamCounters {
@@ -100,7 +89,10 @@ struct SlamCounters {
   std::int64_t features_created = 0;
   std::int64_t features_deleted = 0;
   std::int64_t features_converted = 0;
-  CoopStats coop;  ///< accumulated over every apply_cooperative call
+  CoopStats coop;                    ///< accumulated over every apply_cooperative call
+  std::int64_t coop_reverted = 0;    ///< updates whose probation failed (information removed)
+  std::int64_t coop_revert_failed = 0;  ///< … whose removal was not possible: feature deleted instead
+  std::int64_t coop_confirmed = 0;   ///< updates that passed their probation
 };
 
 /// A feature as seen in the last frame (display, keyframes).
@@ -111,6 +103,26 @@ struct TrackedFeature {
   bool matched = false;
   bool inlier = false;
   FeatureParametrization param = FeatureParametrization::kInverseDepth;
+};
+
+/// What changed in the map: what a frame did, with the cooperative updates applied before it.
+struct SlamEvents {
+  struct Born {
+    FeatureId id = 0;
+    Vec2 uv = Vec2::Zero();
+    bool known = false;  ///< a starting-target point
+  };
+  /// A cooperative event of a feature: the frame index it happened at (the last accepted frame
+  /// for an update applied between frames) and a number increasing over the filter's life.
+  struct Coop {
+    FeatureId id = 0;
+    std::int64_t frame = 0;
+    std::uint64_t seq = 0;
+  };
+  std::vector<Born> born;
+  std::vector<FeatureId> deleted;
+  std::vector<Coop> coop_applied, coop_reverted, coop_confirmed;
+  void clear() { born.clear(), deleted.clear(), coop_applied.clear(), coop_reverted.clear(), coop_confirmed.clear(); }
 };
 
 class MonoSlam {
@@ -124,22 +136,16 @@ class MonoSlam {
 
   FrameStats process_frame(TimestampNs stamp, const cv::Mat& gray);
 
-  /// Cooperative landmark update (see StateHelper::iterated_feature_update): for each match
-  /// with status kInitialized, the feature's projection into the second camera of its view,
-  /// R = σ²_px I + J_pose Σ_pose J_poseᵀ, χ²-gated iterated EKF. Exact whenever it arrives: the
-  /// measurement involves only the (static) feature.
+  /// Cooperative landmark update (ekf::second_view.hpp): for each match with status
+  /// kInitialized, the feature's projection into the second camera of its view,
+  /// R = σ²_px I + J_pose Σ_pose J_poseᵀ, χ²-gated iterated EKF. The measurement involves only
+  /// the (static) feature, so it is exact whenever it arrives — and it can be removed again:
+  /// for the next coop_probation_frames frames in which the feature is searched, an update is
+  /// a hypothesis; if the robot's own measurement of the feature disagrees in
+  /// coop_probation_misses of them, its information is removed (revert) and the feature goes
+  /// on on the robot's evidence alone. A feature on probation takes no second update; one
+  /// reverted coop_max_reverts times takes none at all.
   CoopStats apply_cooperative(const LandmarkUpdate& update);
-
-  /// Keyframe of the last accepted frame: inverse-depth features seen in it whose σ_ρ/ρ is above
-  /// keyframe_sigma_ratio, with BRIEF descriptors (full and half resolution) at their pixels;
-  /// then up to `anchors` converged features seen in it (σ_d/d at most keyframe_sigma_ratio,
-  /// or XYZ; the most certain first), flagged `anchor` (for the view alignment only); pose
-  /// with [δp; δθ] covariance.
-  RobotKeyframe make_keyframe(AgentId robot_id, KeyframeSeq seq, const vision::Brief& brief,
-                              bool with_image = false, int anchors = 0) const;
-
-  /// Set the exact depth along the birth ray of a landmark (ground truth, evaluation only).
-  void set_ground_truth_depth(FeatureId id, double depth);
 
   bool initialized() const { return state_ != nullptr; }
   const State& state() const;  ///< throws std::logic_error before the first frame
@@ -149,24 +155,37 @@ class MonoSlam {
   std::int64_t frame_index() const { return frame_; }
   TimestampNs last_stamp() const { return last_stamp_; }
   const SlamCounters& counters() const { return counters_; }
-  const std::vector<LandmarkRecord>& landmarks() const { return records_; }  ///< indexed by id
-  const std::vector<FeatureId>& born_last_frame() const { return born_; }
   const std::vector<TrackedFeature>& tracked() const { return tracked_; }
+  /// What the last process_frame did (with the cooperative updates applied just before it).
+  const SlamEvents& events() const { return events_; }
+  /// Cooperative events since the last process_frame (they move into the next frame's events).
+  const SlamEvents& pending_events() const { return pending_; }
+  /// Has the feature received a cooperative update still in its state (fused, not reverted)?
+  bool has_cooperative_information(FeatureId id) const;
+  /// Is a cooperative update of the feature on probation?
+  bool on_probation(FeatureId id) const { return probation_.count(id) > 0; }
 
  private:
   struct Track;
   struct Candidate;
+  struct Probation {
+    ekf::SecondViewMeasurement measurement;
+    int searched = 0;  ///< frames since the update in which the feature was searched
+    int misses = 0;    ///< … in which it was not an inlier
+  };
   void initialize(const cv::Mat& gray);
   void search(const cv::Mat& gray, std::vector<Candidate>& cands, FrameStats& st);
   void ransac_update(std::vector<Candidate>& cands, FrameStats& st);
+  void check_probation(FrameStats& st);
   void manage_map(const cv::Mat& gray, FrameStats& st);
+  void remove_feature(int index, FrameStats& st);
   void add_features(const cv::Mat& gray, FrameStats& st);
-  void update_records();
-  bool linearise(int feature, const Vec2& z, FeatureMeasurement& m, Vec2* h = nullptr) const;
+  bool linearise(int feature, const Vec2& z, ekf::FeatureMeasurement& m, Vec2* h = nullptr) const;
   bool predict_pixel(const Eigen::VectorXd& x, int feature, Vec2& uv) const;
   bool project_current(int feature, Vec2& uv) const;
   bool predicted_patch(const Track& t, int feature, const Vec2& uv_pred, cv::Mat& out) const;
   int add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv);
+  bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, CoopStats& cs);
 
   geometry::Camera camera_;
   EkfOptions options_;
@@ -174,16 +193,18 @@ class MonoSlam {
   std::vector<KnownPoint> known_;
   std::unique_ptr<State> state_;
   std::unordered_map<FeatureId, Track> tracks_;
-  std::vector<LandmarkRecord> records_;
-  std::vector<FeatureId> born_;
+  std::unordered_map<FeatureId, Probation> probation_;
+  std::unordered_map<FeatureId, int> reverts_;      ///< failed probations per feature
+  std::unordered_map<FeatureId, int> coop_fused_;   ///< cooperative updates in the state per feature
   std::vector<TrackedFeature> tracked_;
+  SlamEvents events_, pending_;
   SlamCounters counters_;
   int coop_since_frame_ = 0;
+  std::uint64_t coop_event_seq_ = 0;
   std::int64_t frame_ = -1;
   TimestampNs last_stamp_ = 0;
   FeatureId next_id_ = 0;
-  cv::Mat last_gray_;
   std::mt19937_64 rng_;
 };
 
-}  // namespace parallax::ekf
+}  // namespace parallax::slam

@@ -14,7 +14,7 @@
 #include "parallax/sim/trajectory.hpp"
 #include "parallax/sim/world.hpp"
 
-namespace parallax::ekf::test {
+namespace parallax::slam::test {
 
 namespace {
 
@@ -116,6 +116,7 @@ RunResult run_sequence(const SyntheticSequence& seq, const RunOptions& o, MonoSl
   auto slam = std::make_unique<MonoSlam>(seq.intrinsics, eo, o.known_target ? seq.T_w_c[0] : geometry::SE3(),
                                          o.known_target ? seq.known : std::vector<KnownPoint>{});
   const geometry::Camera cam(seq.intrinsics);
+  LandmarkLedger ledger(eo.converged_sigma_ratio);
   const auto t0 = std::chrono::steady_clock::now();
   double in_view = 0;
   for (int i = 0; i < n; ++i) {
@@ -132,12 +133,12 @@ RunResult run_sequence(const SyntheticSequence& seq, const RunOptions& o, MonoSl
     res.search_ms += st.search_ms;
     res.update_ms += st.update_ms;
     res.map_ms += st.map_ms;
-    for (FeatureId id : slam->born_last_frame()) {
-      const auto& rec = slam->landmarks()[id];
-      const int u = static_cast<int>(std::lround(rec.birth_uv.x())), v = static_cast<int>(std::lround(rec.birth_uv.y()));
+    ledger.on_frame(*slam);
+    for (const auto& b : slam->events().born) {
+      const int u = static_cast<int>(std::lround(b.uv.x())), v = static_cast<int>(std::lround(b.uv.y()));
       const float z = seq.depth[i].at<float>(v, u);
       Vec3 ray;
-      if (z > 0 && cam.unproject(rec.birth_uv, ray)) slam->set_ground_truth_depth(id, z * ray.norm());
+      if (z > 0 && cam.unproject(b.uv, ray)) ledger.set_ground_truth_depth(b.id, z * ray.norm());
     }
     const State& s = slam->state();
     if (!s.is_finite()) {
@@ -155,6 +156,7 @@ RunResult run_sequence(const SyntheticSequence& seq, const RunOptions& o, MonoSl
   }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   res.counters = slam->counters();
+  res.landmarks = ledger.records();
   res.mean_features_in_view = n > 0 ? in_view / n : 0;
   res.ekf_ms_per_frame /= std::max(1, n);
   for (double* v : {&res.predict_ms, &res.search_ms, &res.update_ms, &res.map_ms}) *v /= std::max(1, n);
@@ -182,4 +184,4 @@ RunResult run_sequence(const SyntheticSequence& seq, const RunOptions& o, MonoSl
   return res;
 }
 
-}  // namespace parallax::ekf::test
+}  // namespace parallax::slam::test

@@ -7,24 +7,27 @@
 
 #include <opencv2/core.hpp>
 
-#include "parallax/ekf/recorder.hpp"
+#include "parallax/coop/initializer.hpp"
+#include "parallax/slam/keyframe.hpp"
+#include "parallax/slam/recorder.hpp"
 #include "parallax/geometry/so3.hpp"
 #include "parallax/sim/renderer.hpp"
 #include "parallax/vision/brief.hpp"
 #include "synthetic_sequence.hpp"
 
-namespace parallax::ekf::test {
+namespace parallax::slam::test {
 namespace {
 
 // χ² quantiles for the ANEES bounds of N = 5 runs × 3 dof: χ²(15) at 2.5 % and 97.5 %.
 constexpr double kChi2_15_lo = 6.262, kChi2_15_hi = 27.488;
 
 /// The EKF after the first n frames of seq (default RunOptions: seed 1, known target).
-std::unique_ptr<MonoSlam> run_first_frames(const SyntheticSequence& seq, int n) {
+std::unique_ptr<MonoSlam> run_first_frames(const SyntheticSequence& seq, int n, std::vector<LandmarkRecord>* landmarks = nullptr) {
   MonoSlam* raw = nullptr;
   RunOptions o;
   o.frames = n;
-  run_sequence(seq, o, &raw);
+  const RunResult r = run_sequence(seq, o, &raw);
+  if (landmarks) *landmarks = r.landmarks;
   return std::unique_ptr<MonoSlam>(raw);
 }
 
@@ -85,13 +88,14 @@ TEST(Office, FiveSeedsNoTargetSim3) {
 TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
   // a few frames in: the features are fresh inverse-depth ones (the case the update is for)
   const SyntheticSequence& seq = office_sequence(8);
-  const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 8);
+  std::vector<LandmarkRecord> landmarks;
+  const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 8, &landmarks);
   const State& s = slam->state();
   const int last = 7;
   const geometry::Camera cam(seq.intrinsics);
   // Ground truth of each landmark: true camera at birth + true depth along the true ray.
   auto gt_point = [&](FeatureId id, Vec3& p) {
-    const auto& rec = slam->landmarks()[id];
+    const auto& rec = landmarks[static_cast<std::size_t>(id)];
     const int f = static_cast<int>(rec.birth_frame);
     const int u = static_cast<int>(std::lround(rec.birth_uv.x())), v = static_cast<int>(std::lround(rec.birth_uv.y()));
     const float z = seq.depth[f].at<float>(v, u);
@@ -155,6 +159,7 @@ TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
   EXPECT_EQ(cs.rejected, 0);
   EXPECT_GE(cs.applied, static_cast<int>(0.8 * before.size())) << "gated: " << cs.gated;
   double err0 = 0, err1 = 0, sig0 = 0, sig1 = 0;
+  int with_information = 0;
   for (const auto& b : before) {
     const int i = s.find(b.id);
     ASSERT_GE(i, 0);
@@ -162,7 +167,7 @@ TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
     sig0 += b.sigma;
     err1 += (s.point(i) - b.gt).norm();
     sig1 += std::sqrt(s.point_covariance(i).trace());
-    EXPECT_GE(slam->landmarks()[b.id].coop_updates, 0);
+    with_information += slam->has_cooperative_information(b.id) && slam->on_probation(b.id);
   }
   const double k = 1.0 / before.size();
   std::printf("cooperative update of %zu features: mean error %.3f → %.3f m, mean σ %.3f → %.3f m (applied %d, gated %d)\n",
@@ -171,13 +176,14 @@ TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
   EXPECT_LT(sig1, 0.5 * sig0);
   EXPECT_TRUE(s.is_finite());
   EXPECT_EQ(slam->counters().coop.applied, cs.applied);
+  EXPECT_EQ(with_information, cs.applied) << "every applied update holds information and is on probation";
 }
 
 TEST(Office, BadInputIsRejectedCountedAndNeverReachesTheState) {
   const SyntheticSequence& seq = office_sequence(12);
   MonoSlam slam(seq.intrinsics, EkfOptions{}, seq.T_w_c[0], seq.known);
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(slam.process_frame(seq.stamps[i], seq.clean[i]).accepted);
-  const Vec13 x0 = slam.state().camera();
+  const ekf::Vec13 x0 = slam.state().camera();
   const int dim0 = slam.state().dim();
   cv::Mat small(240, 320, CV_8UC1, cv::Scalar(0));
   cv::Mat colour;
@@ -244,10 +250,15 @@ TEST(Office, BadInputIsRejectedCountedAndNeverReachesTheState) {
 TEST(Office, KeyframeAnchorsAreTheMostCertainConvergedFeatures) {
   const SyntheticSequence& seq = office_sequence(40);
   const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 40);
-  const vision::Brief brief;
   const double ratio = EkfOptions{}.keyframe_sigma_ratio;
-  const RobotKeyframe none = slam->make_keyframe(1, 0, brief, false, 0);
-  const RobotKeyframe kf = slam->make_keyframe(1, 0, brief, false, 12);
+  auto keyframe = [&](int anchors) {
+    RobotKeyframe k = select_keyframe(*slam, 1, 0, {ratio, -1});
+    k.image = seq.clean[39];
+    coop::describe_keyframe(k, coop::DescribeOptions{}, anchors);
+    return k;
+  };
+  const RobotKeyframe none = keyframe(0);
+  const RobotKeyframe kf = keyframe(12);
   for (const auto& f : none.features) EXPECT_FALSE(f.anchor);
   ASSERT_GT(kf.features.size(), none.features.size());
   const std::size_t n_anchor = kf.features.size() - none.features.size();
@@ -285,8 +296,9 @@ TEST(Office, KeyframeAndRunFolder) {
     const FrameStats st = slam.process_frame(seq.stamps[i], seq.clean[i]);
     rec.on_frame(slam, st, seq.T_w_c[i], seq.depth[i]);
   }
-  const vision::Brief brief;
-  const RobotKeyframe kf = slam.make_keyframe(1, 0, brief);
+  RobotKeyframe kf = select_keyframe(slam, 1, 0, {EkfOptions{}.keyframe_sigma_ratio, 0});
+  kf.image = seq.clean[5];
+  coop::describe_features(kf, vision::BriefOptions{});
   ASSERT_GE(kf.features.size(), 5u);
   EXPECT_EQ(kf.stamp, seq.stamps[5]);
   EXPECT_TRUE(geometry::is_valid_covariance(kf.pose.cov));
@@ -327,11 +339,12 @@ TEST(Office, KeyframeAndRunFolder) {
   EXPECT_EQ(lines("trajectory.txt"), 7);
   EXPECT_EQ(lines("groundtruth.txt"), 7);
   EXPECT_EQ(lines("map.csv"), slam.state().feature_count() + 1);
-  EXPECT_EQ(lines("landmarks.csv"), static_cast<int>(slam.landmarks().size()) + 1);
+  const auto& records = rec.ledger().records();
+  EXPECT_EQ(lines("landmarks.csv"), static_cast<int>(records.size()) + 1);
   // every non-known landmark got its true depth from the depth map
   int with_gt = 0;
-  for (const auto& r : slam.landmarks()) with_gt += r.gt_depth.has_value();
-  EXPECT_GE(with_gt, static_cast<int>(slam.landmarks().size()) - 4);
+  for (const auto& r : records) with_gt += r.gt_depth.has_value();
+  EXPECT_GE(with_gt, static_cast<int>(records.size()) - 4);
   std::ifstream mj(dir + "/metrics.json");
   std::string all((std::istreambuf_iterator<char>(mj)), std::istreambuf_iterator<char>());
   EXPECT_NE(all.find("\"role\": \"robot\""), std::string::npos);
@@ -339,5 +352,5 @@ TEST(Office, KeyframeAndRunFolder) {
 }
 
 }  // namespace
-}  // namespace parallax::ekf::test
+}  // namespace parallax::slam::test
 
