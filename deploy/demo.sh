@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# The main job: set up, build, and run the cooperative demo on the built-in synthetic world
-# (two robots and one human), each robot also solo for comparison; ends with the summary
-# table and a run folder holding report.html.
+# The main job: set up, build, and run the cooperative demo on the built-in synthetic world —
+# by default deploy/scenarios/corridor.pbtxt, a robot driving down a corridor (its own
+# motion gives the features ahead little parallax) with a person walking behind it — the
+# robot also solo on the same frames; ends with the summary table, "Did cooperation help?"
+# (coop vs solo depth and trajectory errors) and a run folder holding report.html.
 # Usage: deploy/demo.sh [SCENARIO] [extra `parallax run` options]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scenario="${1:-deploy/scenarios/two_robots.pbtxt}"
+scenario="${1:-deploy/scenarios/corridor.pbtxt}"
 shift || true
 bash deploy/setup.sh
 jobs="${PARALLAX_JOBS:-$(nproc)}"

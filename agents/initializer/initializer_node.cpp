@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <set>
 #include <numbers>
 #include <nlohmann/json.hpp>
 
@@ -46,7 +47,7 @@ InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutd
     std::filesystem::create_directories(options_.out_dir);
     matches_csv_.open(options_.out_dir / "matches.csv");
     if (!matches_csv_) throw std::runtime_error("cannot write " + (options_.out_dir / "matches.csv").string());
-    matches_csv_ << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z\n";
+    matches_csv_ << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,corrupted\n";
   }
 }
 
@@ -166,7 +167,9 @@ dds::Writer<parallax_LandmarkUpdate>& InitializerNode::update_writer(AgentId rob
 void InitializerNode::serve(Pending& p) {
   const auto t0 = std::chrono::steady_clock::now();
   coop::CoopDiagnostics diag;
-  LandmarkUpdate update = service_.process(p.kf, agent::wall_now_ns(), &diag);
+  std::vector<FeatureId> corrupted;
+  LandmarkUpdate update = service_.process(p.kf, agent::wall_now_ns(), &diag, &corrupted);
+  const std::set<FeatureId> corrupted_set(corrupted.begin(), corrupted.end());
   const auto t1 = std::chrono::steady_clock::now();
   update_writer(p.kf.robot_id).write(*dds::to_msg(update));
   auto& link = robots_[p.kf.robot_id];
@@ -190,11 +193,11 @@ void InitializerNode::serve(Pending& p) {
                  << (v ? v->seq : -1) << ',' << m.feature_id << ',' << to_string(m.status);
     if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax ||
         m.status == MatchStatus::kBehindCamera) {
-      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.0f},{:.4f},{:.6f},{:.6f},{:.6f}\n", m.uv_second.x(),
+      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.4g},{:.4f},{:.6f},{:.6f},{:.6f},{:d}\n", m.uv_second.x(),
                                   m.uv_second.y(), m.cost, m.parallax_rad * 180.0 / std::numbers::pi, m.p_w.x(),
-                                  m.p_w.y(), m.p_w.z());
+                                  m.p_w.y(), m.p_w.z(), corrupted_set.count(m.feature_id) ? 1 : 0);
     } else {
-      matches_csv_ << ",nan,nan,nan,nan,nan,nan,nan\n";
+      matches_csv_ << ",nan,nan,nan,nan,nan,nan,nan,0\n";
     }
   }
   features_matched_ += matched;
@@ -309,6 +312,8 @@ void InitializerNode::write_metrics() const {
   j["views_matched_against_kept_alignment"] = c.aligned_reused;
   j["causal_selection"] = service_.options().causal;
   j["causal_cap_dropped"] = c.causal_cap_dropped;
+  j["matches_corrupted"] = c.corrupted;  // fault injection (initializer.corrupt_fraction)
+  j["corrupt_fraction"] = service_.options().corruption.fraction;
   j["duplicates_ignored"] = duplicates_ + c.human_duplicates;
   j["messages_rejected"] = rejected_total_;
   j["rejected_by_reason"] = rejected_;

@@ -1,4 +1,9 @@
 // The end of `parallax run`: evaluate the run folder and print the side-by-side table.
+
+// GCC 12 reports a false -Wrestrict inside std::string operator+ at -O3 (GCC PR 105651).
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -73,6 +78,31 @@ nlohmann::json evaluate_and_summarize(const std::filesystem::path& run_dir) {
       row["coop_paired_depth_error_m"] = c.coop_paired_depth_error_m;
       row["solo_paired_depth_error_m"] = c.solo_paired_depth_error_m;
     }
+    nlohmann::json ages = nlohmann::json::array();
+    for (const auto& e : c.at_age) {
+      if (e.pairs > 0) ages.push_back({{"age", e.age}, {"pairs", e.pairs}, {"coop_m", e.coop_m}, {"solo_m", e.solo_m}});
+    }
+    row["at_age"] = ages;
+    if (c.final_map_pairs > 0) {
+      row["final_map_pairs"] = c.final_map_pairs;
+      row["coop_final_map_m"] = c.coop_final_map_m;
+      row["solo_final_map_m"] = c.solo_final_map_m;
+    }
+    auto frames = [](double f) { return std::isfinite(f) ? nlohmann::json(f) : nlohmann::json("never"); };
+    if (c.paired_landmarks > 0) {
+      row["coop_frames_to_5pct"] = frames(c.coop_frames_to_5pct);
+      row["solo_frames_to_5pct"] = frames(c.solo_frames_to_5pct);
+    }
+    if (c.coop_ate_m >= 0) row["coop_ate_m"] = c.coop_ate_m;
+    if (c.solo_ate_m >= 0) row["solo_ate_m"] = c.solo_ate_m;
+    if (c.coop_length_ratio >= 0) row["coop_length_ratio"] = c.coop_length_ratio;
+    if (c.solo_length_ratio >= 0) row["solo_length_ratio"] = c.solo_length_ratio;
+    row["coop_landmarks"] = c.coop_landmarks;
+    row["with_coop_update"] = c.with_coop_update;
+    row["updates_applied"] = c.updates_applied;
+    row["updates_reverted"] = c.updates_reverted;
+    row["updates_refused"] = c.updates_refused;
+    row["corrupted_matches"] = c.corrupted_matches;
     comparisons.push_back(row);
   }
   nlohmann::json out;
@@ -106,13 +136,49 @@ void print_summary(const nlohmann::json& summary, std::ostream& out) {
   // The depth errors above are over each run's own landmarks; once the runs diverge these are
   // different sets, so the landmarks both runs created are compared on their own too.
   if (summary.contains("comparisons") && !summary["comparisons"].empty()) {
-    out << "\nlandmarks both runs of a robot created (same birth frame and pixel), mean depth error:\n";
+    out << "\nDid cooperation help? Coop vs solo over the landmarks both runs created (same birth frame and pixel):\n";
+    auto ratio = [](double coop, double solo) {
+      std::ostringstream os;
+      os << std::fixed << std::setprecision(1);
+      if (coop > 0 && solo >= coop) os << solo / coop << "x lower";
+      else if (solo > 0 && coop > solo) os << coop / solo << "x HIGHER";
+      return os.str();
+    };
     for (const auto& c : summary["comparisons"]) {
-      out << "  robot " << c.value("robot_id", 0) << ": " << c.value("paired_landmarks", 0) << " landmarks";
+      out << "  robot " << c.value("robot_id", 0) << ": depth error ";
       if (c.contains("coop_paired_depth_error_m")) {
-        out << ", coop " << cell(c, "coop_paired_depth_error_m", 4, " m") << ", solo "
-            << cell(c, "solo_paired_depth_error_m", 4, " m");
+        const double a = c["coop_paired_depth_error_m"].get<double>(), b = c["solo_paired_depth_error_m"].get<double>();
+        out << cell(c, "coop_paired_depth_error_m", 4, " m") << " vs " << cell(c, "solo_paired_depth_error_m", 4, " m") << " ("
+            << ratio(a, b) << ", " << c.value("paired_landmarks", 0) << " landmarks)";
+      } else {
+        out << "- (no landmark in both runs)";
       }
+      if (c.contains("coop_ate_m") && c.contains("solo_ate_m")) {
+        out << "; trajectory error " << cell(c, "coop_ate_m", 3, " m") << " vs " << cell(c, "solo_ate_m", 3, " m") << " ("
+            << ratio(c["coop_ate_m"].get<double>(), c["solo_ate_m"].get<double>()) << ")";
+      }
+      out << "\n    at age";
+      std::string coop_s, solo_s, ages_s;
+      for (const auto& e : c.value("at_age", nlohmann::json::array())) {
+        ages_s += (ages_s.empty() ? " " : "/") + std::to_string(e.value("age", 0));
+        coop_s += (coop_s.empty() ? "" : "/") + cell(e, "coop_m", 3);
+        solo_s += (solo_s.empty() ? "" : "/") + cell(e, "solo_m", 3);
+      }
+      out << ages_s << " frames: " << coop_s << " vs " << solo_s << " m";
+      if (c.contains("coop_final_map_m")) {
+        out << "; final map " << cell(c, "coop_final_map_m", 4) << " vs " << cell(c, "solo_final_map_m", 4) << " m";
+      }
+      auto frames = [&](const char* k) {
+        if (!c.contains(k)) return std::string("-");
+        return c[k].is_number() ? cell(c, k, 0) : c[k].get<std::string>();
+      };
+      out << "; sigma < 5 % of depth after " << frames("coop_frames_to_5pct") << " vs " << frames("solo_frames_to_5pct")
+          << " frames (median)\n";
+      out << "    path length / true: " << cell(c, "coop_length_ratio", 3) << " vs " << cell(c, "solo_length_ratio", 3)
+          << "; cooperative updates " << c.value("updates_applied", 0LL) << " applied to " << c.value("with_coop_update", 0)
+          << " of " << c.value("coop_landmarks", 0) << " landmarks, " << c.value("updates_reverted", 0LL)
+          << " reverted, " << c.value("updates_refused", 0LL) << " refused";
+      if (c.value("corrupted_matches", 0LL) > 0) out << "; " << c.value("corrupted_matches", 0LL) << " matches corrupted by fault injection";
       out << "\n";
     }
   }

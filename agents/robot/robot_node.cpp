@@ -132,7 +132,8 @@ RobotKeyframe RobotNode::build_keyframe(const cv::Mat& gray, bool with_image) {
   return kf;
 }
 
-void RobotNode::maybe_publish_keyframe(std::int64_t frame_index, const cv::Mat& gray) {
+void RobotNode::maybe_publish_keyframe(std::int64_t frame_index, const dataset::Frame& frame) {
+  const cv::Mat& gray = frame.gray;
   if (!transport_ || frame_index - last_keyframe_frame_ < options_.config.keyframe_every_frames) return;
   if (!initializer_matched()) return;  // nobody listens: keyframes would be lost anyway
   const bool with_image = options_.every_keyframe_image || (options_.config.keyframe_image_every > 0 &&
@@ -141,6 +142,7 @@ void RobotNode::maybe_publish_keyframe(std::int64_t frame_index, const cv::Mat& 
   const auto uncertain = std::count_if(kf.features.begin(), kf.features.end(), [](const KeyframeFeature& f) { return !f.anchor; });
   if (uncertain < options_.config.min_keyframe_features) return;
   transport_->keyframe_writer.write(*dds::to_msg(kf));
+  if (recorder_) recorder_->on_keyframe(slam_, kf, frame.T_w_c, frame.depth);
   awaiting_[kf.seq] = Sent{frame_index, std::chrono::steady_clock::now()};
   ++next_seq_;
   ++keyframes_sent_;
@@ -211,7 +213,7 @@ int RobotNode::run() {
       log().warn("frame {} rejected: {}", frame->index, stats.reject_reason);
       continue;
     }
-    maybe_publish_keyframe(stats.frame, frame->gray);
+    maybe_publish_keyframe(stats.frame, *frame);
 
     ++fps_frames;
     const auto now = std::chrono::steady_clock::now();

@@ -53,7 +53,7 @@ class RobotNode {
  private:
   struct Transport;  ///< the DDS entities
   void poll_updates(bool block, std::chrono::milliseconds timeout);
-  void maybe_publish_keyframe(std::int64_t frame_index, const cv::Mat& gray);
+  void maybe_publish_keyframe(std::int64_t frame_index, const dataset::Frame& frame);
   /// The keyframe of the last frame: selected from the filter, described from its image.
   RobotKeyframe build_keyframe(const cv::Mat& gray, bool with_image);
   bool initializer_matched() const;

@@ -38,8 +38,11 @@ std::vector<Config> configs() {
   const int patches = 2 * 21 * 21 + 8;   // full + half 21×21 patches, sequence headers
   const int sift = 128 + 4;
   auto add = [&](std::string name, auto&& set, int bytes, std::string note) {
-    coop::CoopOptions o;
+    coop::CoopOptions o;  // every configuration from the seed's: BRIEF, no verification
     o.threads = 1;
+    o.scorer = coop::ScorerKind::kBrief;
+    o.lk.enabled = false;
+    o.back_match = false;
     set(o);
     c.push_back({std::move(name), o, bytes, std::move(note)});
   };
@@ -73,6 +76,11 @@ std::vector<Scene> scenes(const std::vector<std::string>& wanted) {
     s.push_back({"marker_wall", test::scenario_pairs(dir + "marker_wall.pbtxt", {{11, 0}, {11, 150}, {11, 300}}, d)});
   if (want("corridor"))
     s.push_back({"corridor", test::scenario_pairs(dir + "corridor.pbtxt", {{11, 60}, {11, 200}, {11, 340}, {11, 480}, {11, 620}}, d)});
+  if (want("office_reported"))
+    s.push_back({"office, reported pose", test::scenario_pairs(dir + "office.pbtxt", test::office_seed_frames(), d, 100, 0.3, true)});
+  if (want("corridor_reported"))
+    s.push_back({"corridor, reported pose",
+                 test::scenario_pairs(dir + "corridor.pbtxt", {{11, 60}, {11, 200}, {11, 340}, {11, 480}, {11, 620}}, d, 100, 0.3, true)});
   if (want("photo_walls"))
     s.push_back({"photo_walls", test::scenario_pairs(std::string(PARALLAX_SOURCE_DIR) + "/tests/coop/data/photo_walls.pbtxt", {{5, 60}, {5, 200}, {5, 340}, {5, 480}}, d)});
   if (test::real_data_available()) {

@@ -331,10 +331,11 @@ TEST(Office, KeyframeAndRunFolder) {
   EXPECT_EQ(header("map.csv"), "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z");
   EXPECT_EQ(header("landmarks.csv"),
             "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth,"
-            "gt_x,gt_y,gt_z");
+            "gt_x,gt_y,gt_z,coop_reverts");
   EXPECT_EQ(header("convergence.csv"), "id,age,depth_sigma,depth_error");
   EXPECT_EQ(header("frames.csv"),
-            "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms");
+            "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,coop_reverted,"
+            "nees_position");
   EXPECT_EQ(lines("frames.csv"), 7);
   EXPECT_EQ(lines("trajectory.txt"), 7);
   EXPECT_EQ(lines("groundtruth.txt"), 7);

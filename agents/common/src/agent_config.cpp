@@ -56,6 +56,11 @@ AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::stri
   cfg.initializer.service.max_views = i.max_views();
   cfg.initializer.service.time_window_s = i.time_window_s();
   cfg.initializer.service.remember_alignment = i.remember_alignment();
+  require(i.corrupt_fraction() >= 0 && i.corrupt_fraction() <= 1, path, "initializer.corrupt_fraction", "must be in [0, 1]");
+  require(i.corrupt_min_px() >= 0, path, "initializer.corrupt_min_px", "must be ≥ 0");
+  cfg.initializer.service.corruption.fraction = i.corrupt_fraction();
+  cfg.initializer.service.corruption.seed = i.corrupt_seed();
+  cfg.initializer.service.corruption.min_px = i.corrupt_min_px();
   cfg.initializer.deterministic_wait_s = i.deterministic_wait_s();
 
   const auto dir = std::filesystem::path(path).parent_path();
@@ -101,6 +106,9 @@ proto::AgentConfig to_proto(const AgentConfig& cfg) {
   i->set_time_window_s(cfg.initializer.service.time_window_s);
   i->set_deterministic_wait_s(cfg.initializer.deterministic_wait_s);
   i->set_remember_alignment(cfg.initializer.service.remember_alignment);
+  i->set_corrupt_fraction(cfg.initializer.service.corruption.fraction);
+  i->set_corrupt_seed(cfg.initializer.service.corruption.seed);
+  i->set_corrupt_min_px(cfg.initializer.service.corruption.min_px);
   if (!cfg.coop_config.empty()) p.set_coop_config(cfg.coop_config);
   return p;
 }

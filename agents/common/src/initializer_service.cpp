@@ -11,6 +11,7 @@ InitializerService::InitializerService(ServiceOptions options)
   if (auto err = options_.coop.validate(); !err.empty()) throw std::invalid_argument("coop." + err);
   if (options_.history_per_human < 1) throw std::invalid_argument("history_per_human must be ≥ 1");
   if (options_.max_views < 1) throw std::invalid_argument("max_views must be ≥ 1");
+  if (auto err = options_.corruption.validate(); !err.empty()) throw std::invalid_argument(err);
   if (options_.causal && options_.causal_cap_per_human < options_.history_per_human) {
     throw std::invalid_argument("causal_cap_per_human must be ≥ history_per_human");
   }
@@ -101,7 +102,9 @@ std::optional<PoseWithCovariance> InitializerService::alignment(AgentId human_id
   return std::nullopt;
 }
 
-LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics) {
+LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics,
+                                           std::vector<FeatureId>* corrupted) {
+  if (corrupted) corrupted->clear();
   ++counters_.robot_keyframes;
   const auto t0 = std::chrono::steady_clock::now();
   struct Candidate {
@@ -172,6 +175,11 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
     coop::CoopDiagnostics local;
     coop::CoopDiagnostics& diag = diagnostics ? *diagnostics : local;
     update = coop::initialize(kf, views, images, options_.coop, &diag);
+    if (options_.corruption.fraction > 0) {
+      const auto ids = coop::corrupt_matches(update, kf, diag, options_.corruption);
+      counters_.corrupted += static_cast<long long>(ids.size());
+      if (corrupted) *corrupted = ids;
+    }
     // Only the first alignment is kept: a later one starts from it (its posterior is that
     // keyframe's prior), and keeping that too would count the first one's evidence again at
     // every step.

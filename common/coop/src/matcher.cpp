@@ -77,7 +77,7 @@ MatchOutcome FeatureMatcher::run(const KeyframeFeature& f, const PreparedView& v
   // Stage 1: the band.
   auto t0 = Clock::now();
   SearchBand band;
-  const MatchStatus bs = make_search_band(f, cam1_, c1_, view, o_, scorer_->border(), band);
+  const MatchStatus bs = make_search_band(f, cam1_, robot_.pose, view, o_, scorer_->border(), band);
   timings_.segments_ms += ms_since(t0);
   if (bs != MatchStatus::kInvalidFeature && bs != MatchStatus::kOutsideCommonRegion) {
     out.diag.has_interval = true;

@@ -52,6 +52,8 @@ std::string EkfOptions::validate() const {
   if (coop_probation_frames < 0) return bad("coop_probation_frames", "must be >= 0", coop_probation_frames);
   if (coop_probation_misses < 1) return bad("coop_probation_misses", "must be >= 1", coop_probation_misses);
   if (coop_max_reverts < 0) return bad("coop_max_reverts", "must be >= 0", coop_max_reverts);
+  if (!pos(coop_probation_chi2)) return bad("coop_probation_chi2", "must be > 0", coop_probation_chi2);
+  if (!pos(coop_probation_teeth)) return bad("coop_probation_teeth", "must be > 0", coop_probation_teeth);
   return "";
 }
 

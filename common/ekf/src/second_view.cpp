@@ -1,5 +1,10 @@
 #include "parallax/ekf/second_view.hpp"
 
+#include <limits>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 #include "parallax/ekf/models.hpp"
 
 namespace parallax::ekf {
@@ -41,6 +46,88 @@ StateHelper::FeatureModel second_view_model(const State& s, int feature, const S
     }
     return true;
   };
+}
+
+bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, SecondViewLinearization& out) {
+  if (feature < 0 || feature >= s.feature_count()) return false;
+  out.param = s.features()[static_cast<std::size_t>(feature)].param;
+  const Eigen::VectorXd y = s.feature_mean(feature);
+  out.H_y.resize(2, y.size());
+  Vec2 h, uv;
+  return second_view_model(s, feature, m)(y, h, out.H_y) &&
+         project_xyz_second(geometry::Camera(m.intrinsics), m.T_w_c2, s.point(feature), uv, &out.J_p);
+}
+
+namespace {
+
+/// remove_second_view needs the state to hold at least this share of the measurement's noise
+/// in its own uncertainty (the removal's gain is then at most 1 / share).
+constexpr double kMinRemovableShare = 0.1;
+
+/// H = J_p·∂p/∂y at the feature's current estimate and ν = z − h(y).
+bool current_linearization(const State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin,
+                           Eigen::Matrix<double, 2, Eigen::Dynamic>& H, Vec2& nu) {
+  const StateHelper::FeatureModel model = second_view_model(s, feature, m);
+  const Eigen::VectorXd y = s.feature_mean(feature);
+  Eigen::Matrix<double, 2, Eigen::Dynamic> H_now(2, y.size());
+  Vec2 h;
+  if (!model(y, h, H_now) || !h.allFinite()) return false;
+  nu = m.z - h;
+  const FeatureParametrization param = s.features()[static_cast<std::size_t>(feature)].param;
+  if (param == lin.param && lin.H_y.cols() == y.size()) {
+    H = lin.H_y;
+  } else if (param == FeatureParametrization::kXyz) {
+    H = lin.J_p;
+  } else {
+    H = H_now;  // not reached: features are converted to XYZ, never back
+  }
+  return H.allFinite();
+}
+
+}  // namespace
+
+double second_view_delayed_chi2(const State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin,
+                                double* teeth) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (feature < 0 || feature >= s.feature_count()) return nan;
+  Eigen::Matrix<double, 2, Eigen::Dynamic> H;
+  Vec2 nu;
+  if (!current_linearization(s, feature, m, lin, H, nu)) return nan;
+  const Eigen::MatrixXd Pyy = s.feature_covariance(feature);
+  Mat2 negS = m.R - H * Pyy * H.transpose();
+  negS = 0.5 * (negS + negS.transpose()).eval();
+  const Eigen::LLT<Mat2> neg(negS);
+  if (neg.info() != Eigen::Success) {
+    // The estimate has moved so far from the fusion point that the kept linearisation no longer
+    // holds the measurement's information: test the measurement against the current
+    // estimate (which still holds it: a weaker, but valid test).
+    if (teeth) *teeth = std::numeric_limits<double>::infinity();
+    const Eigen::LLT<Mat2> llt(H * Pyy * H.transpose() + m.R);
+    return llt.info() == Eigen::Success ? nu.dot(llt.solve(nu)) : nan;
+  }
+  const Eigen::MatrixXd PHt = Pyy * H.transpose();                       // k × 2
+  const Eigen::VectorXd dy = -PHt * neg.solve(nu);                        // y₋ − y (S₋⁻¹ = −(−S₋)⁻¹)
+  const Eigen::MatrixXd P_minus = Pyy + PHt * neg.solve(PHt.transpose());
+  const Vec2 nu_minus = nu - H * dy;
+  const Mat2 Pzz = H * P_minus * H.transpose();
+  if (teeth) *teeth = std::sqrt(std::max(0.0, Pzz.trace()) / m.R.trace());
+  const Eigen::LLT<Mat2> llt(Pzz + m.R);
+  if (llt.info() != Eigen::Success) return nan;
+  return nu_minus.dot(llt.solve(nu_minus));
+}
+
+bool remove_second_view(State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin) {
+  if (feature < 0 || feature >= s.feature_count()) return false;
+  Eigen::Matrix<double, 2, Eigen::Dynamic> H;
+  Vec2 nu;
+  if (!current_linearization(s, feature, m, lin, H, nu)) return false;
+  // Well-conditioned only: where the measurement holds nearly all that is known of the
+  // feature (R − H P Hᵀ ≈ 0), the removal's gain is huge and, with the linearisation error of
+  // a wrong match, throws the state far off.
+  const Mat2 negS = m.R - H * s.feature_covariance(feature) * H.transpose();
+  const Eigen::SelfAdjointEigenSolver<Mat2> es(0.5 * (negS + negS.transpose()));
+  if (!(es.eigenvalues().minCoeff() >= kMinRemovableShare * m.R.eigenvalues().real().minCoeff())) return false;
+  return StateHelper::remove_feature_measurement(s, feature, H, nu, m.R);
 }
 
 }  // namespace parallax::ekf

@@ -265,21 +265,49 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   return res;
 }
 
-bool StateHelper::remove_feature_measurement(State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R) {
-  if (feature < 0 || feature >= s.feature_count() || !z.allFinite() || !R.allFinite()) return false;
+bool StateHelper::reset_feature(State& s, int feature, const Eigen::VectorXd& y, const Eigen::MatrixXd& P) {
+  if (feature < 0 || feature >= s.feature_count()) return false;
   const FeatureBlock f = s.features_[feature];
   const int k = f.size();
-  const Eigen::VectorXd y = s.x_.segment(f.offset, k);
-  Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, k);
-  Vec2 h;
-  if (!model(y, h, H) || !h.allFinite() || !H.allFinite()) return false;
+  if (y.size() != k || P.rows() != k || P.cols() != k || !y.allFinite() || !P.allFinite()) return false;
+  s.x_.segment(f.offset, k) = y;
+  s.P_.middleRows(f.offset, k).setZero();
+  s.P_.middleCols(f.offset, k).setZero();
+  s.P_.block(f.offset, f.offset, k, k) = 0.5 * (P + P.transpose());
+  return true;
+}
+
+int StateHelper::reset_feature(State& s, int feature, FeatureParametrization param, const Eigen::VectorXd& y,
+                               const Eigen::MatrixXd& P) {
+  if (feature < 0 || feature >= s.feature_count()) return -1;
+  const int k = param == FeatureParametrization::kInverseDepth ? kInverseDepthSize : kXyzSize;
+  if (y.size() != k || P.rows() != k || P.cols() != k || !y.allFinite() || !P.allFinite()) return -1;
+  if (s.features_[feature].param == param) return reset_feature(s, feature, y, P) ? feature : -1;
+  const FeatureId id = s.features_[feature].id;
+  remove(s, feature);
+  const int n = s.dim();
+  s.x_.conservativeResize(n + k);
+  s.x_.tail(k) = y;
+  s.P_.conservativeResize(n + k, n + k);
+  s.P_.bottomRows(k).setZero();
+  s.P_.rightCols(k).setZero();
+  s.P_.bottomRightCorner(k, k) = 0.5 * (P + P.transpose());
+  s.features_.push_back({id, param, n});
+  return s.feature_count() - 1;
+}
+
+bool StateHelper::remove_feature_measurement(State& s, int feature, const Eigen::Matrix<double, 2, Eigen::Dynamic>& H,
+                                             const Vec2& nu, const Mat2& R) {
+  if (feature < 0 || feature >= s.feature_count() || !nu.allFinite() || !R.allFinite() || !H.allFinite()) return false;
+  const FeatureBlock f = s.features_[feature];
+  const int k = f.size();
+  if (H.cols() != k) return false;
   const Mat2 Pzz = H * s.P_.block(f.offset, f.offset, k, k) * H.transpose();
   Mat2 negS = R - Pzz;
   negS = 0.5 * (negS + negS.transpose()).eval();
   Eigen::LLT<Mat2> llt(negS);
   if (llt.info() != Eigen::Success) return false;
   const Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
-  const Vec2 nu = z - h;
   const Eigen::VectorXd dx = -PHt * llt.solve(nu);
   Eigen::MatrixXd Mt = PHt.transpose();
   llt.matrixL().solveInPlace(Mt);

@@ -51,6 +51,7 @@ LandmarkFile read_landmarks_csv(const std::string& path) {
   const CsvTable t = CsvTable::read(path, {"id", "birth_frame", "birth_u", "birth_v", "deleted_frame",
                                            "frames_to_converge", "coop_frame", "depth", "depth_sigma", "gt_depth"});
   const auto gx = t.column("gt_x"), gy = t.column("gt_y"), gz = t.column("gt_z");
+  const auto reverts = t.column("coop_reverts");
   LandmarkFile out;
   out.rejected = t.rejected();
   for (std::size_t r = 0; r < t.rows(); ++r) {
@@ -67,6 +68,7 @@ LandmarkFile read_landmarks_csv(const std::string& path) {
     l.depth_sigma = row.num(col(t, "depth_sigma"));
     l.gt_depth = row.num(col(t, "gt_depth"));
     l.p_gt = {row.num_or_nan(gx), row.num_or_nan(gy), row.num_or_nan(gz)};
+    if (reverts) l.coop_reverts = row.integer(*reverts);
     if (!row.ok()) {
       out.rejected.push_back({t.line(r), row.error()});
       continue;

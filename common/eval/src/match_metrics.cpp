@@ -11,6 +11,7 @@ MatchFile read_matches_csv(const std::string& path) {
   auto c = [&](const char* name) { return *t.column(name); };
   const auto gu = t.column("gt_u2"), gv = t.column("gt_v2");
   const auto gx = t.column("gt_x"), gy = t.column("gt_y"), gz = t.column("gt_z");
+  const auto corrupted = t.column("corrupted");
   MatchFile out;
   out.has_pixel_truth = gu && gv;
   out.rejected = t.rejected();
@@ -29,6 +30,7 @@ MatchFile read_matches_csv(const std::string& path) {
     m.p_w = {row.num(c("x")), row.num(c("y")), row.num(c("z"))};
     m.p_gt = {row.num_or_nan(gx), row.num_or_nan(gy), row.num_or_nan(gz)};
     if (out.has_pixel_truth) m.gt_uv2 = {row.num(*gu), row.num(*gv)};
+    if (corrupted) m.corrupted = row.integer(*corrupted) != 0;
     if (!row.ok()) {
       out.rejected.push_back({t.line(r), row.error()});
       continue;
@@ -49,8 +51,12 @@ JoinReport join_match_truth(MatchFile& file, const MatchTruth& truth) {
   bool all_pixels = true;
   for (auto& row : file.rows) {
     if (!row.p_gt.allFinite()) {
-      const auto it = truth.points.find({row.robot_id, row.feature_id});
-      if (it != truth.points.end()) row.p_gt = it->second;
+      const auto kt = truth.keyframe_points.find({row.robot_id, row.keyframe_seq, row.feature_id});
+      if (kt != truth.keyframe_points.end()) {
+        row.p_gt = kt->second;
+      } else if (const auto it = truth.points.find({row.robot_id, row.feature_id}); it != truth.points.end()) {
+        row.p_gt = it->second;
+      }
     }
     if (!row.p_gt.allFinite()) {
       ++rep.missing_point;
@@ -83,7 +89,7 @@ JoinReport join_match_truth(MatchFile& file, const MatchTruth& truth) {
 
 MatchCounts match_precision_recall(const MatchFile& file, const MatchCriterion& criterion, AgentId robot_id) {
   static const std::set<std::string> kSearched = {"initialized", "no_match", "ambiguous", "low_parallax",
-                                                  "behind_camera"};
+                                                  "behind_camera", "unverified"};
   MatchCounts m;
   const bool pixel = file.has_pixel_truth;
   m.criterion = pixel ? "pixel" : "3d";
@@ -94,6 +100,10 @@ MatchCounts match_precision_recall(const MatchFile& file, const MatchCriterion& 
     // Anchors are converged map features sent for the view alignment, not candidates to
     // initialize: counted by status only.
     if (row.status == "anchor") continue;
+    if (row.corrupted) {
+      ++m.corrupted;
+      continue;
+    }
     ++m.rows;
     const bool accepted = row.status == "initialized";
     bool has_truth = false, correct = false;

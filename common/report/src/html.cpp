@@ -149,6 +149,29 @@ std::string render_html(const Page& page) {
                    c.has_coop_paired_depth_error_m() ? c.coop_paired_depth_error_m() : nan,
                    c.has_solo_paired_depth_error_m() ? c.solo_paired_depth_error_m() : nan, "m") +
            "</p>\n";
+      // The paired landmarks by age, on the final map, and how fast they converge.
+      h += "<table class=\"coop\" id=\"coop-robot-" + std::to_string(c.robot_id()) +
+           "\"><tr><th class=\"l\">paired landmarks</th><th>pairs</th><th>cooperative [m]</th><th>solo [m]</th></tr>\n";
+      for (const auto& e : c.paired_at_age()) {
+        h += "<tr>" + td("depth error at age " + std::to_string(e.age()) + " frames", true) + td(std::to_string(e.pairs())) +
+             td(e.has_coop_m() ? num(e.coop_m()) : "—") + td(e.has_solo_m() ? num(e.solo_m()) : "—") + "</tr>\n";
+      }
+      h += "<tr>" + td("depth error on the final map", true) + td(std::to_string(c.final_map_pairs())) +
+           td(c.has_coop_final_map_depth_error_m() ? num(c.coop_final_map_depth_error_m()) : "—") +
+           td(c.has_solo_final_map_depth_error_m() ? num(c.solo_final_map_depth_error_m()) : "—") + "</tr>\n";
+      h += "<tr>" + td("frames until depth σ < 5 % of depth (median)", true) + td(std::to_string(c.paired_landmarks())) +
+           td(c.has_coop_frames_to_5pct() ? num(c.coop_frames_to_5pct(), "%.0f") : "never") +
+           td(c.has_solo_frames_to_5pct() ? num(c.solo_frames_to_5pct(), "%.0f") : "never") + "</tr>\n";
+      h += "<tr>" + td("path length / true path length", true) + td("") +
+           td(c.has_coop_length_ratio() ? num(c.coop_length_ratio(), "%.3f") : "—") +
+           td(c.has_solo_length_ratio() ? num(c.solo_length_ratio(), "%.3f") : "—") + "</tr>\n</table>\n";
+      h += "<p class=\"meta\">cooperative updates: " + std::to_string(c.coop_updates_applied()) + " applied to " +
+           std::to_string(c.landmarks_with_coop_update()) + " of " + std::to_string(c.coop_landmarks()) + " landmarks; " +
+           std::to_string(c.coop_updates_reverted()) + " reverted by the probation, " +
+           std::to_string(c.coop_updates_refused()) + " refused" +
+           (c.corrupted_matches() > 0 ? "; " + std::to_string(c.corrupted_matches()) + " matches corrupted by fault injection"
+                                      : std::string()) +
+           "</p>\n";
     }
   }
 

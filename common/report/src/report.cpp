@@ -15,6 +15,7 @@
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/base/printf.hpp"
+#include "parallax/eval/cooperation.hpp"
 #include "parallax/eval/map_metrics.hpp"
 #include "parallax/eval/stats.hpp"
 #include "run_data.hpp"
@@ -71,6 +72,7 @@ void set_matches(const eval::MatchCounts& m, proto::MatchQuality* p) {
   p->set_possible(m.possible);
   p->set_precision(m.precision);
   p->set_recall(m.recall);
+  p->set_corrupted(m.corrupted);
   for (const auto& [k, v] : m.by_status) (*p->mutable_by_status())[k] = v;
 }
 
@@ -373,9 +375,26 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
   }
 
   // Cooperative vs solo, per robot id.
-  std::map<std::pair<int, bool>, const eval::LandmarkFile*> landmarks_of;  // (id, solo) → landmarks.csv
+  std::map<std::pair<int, bool>, const AgentData*> robot_of;  // (id, solo) → its run data
   for (const auto& a : run.agents) {
-    if (a.entry.role == "robot" && a.landmarks) landmarks_of[{a.entry.id, a.entry.mode == "solo"}] = &*a.landmarks;
+    if (a.entry.role == "robot") robot_of[{a.entry.id, a.entry.mode == "solo"}] = &a;
+  }
+  // Path length of the estimate over that of the truth, over the associated poses.
+  auto length_ratio = [&](const AgentData& a) -> std::optional<double> {
+    if (!a.estimate || !a.truth) return std::nullopt;
+    const eval::Association as = eval::associate(*a.estimate, *a.truth, options.association);
+    if (as.size() < 2) return std::nullopt;
+    double le = 0, lt = 0;
+    for (std::size_t k = 1; k < as.size(); ++k) {
+      le += (a.estimate->poses[as.est[k]].translation() - a.estimate->poses[as.est[k - 1]].translation()).norm();
+      lt += (a.truth->poses[as.ref[k]].translation() - a.truth->poses[as.ref[k - 1]].translation()).norm();
+    }
+    if (!(lt > 1e-9)) return std::nullopt;
+    return le / lt;
+  };
+  std::map<AgentId, long long> corrupted_of;
+  if (run.matches) {
+    for (const auto& r : run.matches->rows) corrupted_of[r.robot_id] += r.corrupted ? 1 : 0;
   }
   std::map<int, std::pair<const proto::Agent*, const proto::Agent*>> pairs;
   for (const auto& a : rep.agents()) {
@@ -405,21 +424,65 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     }
     if (p.first->landmarks().depth_error_m().count() > 0) c->set_coop_depth_error_m(p.first->landmarks().depth_error_m().mean());
     if (p.second->landmarks().depth_error_m().count() > 0) c->set_solo_depth_error_m(p.second->landmarks().depth_error_m().mean());
-    const auto lc = landmarks_of.find({id, false}), ls = landmarks_of.find({id, true});
-    if (lc != landmarks_of.end() && ls != landmarks_of.end()) {
-      const eval::PairedDepthErrors pe = eval::paired_depth_errors(lc->second->landmarks, ls->second->landmarks);
-      c->set_paired_landmarks(static_cast<std::int32_t>(pe.pairs));
-      ComparisonSummary cs;
-      cs.robot_id = id;
-      cs.paired_landmarks = pe.pairs;
-      if (pe.pairs > 0) {
-        c->set_coop_paired_depth_error_m(pe.a_mean_m);
-        c->set_solo_paired_depth_error_m(pe.b_mean_m);
-        cs.coop_paired_depth_error_m = pe.a_mean_m;
-        cs.solo_paired_depth_error_m = pe.b_mean_m;
+    const auto rc = robot_of.find({id, false}), rs = robot_of.find({id, true});
+    if (rc == robot_of.end() || rs == robot_of.end()) continue;
+    const AgentData& ac = *rc->second;
+    const AgentData& as = *rs->second;
+    ComparisonSummary cs;
+    cs.robot_id = id;
+    if (c->has_coop_ate_m()) cs.coop_ate_m = c->coop_ate_m();
+    if (c->has_solo_ate_m()) cs.solo_ate_m = c->solo_ate_m();
+    if (auto r = length_ratio(ac)) c->set_coop_length_ratio(*r), cs.coop_length_ratio = *r;
+    if (auto r = length_ratio(as)) c->set_solo_length_ratio(*r), cs.solo_length_ratio = *r;
+    cs.updates_applied = ac.metrics.json.value("coop_features_applied", 0LL);
+    cs.updates_reverted = ac.metrics.json.value("coop_reverted", 0LL);
+    cs.updates_refused = ac.metrics.json.value("coop_gated", 0LL) + ac.metrics.json.value("coop_refused", 0LL) +
+                         ac.metrics.json.value("coop_on_probation_skipped", 0LL);
+    cs.corrupted_matches = corrupted_of[id];
+    c->set_coop_updates_applied(static_cast<std::uint64_t>(cs.updates_applied));
+    c->set_coop_updates_reverted(static_cast<std::uint64_t>(cs.updates_reverted));
+    c->set_coop_updates_refused(static_cast<std::uint64_t>(cs.updates_refused));
+    c->set_corrupted_matches(static_cast<std::uint64_t>(cs.corrupted_matches));
+    if (ac.landmarks && as.landmarks) {
+      static const std::vector<eval::ConvergenceSample> kNone;
+      const eval::CooperationComparison cc = eval::compare_cooperation(
+          ac.landmarks->landmarks, ac.convergence ? ac.convergence->samples : kNone, as.landmarks->landmarks,
+          as.convergence ? as.convergence->samples : kNone);
+      c->set_paired_landmarks(static_cast<std::int32_t>(cc.all.pairs));
+      cs.paired_landmarks = cc.all.pairs;
+      if (cc.all.pairs > 0) {
+        c->set_coop_paired_depth_error_m(cc.all.a_mean_m);
+        c->set_solo_paired_depth_error_m(cc.all.b_mean_m);
+        cs.coop_paired_depth_error_m = cc.all.a_mean_m;
+        cs.solo_paired_depth_error_m = cc.all.b_mean_m;
       }
-      summary.comparisons.push_back(cs);
+      for (const auto& e : cc.at_age) {
+        proto::AgeDepthError* pe = c->add_paired_at_age();
+        pe->set_age(e.age);
+        pe->set_pairs(static_cast<std::int32_t>(e.pairs));
+        if (e.pairs > 0) pe->set_coop_m(e.coop_m), pe->set_solo_m(e.solo_m);
+        cs.at_age.push_back({e.age, e.pairs, e.coop_m, e.solo_m});
+      }
+      c->set_final_map_pairs(static_cast<std::int32_t>(cc.final_map.pairs));
+      cs.final_map_pairs = cc.final_map.pairs;
+      if (cc.final_map.pairs > 0) {
+        c->set_coop_final_map_depth_error_m(cc.final_map.a_mean_m);
+        c->set_solo_final_map_depth_error_m(cc.final_map.b_mean_m);
+        cs.coop_final_map_m = cc.final_map.a_mean_m;
+        cs.solo_final_map_m = cc.final_map.b_mean_m;
+      }
+      if (std::isfinite(cc.coop_frames_to_5pct)) c->set_coop_frames_to_5pct(cc.coop_frames_to_5pct);
+      if (std::isfinite(cc.solo_frames_to_5pct)) c->set_solo_frames_to_5pct(cc.solo_frames_to_5pct);
+      cs.coop_frames_to_5pct = cc.coop_frames_to_5pct;
+      cs.solo_frames_to_5pct = cc.solo_frames_to_5pct;
+      c->set_coop_landmarks(cc.coop_landmarks);
+      c->set_landmarks_with_coop_update(cc.with_coop_update);
+      c->set_landmarks_with_reverted_update(cc.with_reverted_update);
+      cs.coop_landmarks = cc.coop_landmarks;
+      cs.with_coop_update = cc.with_coop_update;
+      cs.with_reverted_update = cc.with_reverted_update;
     }
+    summary.comparisons.push_back(cs);
   }
 
   // Matches: join ground truth, then precision/recall overall and per robot.
@@ -430,6 +493,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
         for (const auto& l : a.landmarks->landmarks) {
           if (l.p_gt.allFinite()) truth.points[{a.entry.id, l.id}] = l.p_gt;
         }
+        for (const auto& [k, p] : a.keyframe_truth) truth.keyframe_points[{a.entry.id, k.first, k.second}] = p;
       }
       if (a.entry.role == "human") {
         if (a.camera) truth.second_cameras[a.entry.id] = *a.camera;

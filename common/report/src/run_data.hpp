@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "parallax/eval/map_metrics.hpp"
 #include "parallax/eval/match_metrics.hpp"
 #include "parallax/eval/trajectory.hpp"
@@ -48,6 +50,7 @@ struct AgentMetrics {
   std::optional<double> duration_s;
   std::map<std::string, std::uint64_t> bytes_sent, bytes_received;
   std::vector<double> latency_ms;
+  nlohmann::json json;  ///< the whole file (counters the report reads by name, value() with a default)
 };
 
 struct FrameLog {
@@ -64,6 +67,8 @@ struct AgentData {
   std::optional<eval::MapFile> map;
   std::optional<eval::LandmarkFile> landmarks;
   std::optional<eval::ConvergenceFile> convergence;
+  /// robot keyframe_truth.csv: (keyframe seq, feature id) → true point of its pixel then.
+  std::map<std::pair<long long, FeatureId>, Vec3> keyframe_truth;
   AgentMetrics metrics;
   FrameLog frames;
   // Humans (second cameras).

@@ -164,6 +164,7 @@ class Loader {
       if (!j.is_object()) throw std::runtime_error("not a JSON object");
       AgentMetrics& m = a.metrics;
       m.present = true;
+      m.json = j;
       const std::string r = rel(path);
       auto u64 = [&](const char* k, std::optional<std::uint64_t>& out) {
         if (!j.contains(k)) return;
@@ -277,6 +278,26 @@ class Loader {
         run_.problems.add_rows(rel(d / "convergence.csv"), a.convergence->rejected);
       });
       load_frames(a, d / "frames.csv");
+      // Optional (cooperative runs with ground truth): the true point of each keyframe pixel.
+      if (fs::exists(d / "keyframe_truth.csv")) {
+        load(d / "keyframe_truth.csv", "", [&](const std::string& p) {
+          const eval::CsvTable t = eval::CsvTable::read(p, {"keyframe_seq", "feature_id", "gt_x", "gt_y", "gt_z"});
+          run_.problems.add_rows(rel(d / "keyframe_truth.csv"), t.rejected());
+          std::vector<eval::RowProblem> bad;
+          for (std::size_t r = 0; r < t.rows(); ++r) {
+            eval::RowReader row(t, r);
+            const long long seq = row.integer(*t.column("keyframe_seq"));
+            const FeatureId id = row.integer(*t.column("feature_id"));
+            const Vec3 p_gt(row.num(*t.column("gt_x")), row.num(*t.column("gt_y")), row.num(*t.column("gt_z")));
+            if (!row.ok()) {
+              bad.push_back({t.line(r), row.error()});
+              continue;
+            }
+            if (p_gt.allFinite()) a.keyframe_truth[{seq, id}] = p_gt;
+          }
+          run_.problems.add_rows(rel(d / "keyframe_truth.csv"), bad);
+        });
+      }
     } else if (role == "human") {
       load_trajectory(d / "groundtruth.txt", a.truth, "the human's true path");
       load_trajectory(d / "trajectory.txt", a.estimate, "the pose the human reported");

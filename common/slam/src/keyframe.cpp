@@ -19,7 +19,9 @@ RobotKeyframe select_keyframe(const MonoSlam& slam, AgentId robot_id, KeyframeSe
     if (!tf.inlier) continue;
     const int i = s.find(tf.id);
     if (i < 0) continue;
-    const bool cooperative = slam.has_cooperative_information(tf.id);
+    // A cooperative depth still on probation is not an anchor: were it wrong, it would bias the
+    // alignment of the next second view towards itself.
+    const bool cooperative = slam.on_probation(tf.id);
     if (s.features()[i].param != FeatureParametrization::kInverseDepth) {
       const double d = (s.point(i) - s.r()).norm();
       if (d > 0 && !cooperative) converged.emplace_back(std::sqrt(std::max(0.0, s.point_covariance(i).trace())) / d, &tf);

@@ -28,8 +28,15 @@ void LandmarkLedger::take(const SlamEvents& e, std::int64_t frame, const State* 
       r.ray_w = (state->point(i) - state->r()).normalized();
     }
   }
-  for (FeatureId id : e.deleted) {
-    if (id >= 0 && static_cast<std::size_t>(id) < records_.size()) records_[static_cast<std::size_t>(id)].deleted_frame = frame;
+  for (const auto& d : e.deleted) {
+    if (d.id < 0 || static_cast<std::size_t>(d.id) >= records_.size()) continue;
+    LandmarkRecord& r = records_[static_cast<std::size_t>(d.id)];
+    r.deleted_frame = frame;
+    // Its estimate at removal, along the birth ray.
+    if (d.p_w.allFinite()) {
+      r.depth = r.ray_w.dot(d.p_w - r.anchor_w);
+      r.depth_sigma = std::sqrt(std::max(0.0, r.ray_w.dot(d.p_w_cov * r.ray_w)));
+    }
   }
   auto each = [&](const std::vector<SlamEvents::Coop>& v, auto&& fn) {
     for (const auto& c : v) {

@@ -1,6 +1,9 @@
 #include "parallax/slam/mono_slam.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -401,13 +404,30 @@ void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
   add_features(gray, st);
 }
 
+bool MonoSlam::revert(int index, const Probation& p) {
+  if (ekf::remove_second_view(*state_, index, p.measurement, p.linearization)) return true;
+  // Ill-conditioned removal: back to the feature as it was before the update (in its
+  // parametrisation then, if it has been converted since), uncorrelated.
+  return StateHelper::reset_feature(*state_, index, p.param_before, p.y_before, p.P_before) >= 0;
+}
+
 void MonoSlam::remove_feature(int index, FrameStats& st) {
   const FeatureId id = state_->features()[index].id;
+  // An unconfirmed cooperative hypothesis does not leave with the feature: its information
+  // is taken out of the state first (it also reached the camera through the correlations).
+  if (const auto it = probation_.find(id); it != probation_.end()) {
+    if (revert(index, it->second)) {
+      events_.coop_reverted.push_back({id, frame_, ++coop_event_seq_});
+      ++counters_.coop_reverted;
+      ++st.coop_reverted;
+    }
+    index = state_->find(id);  // a revert to another parametrisation moves the feature
+  }
+  events_.deleted.push_back({id, state_->point(index), state_->point_covariance(index)});
   StateHelper::remove(*state_, index);
   tracks_.erase(id);
   probation_.erase(id);
   coop_fused_.erase(id);
-  events_.deleted.push_back(id);
   ++st.deleted;
   ++counters_.features_deleted;
 }
@@ -527,6 +547,9 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
     ++cs.refused;
     return false;
   }
+  const FeatureParametrization param_before = state_->features()[static_cast<std::size_t>(idx)].param;
+  const Eigen::VectorXd y_before = state_->feature_mean(idx);
+  const Eigen::MatrixXd P_before = state_->feature_covariance(idx);
   ekf::SecondViewMeasurement m;
   if (!ekf::make_second_view_measurement(*state_, idx, update.views[static_cast<std::size_t>(match.view_index)],
                                          match.uv_second, match.p_w, options_.pixel_sigma, m)) {
@@ -541,7 +564,10 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
   }
   ++cs.applied;
   ++coop_fused_[match.feature_id];
-  if (options_.coop_probation_frames > 0) probation_[match.feature_id] = Probation{m, 0, 0};
+  ekf::SecondViewLinearization lin;
+  if (options_.coop_probation_frames > 0 && ekf::linearize_second_view(*state_, idx, m, lin)) {
+    probation_[match.feature_id] = Probation{m, lin, param_before, y_before, P_before, 0, 0};
+  }
   pending_.coop_applied.push_back({match.feature_id, frame_, ++coop_event_seq_});
   return true;
 }
@@ -569,9 +595,14 @@ void MonoSlam::check_probation(FrameStats& st) {
     Probation& p = it->second;
     ++p.searched;
     if (!tf.inlier) ++p.misses;
-    if (p.misses >= options_.coop_probation_misses) {
+    const int idx = state_->find(tf.id);
+    double teeth = std::numeric_limits<double>::infinity();
+    const double chi2 = idx >= 0 ? ekf::second_view_delayed_chi2(*state_, idx, p.measurement, p.linearization, &teeth) : 0.0;
+    if (std::getenv("PARALLAX_PROBATION_DEBUG")) std::fprintf(stderr, "PROB frame %ld f%ld searched %d inlier %d misses %d chi2 %.2f teeth %.2f\n", (long)frame_, (long)tf.id, p.searched, (int)tf.inlier, p.misses, chi2, teeth);
+    const bool disagrees = p.misses >= options_.coop_probation_misses && 3 * p.misses > p.searched;
+    if (chi2 > options_.coop_probation_chi2 || disagrees) {
       failed.push_back(tf.id);
-    } else if (p.searched >= options_.coop_probation_frames) {
+    } else if (teeth <= options_.coop_probation_teeth || p.searched >= options_.coop_probation_frames) {
       passed.push_back(tf.id);
     }
   }
@@ -586,8 +617,7 @@ void MonoSlam::check_probation(FrameStats& st) {
     ++reverts_[id];
     const int idx = state_->find(id);
     if (idx < 0) continue;
-    if (StateHelper::remove_feature_measurement(*state_, idx, ekf::second_view_model(*state_, idx, p.measurement),
-                                                p.measurement.z, p.measurement.R)) {
+    if (revert(idx, p)) {
       if (--coop_fused_[id] <= 0) coop_fused_.erase(id);
       events_.coop_reverted.push_back({id, frame_, ++coop_event_seq_});
       ++counters_.coop_reverted;

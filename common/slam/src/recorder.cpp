@@ -7,6 +7,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include <Eigen/Cholesky>
+
 namespace parallax::slam {
 
 namespace {
@@ -78,6 +80,15 @@ void SlamRecorder::on_frame(const MonoSlam& slam, const FrameStats& st, const st
   ledger_.on_frame(slam);
   frames_.push_back(st);
   trajectory_.emplace_back(st.stamp, slam.state().pose());
+  if (T_gt) {
+    // Position NEES against the truth (3 dof): the filter's consistency (metrics.json).
+    const Vec3 e = slam.state().r() - T_gt->translation();
+    const Mat3 P = slam.state().camera_covariance().topLeftCorner<3, 3>();
+    const Eigen::LDLT<Mat3> ldlt(P);
+    nees_.push_back(frames_.size() == 1 || ldlt.info() != Eigen::Success ? std::nan("") : e.dot(ldlt.solve(e)));
+  } else {
+    nees_.push_back(std::nan(""));
+  }
   if (T_gt) groundtruth_.emplace_back(st.stamp, *T_gt);
   if (depth.empty() || depth.type() != CV_32FC1) return;
   for (const auto& born : slam.events().born) {
@@ -94,6 +105,22 @@ void SlamRecorder::on_frame(const MonoSlam& slam, const FrameStats& st, const st
     }
     ledger_.set_ground_truth_depth(id, z * ray.norm());
     if (T_gt) gt_points_[id] = *T_gt * (z * ray);
+  }
+}
+
+void SlamRecorder::on_keyframe(const MonoSlam& slam, const RobotKeyframe& kf, const std::optional<geometry::SE3>& T_gt,
+                               const cv::Mat& depth) {
+  if (!T_gt || depth.empty() || depth.type() != CV_32FC1) return;
+  for (const auto& f : kf.features) {
+    KeyframeTruth t{kf.seq, f.id, f.uv, Vec3::Constant(std::nan(""))};
+    const int u = static_cast<int>(std::lround(f.uv.x())), v = static_cast<int>(std::lround(f.uv.y()));
+    Vec3 ray;
+    if (u >= 0 && v >= 0 && u < depth.cols && v < depth.rows && slam.camera().unproject(f.uv, ray) &&
+        !spans_depth_discontinuity(depth, u, v, slam.options().patch_size / 2)) {
+      const double z = depth.at<float>(v, u);
+      if (z > 0) t.p_gt = *T_gt * (z * ray);
+    }
+    keyframe_truth_.push_back(t);
   }
 }
 
@@ -129,7 +156,7 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
     auto f = open_out((dir / "landmarks.csv").string());
     auto c = open_out((dir / "convergence.csv").string());
     f << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth,gt_x,"
-         "gt_y,gt_z\n";
+         "gt_y,gt_z,coop_reverts\n";
     c << "id,age,depth_sigma,depth_error\n";
     for (const auto& r : records) {
       const double gt = r.gt_depth ? *r.gt_depth : std::nan("");
@@ -139,19 +166,30 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
         << frame_or_nan(r.coop_frame) << ',' << num(r.depth) << ',' << num(r.depth_sigma) << ',' << num(gt);
       const auto gp = gt_points_.find(r.id);
       const Vec3 g = gp != gt_points_.end() ? gp->second : Vec3::Constant(std::nan(""));
-      f << ',' << num(g.x(), "%.9g") << ',' << num(g.y(), "%.9g") << ',' << num(g.z(), "%.9g") << '\n';
+      f << ',' << num(g.x(), "%.9g") << ',' << num(g.y(), "%.9g") << ',' << num(g.z(), "%.9g") << ',' << r.coop_reverts
+        << '\n';
       for (std::size_t age = 0; age < r.history.size(); ++age) {
         c << r.id << ',' << age << ',' << num(r.history[age].second) << ',' << num(r.history[age].first - gt) << '\n';
       }
     }
   }
+  if (!keyframe_truth_.empty()) {  // keyframe_truth.csv
+    auto f = open_out((dir / "keyframe_truth.csv").string());
+    f << "keyframe_seq,feature_id,u,v,gt_x,gt_y,gt_z\n";
+    for (const auto& t : keyframe_truth_) {
+      f << t.seq << ',' << t.id << ',' << num(t.uv.x(), "%.3f") << ',' << num(t.uv.y(), "%.3f") << ',' << num(t.p_gt.x(), "%.9g")
+        << ',' << num(t.p_gt.y(), "%.9g") << ',' << num(t.p_gt.z(), "%.9g") << '\n';
+    }
+  }
   {  // frames.csv
     auto f = open_out((dir / "frames.csv").string());
-    f << "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms\n";
-    for (const auto& st : frames_) {
+    f << "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,coop_reverted,"
+         "nees_position\n";
+    for (std::size_t k = 0; k < frames_.size(); ++k) {
+      const auto& st = frames_[k];
       f << st.frame << ',' << num(to_seconds(st.stamp), "%.9f") << ',' << st.features_in_state << ',' << st.predicted
         << ',' << st.matched << ',' << st.inliers << ',' << st.new_features << ',' << st.deleted << ','
-        << st.coop_applied << ',' << num(st.time_ms, "%.3f") << '\n';
+        << st.coop_applied << ',' << num(st.time_ms, "%.3f") << ',' << st.coop_reverted << ',' << num(nees_[k], "%.4g") << '\n';
     }
   }
   {  // metrics.json
@@ -184,6 +222,14 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
     double total_ms = 0;
     for (const auto& st : frames_) total_ms += st.time_ms;
     j["mean_frame_ms"] = frames_.empty() ? 0.0 : total_ms / frames_.size();
+    {  // mean position NEES (3 dof) over the frames with ground truth
+      double sum = 0;
+      std::size_t n = 0;
+      for (double v : nees_) {
+        if (std::isfinite(v)) sum += v, ++n;
+      }
+      if (n > 0) j["mean_nees_position"] = sum / static_cast<double>(n);
+    }
     if (extra.is_object()) j.merge_patch(extra);
     auto f = open_out((dir / "metrics.json").string());
     f << j.dump(2) << '\n';

@@ -105,6 +105,7 @@ coop::CoopOptions coop_options_from_proto(const proto::CoopConfig& c, const std:
   o.steering = c.steering() == proto::CoopConfig::ROTATION ? coop::Steering::kRotation : coop::Steering::kAffine;
   o.pose_band_k = c.pose_band_k();
   o.snap_to_segment = c.snap_to_segment();
+  o.robot_pose_band = c.robot_pose_band();
   if (auto err = o.validate(); !err.empty()) {
     // validate() names the field first ("ncc.window must be ..."): report it under that name.
     const auto space = err.find(' ');
@@ -190,6 +191,7 @@ proto::CoopConfig to_proto(const coop::CoopOptions& o) {
   c.set_steering(o.steering == coop::Steering::kRotation ? proto::CoopConfig::ROTATION : proto::CoopConfig::AFFINE);
   c.set_pose_band_k(o.pose_band_k);
   c.set_snap_to_segment(o.snap_to_segment);
+  c.set_robot_pose_band(o.robot_pose_band);
   return c;
 }
 

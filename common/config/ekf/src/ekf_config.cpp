@@ -44,6 +44,8 @@ ekf::EkfOptions ekf_options_from_proto(const proto::EkfConfig& c, const std::str
   o.coop_gate_chi2 = c.coop_gate_chi2();
   o.coop_probation_frames = c.coop_probation_frames();
   o.coop_probation_misses = c.coop_probation_misses();
+  o.coop_probation_chi2 = c.coop_probation_chi2();
+  o.coop_probation_teeth = c.coop_probation_teeth();
   o.coop_max_reverts = c.coop_max_reverts();
   // EkfOptions::validate() names the field as "ekf.<field>: <rule> (got v)".
   if (const std::string err = o.validate(); !err.empty()) {
@@ -104,6 +106,8 @@ proto::EkfConfig to_proto(const ekf::EkfOptions& o) {
   c.set_coop_gate_chi2(o.coop_gate_chi2);
   c.set_coop_probation_frames(o.coop_probation_frames);
   c.set_coop_probation_misses(o.coop_probation_misses);
+  c.set_coop_probation_chi2(o.coop_probation_chi2);
+  c.set_coop_probation_teeth(o.coop_probation_teeth);
   c.set_coop_max_reverts(o.coop_max_reverts);
   return c;
 }

@@ -33,6 +33,7 @@
 #include <optional>
 #include <vector>
 
+#include "parallax/coop/fault_injection.hpp"
 #include "parallax/coop/initializer.hpp"
 #include "parallax/types/keyframe.hpp"
 #include "parallax/vision/brief.hpp"
@@ -52,6 +53,7 @@ struct ServiceOptions {
   /// most causal_cap_per_human keyframes per human.
   bool causal = false;
   int causal_cap_per_human = 64;   ///< ~1.5 MB each (image + smoothed float copy): ~100 MB per human
+  coop::CorruptionOptions corruption;  ///< fault injection (coop/fault_injection.hpp); off by default
 };
 
 struct ServiceCounters {
@@ -62,7 +64,8 @@ struct ServiceCounters {
   long long no_candidate = 0;  ///< robot keyframes without any human view with a common region
   long long alignments = 0;        ///< views aligned by coop::initialize()
   long long aligned_reused = 0;    ///< views matched against a kept alignment
-  long long causal_cap_dropped = 0;  ///< causal mode: keyframes dropped at the cap while still selectable
+  long long causal_cap_dropped = 0;
+  long long corrupted = 0;           ///< matches replaced by fault injection  ///< causal mode: keyframes dropped at the cap while still selectable
   std::array<long long, kMatchStatusCount> status{};
   double last_selection_ms = 0.0;  ///< scoring the candidate views of the last keyframe
 };
@@ -86,7 +89,9 @@ class InitializerService {
   std::optional<PoseWithCovariance> alignment(AgentId human_id, KeyframeSeq seq, AgentId robot_id) const;
 
   /// One landmark update for the robot keyframe (exactly one match per feature).
-  LandmarkUpdate process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics = nullptr);
+  /// `corrupted` (optional) receives the feature ids fault injection corrupted.
+  LandmarkUpdate process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics = nullptr,
+                         std::vector<FeatureId>* corrupted = nullptr);
 
   const ServiceCounters& counters() const { return counters_; }
   const ServiceOptions& options() const { return options_; }

@@ -59,7 +59,7 @@ struct SiftOptions {
 /// (inverse-compositional Lucas–Kanade, affine, photometrically normalised). A match whose
 /// alignment does not converge, or drifts, is rejected (kUnverified).
 struct LkOptions {
-  bool enabled = false;
+  bool enabled = true;
   int window = 15;              ///< template box side in image 2 (odd)
   int max_iterations = 30;
   double converge_px = 0.02;    ///< stop when the centre moves less than this
@@ -83,6 +83,9 @@ struct CoopOptions {
   /// Band widening for an uncertain second-camera pose: ε' = ε + k·σ⊥, σ⊥ the projected
   /// pose uncertainty across the segment (0 disables; no effect with a zero pose covariance).
   double pose_band_k = 3.0;
+  /// Widen the band by the robot camera's pose covariance too (the keyframe's): its error moves
+  /// the feature's ray, and a band that misses the true pixel by it yields a near miss.
+  bool robot_pose_band = true;
   bool clip_to_parallax_region = false;  ///< exact parallax ≥ φ_min clip of each ray
   vision::BriefOptions brief;         ///< must match the robot's descriptors
   Steering steering = Steering::kAffine;
@@ -121,7 +124,7 @@ struct CoopOptions {
   int align_features = 20;
   int align_min_matches = 8;
 
-  ScorerKind scorer = ScorerKind::kBrief;
+  ScorerKind scorer = ScorerKind::kPatchNcc;
   PatchNccOptions ncc;
   SiftOptions sift;
   LkOptions lk;

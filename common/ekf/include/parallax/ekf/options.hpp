@@ -72,13 +72,21 @@ struct EkfOptions {
   int coop_iterations = 5;
   double coop_gate_chi2 = 5.99;
   /// Probation of a cooperative update (docs/method.md, "Cooperation that never hurts"): a
-  /// feature's cooperative depth is a hypothesis for the next coop_probation_frames frames in
-  /// which the feature is searched. If in coop_probation_misses of them the robot's own
-  /// measurement does not agree (not found in the now narrow search ellipse, or rejected by
-  /// RANSAC and the χ² rescue), the update's information is removed again
-  /// (StateHelper::remove_feature_measurement) and the feature goes on on its own evidence.
-  int coop_probation_frames = 15;
+  /// feature's cooperative depth is a hypothesis until the robot's own frames can judge it.
+  /// Every frame in which the feature is searched, the update's delayed χ²
+  /// (ekf::second_view_delayed_chi2: the measurement against the feature's estimate without
+  /// it) is tested against coop_probation_chi2 (χ²(2) at 99.9 %), and the frames in which the
+  /// robot's own measurement does not agree are counted (not found in the now narrow search
+  /// ellipse, or rejected by RANSAC and the χ² rescue). The update is reverted — its
+  /// information removed (StateHelper::remove_feature_measurement), the feature goes on on its
+  /// own evidence — when the χ² fails, or when coop_probation_misses frames (and more than a
+  /// third of those searched) disagreed. It is confirmed once the robot alone predicts the
+  /// measurement within coop_probation_teeth times its noise (the test has teeth) and passes
+  /// it, and at the latest after coop_probation_frames searched frames (0: no probation).
+  int coop_probation_frames = 300;
   int coop_probation_misses = 3;
+  double coop_probation_chi2 = 13.82;
+  double coop_probation_teeth = 3.0;
   /// A feature reverted this many times gets no more cooperative updates.
   int coop_max_reverts = 1;
 

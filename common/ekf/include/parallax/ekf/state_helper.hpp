@@ -45,6 +45,17 @@ class StateHelper {
   static int add_xyz(State& s, FeatureId id, const Vec3& p_w, const Mat3& cov);
 
   static void remove(State& s, int feature);
+  /// Replaces a feature's mean and covariance block (same parametrisation and size) and drops
+  /// its correlations with the rest of the state: block-diagonal, so P stays positive
+  /// semi-definite, and conservative (nothing else is claimed to be known through it). For a
+  /// revert that cannot be done by removing a measurement. false (unchanged) on a size
+  /// mismatch or non-finite input.
+  static bool reset_feature(State& s, int feature, const Eigen::VectorXd& y, const Eigen::MatrixXd& P_yy);
+  /// Same with the parametrisation given (the feature's block is replaced by one of that
+  /// parametrisation's size, moved to the end of the state; its id is kept). Returns the
+  /// feature's new index, or -1 (unchanged) for a size mismatch or non-finite input.
+  static int reset_feature(State& s, int feature, FeatureParametrization param, const Eigen::VectorXd& y,
+                           const Eigen::MatrixXd& P_yy);
   static void convert_to_xyz(State& s, int feature);
 
   /// Iterated EKF update of one feature with a measurement that depends only on that feature
@@ -65,13 +76,14 @@ class StateHelper {
                                                 const Mat2& R, int max_iterations, double gate_chi2);
 
   /// Removes the information of such a measurement again (a revert): the EKF update with −R,
-  /// linearised at the current estimate, ν = z − h(ŷ):
+  /// with the given Jacobian H_y (2×size of the feature's block) and innovation ν = z − h(ŷ):
   ///     S = H P_yy Hᵀ − R (negative definite while the measurement's information is in the
   ///     state), x ← x + P H_yᵀ S⁻¹ ν, P ← P − P H_yᵀ S⁻¹ H_y P (P grows).
   /// For a linear measurement of a static feature this exactly undoes its update, whatever was
   /// fused since: the measurement's factor involves only the feature, which prediction never
   /// touches. Returns false (state unchanged) if −S is not positive definite or the model fails.
-  static bool remove_feature_measurement(State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R);
+  static bool remove_feature_measurement(State& s, int feature, const Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y,
+                                         const Vec2& nu, const Mat2& R);
   /// χ² of the measurement against the current estimate: νᵀ (H P_yy Hᵀ + R)⁻¹ ν; NaN if the
   /// model fails.
   static double feature_measurement_chi2(const State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R);

@@ -46,6 +46,7 @@ struct LandmarkRecord {
   double deleted_frame = 0.0;       ///< nan while alive
   double frames_to_converge = 0.0;  ///< nan if never
   double coop_frame = 0.0;          ///< nan if no cooperative update was applied
+  long long coop_reverts = 0;       ///< cooperative updates reverted by the probation (optional column)
   double depth = 0.0, depth_sigma = 0.0, gt_depth = 0.0;
   Vec3 p_gt = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< optional gt_x,gt_y,gt_z columns
 };

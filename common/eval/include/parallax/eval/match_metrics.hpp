@@ -19,6 +19,7 @@
 /// initialized, no_match, ambiguous, low_parallax or behind_camera). Rows with status
 /// `anchor` (converged features sent for the view alignment only) count in by_status only.
 #include <map>
+#include <tuple>
 #include <limits>
 #include <string>
 #include <vector>
@@ -42,6 +43,7 @@ struct MatchRow {
   Vec3 p_w = Vec3::Zero();
   Vec3 p_gt = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   Vec2 gt_uv2 = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());  ///< nan: not visible / unknown
+  bool corrupted = false;  ///< replaced by the initializer's fault injection (optional column)
 };
 
 struct MatchFile {
@@ -49,13 +51,17 @@ struct MatchFile {
   bool has_pixel_truth = false;  ///< gt_uv2 is known for every row (nan = truth not visible)
   std::vector<RowProblem> rejected;
 };
-/// Required columns robot_id … z; optional gt_x,gt_y,gt_z and gt_u2,gt_v2.
+/// Required columns robot_id … z; optional gt_x,gt_y,gt_z, gt_u2,gt_v2 and corrupted (0/1).
 MatchFile read_matches_csv(const std::string& path);
 
 /// Ground truth to join into a match file.
 struct MatchTruth {
-  /// True 3-D point per (robot id, feature id).
+  /// True 3-D point per (robot id, feature id): the landmark's birth point.
   std::map<std::pair<AgentId, FeatureId>, Vec3> points;
+  /// True 3-D point of the feature's pixel in one keyframe (robot id, keyframe seq, feature
+  /// id), robot-<id>/keyframe_truth.csv; preferred over `points` (a tracked patch can drift
+  /// from its birth point).
+  std::map<std::tuple<AgentId, long long, FeatureId>, Vec3> keyframe_points;
   /// True T_w_c of the second camera per (agent id, keyframe seq).
   std::map<std::pair<AgentId, KeyframeSeq>, geometry::SE3> second_poses;
   /// Intrinsics of each second camera.
@@ -88,6 +94,7 @@ struct MatchCounts {
   std::size_t possible = 0;
   double precision = 0.0;    ///< correct / judged (0 if none)
   double recall = 0.0;       ///< correct / possible (0 if none)
+  std::size_t corrupted = 0; ///< rows fault injection replaced: not the matcher's, left out of the above
   std::map<std::string, std::size_t> by_status;
 };
 

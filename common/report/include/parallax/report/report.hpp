@@ -48,6 +48,20 @@ struct ComparisonSummary {
   std::size_t paired_landmarks = 0;     ///< born in the same frame at the same pixel in both runs
   double coop_paired_depth_error_m = 0.0;  ///< mean |d − d_gt| over those pairs (when paired_landmarks > 0)
   double solo_paired_depth_error_m = 0.0;
+  /// (age, pairs, coop, solo) mean depth errors at fixed ages (eval::compare_cooperation).
+  struct AtAge {
+    int age = 0;
+    std::size_t pairs = 0;
+    double coop_m = 0.0, solo_m = 0.0;
+  };
+  std::vector<AtAge> at_age;
+  std::size_t final_map_pairs = 0;
+  double coop_final_map_m = 0.0, solo_final_map_m = 0.0;
+  double coop_frames_to_5pct = 0.0, solo_frames_to_5pct = 0.0;  ///< +∞: never (median)
+  double coop_ate_m = -1.0, solo_ate_m = -1.0;                  ///< no alignment; < 0: unknown
+  double coop_length_ratio = -1.0, solo_length_ratio = -1.0;    ///< < 0: unknown
+  std::size_t coop_landmarks = 0, with_coop_update = 0, with_reverted_update = 0;
+  long long updates_applied = 0, updates_reverted = 0, updates_refused = 0, corrupted_matches = 0;
 };
 
 struct RunSummary {

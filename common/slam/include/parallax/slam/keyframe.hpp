@@ -3,8 +3,8 @@
 /// a robot sends"), selected from the filter's last accepted frame: its inlier inverse-depth
 /// features whose depth is still uncertain (σ_ρ/ρ above sigma_ratio), then its converged
 /// features (σ_d/d at most sigma_ratio, or XYZ), the most certain first, flagged `anchor` for
-/// the initializer's view alignment only — never a feature that holds cooperative information
-/// (an alignment against it would count a second view's evidence twice). The pose with its
+/// the initializer's view alignment only — never a feature whose cooperative update is still on
+/// probation (were it wrong, the alignment of the next second view would follow it). The pose with its
 /// [δp; δθ] covariance. Descriptors and patches are not filled here: coop::describe_features
 /// adds them from the image.
 #include "parallax/slam/mono_slam.hpp"

@@ -119,8 +119,15 @@ struct SlamEvents {
     std::int64_t frame = 0;
     std::uint64_t seq = 0;
   };
+  /// A feature removed from the state, with its estimate at removal (after an unconfirmed
+  /// cooperative update was taken out).
+  struct Deleted {
+    FeatureId id = 0;
+    Vec3 p_w = Vec3::Zero();
+    Mat3 p_w_cov = Mat3::Zero();
+  };
   std::vector<Born> born;
-  std::vector<FeatureId> deleted;
+  std::vector<Deleted> deleted;
   std::vector<Coop> coop_applied, coop_reverted, coop_confirmed;
   void clear() { born.clear(), deleted.clear(), coop_applied.clear(), coop_reverted.clear(), coop_confirmed.clear(); }
 };
@@ -170,6 +177,12 @@ class MonoSlam {
   struct Candidate;
   struct Probation {
     ekf::SecondViewMeasurement measurement;
+    ekf::SecondViewLinearization linearization;
+    /// The feature before the update (its parametrisation then, mean, covariance block): where
+    /// a revert that cannot remove the measurement puts it back.
+    FeatureParametrization param_before = FeatureParametrization::kInverseDepth;
+    Eigen::VectorXd y_before;
+    Eigen::MatrixXd P_before;
     int searched = 0;  ///< frames since the update in which the feature was searched
     int misses = 0;    ///< … in which it was not an inlier
   };
@@ -186,6 +199,8 @@ class MonoSlam {
   bool predicted_patch(const Track& t, int feature, const Vec2& uv_pred, cv::Mat& out) const;
   int add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv);
   bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, CoopStats& cs);
+  /// Takes a probation's update back (see apply_cooperative); false if neither way works.
+  bool revert(int index, const Probation& p);
 
   geometry::Camera camera_;
   EkfOptions options_;

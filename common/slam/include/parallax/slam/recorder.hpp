@@ -45,6 +45,11 @@ class SlamRecorder {
                 const cv::Mat& depth);
   /// Call after every MonoSlam::apply_cooperative.
   void on_cooperative(const MonoSlam& slam) { ledger_.on_cooperative(slam); }
+  /// Call for every keyframe sent, with the frame's ground truth (keyframe_truth.csv): the true
+  /// 3-D point of each feature's pixel at that frame (the point the matcher must find; a
+  /// tracked patch can have drifted from its birth point), nan on an occlusion boundary.
+  void on_keyframe(const MonoSlam& slam, const RobotKeyframe& kf, const std::optional<geometry::SE3>& T_w_c_gt,
+                   const cv::Mat& depth);
 
   /// Write every file. `extra` is merged into metrics.json (e.g. bytes_sent, latency_ms).
   void write(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra = {});
@@ -58,9 +63,17 @@ class SlamRecorder {
   std::string dir_;
   LandmarkLedger ledger_;
   std::vector<FrameStats> frames_;
+  std::vector<double> nees_;  ///< per frame, position NEES against the truth (nan without)
   std::vector<std::pair<TimestampNs, geometry::SE3>> trajectory_;
   std::vector<std::pair<TimestampNs, geometry::SE3>> groundtruth_;
   std::map<FeatureId, Vec3> gt_points_;
+  struct KeyframeTruth {
+    KeyframeSeq seq;
+    FeatureId id;
+    Vec2 uv;
+    Vec3 p_gt;
+  };
+  std::vector<KeyframeTruth> keyframe_truth_;
   long long gt_undefined_ = 0;  ///< landmarks born on an occlusion boundary (no ground truth)
 };
 
