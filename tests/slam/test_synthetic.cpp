@@ -22,10 +22,12 @@ namespace {
 constexpr double kChi2_15_lo = 6.262, kChi2_15_hi = 27.488;
 
 /// The EKF after the first n frames of seq (default RunOptions: seed 1, known target).
-std::unique_ptr<MonoSlam> run_first_frames(const SyntheticSequence& seq, int n, std::vector<LandmarkRecord>* landmarks = nullptr) {
+std::unique_ptr<MonoSlam> run_first_frames(const SyntheticSequence& seq, int n, std::vector<LandmarkRecord>* landmarks = nullptr,
+                                           const EkfOptions& ekf = EkfOptions{}) {
   MonoSlam* raw = nullptr;
   RunOptions o;
   o.frames = n;
+  o.ekf = ekf;
   const RunResult r = run_sequence(seq, o, &raw);
   if (landmarks) *landmarks = r.landmarks;
   return std::unique_ptr<MonoSlam>(raw);
@@ -85,12 +87,23 @@ TEST(Office, FiveSeedsNoTargetSim3) {
 
 // A second camera of known pose seeing the robot's fresh features: the cooperative update must
 // shrink their error and covariance; deleted features and bad input are counted, never applied.
-TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
-  // a few frames in: the features are fresh inverse-depth ones (the case the update is for)
-  const SyntheticSequence& seq = office_sequence(8);
-  std::vector<LandmarkRecord> landmarks;
-  const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 8, &landmarks);
-  const State& s = slam->state();
+/// A cooperative update for the inverse-depth features of `slam` after frames 0…last of seq:
+/// a second camera 1.2 m to the robot's right, turned 15° back towards the scene, its reported
+/// pose noisy; each match is the true projection with 0.5 px noise. `before`: each matched
+/// feature's error and σ before the update.
+struct CoopCase {
+  struct Before {
+    FeatureId id;
+    double err, sigma;
+    Vec3 gt;
+  };
+  LandmarkUpdate update;
+  std::vector<Before> before;
+};
+
+CoopCase true_second_view_update(const SyntheticSequence& seq, const MonoSlam& slam,
+                                 const std::vector<LandmarkRecord>& landmarks) {
+  const State& s = slam.state();
   const int last = 7;
   const geometry::Camera cam(seq.intrinsics);
   // Ground truth of each landmark: true camera at birth + true depth along the true ray.
@@ -119,14 +132,10 @@ TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
                                   T_c2_true.translation() - sp * Vec3(n01(rng), n01(rng), n01(rng)));
   view.pose.cov.setZero();
   view.pose.cov.diagonal() << sp * sp, sp * sp, sp * sp, sr * sr, sr * sr, sr * sr;
-  LandmarkUpdate up;
+  CoopCase out;
+  LandmarkUpdate& up = out.update;
+  std::vector<CoopCase::Before>& before = out.before;
   up.views.push_back(view);
-  struct Before {
-    FeatureId id;
-    double err, sigma;
-    Vec3 gt;
-  };
-  std::vector<Before> before;
   for (int i = 0; i < s.feature_count(); ++i) {
     if (s.features()[i].param != FeatureParametrization::kInverseDepth) continue;
     const FeatureId id = s.features()[i].id;
@@ -142,6 +151,18 @@ TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
     up.matches.push_back(m);
     before.push_back({id, (s.point(i) - p).norm(), std::sqrt(s.point_covariance(i).trace()), p});
   }
+  return out;
+}
+
+TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
+  // a few frames in: the features are fresh inverse-depth ones (the case the update is for)
+  const SyntheticSequence& seq = office_sequence(8);
+  std::vector<LandmarkRecord> landmarks;
+  const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 8, &landmarks);
+  const State& s = slam->state();
+  CoopCase c = true_second_view_update(seq, *slam, landmarks);
+  LandmarkUpdate& up = c.update;
+  const auto& before = c.before;
   ASSERT_GE(before.size(), 5u) << "too few inverse-depth features visible in the second camera";
   // a feature that does not exist (deleted), and an unmatched status
   LandmarkMatch gone;
@@ -177,6 +198,39 @@ TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
   EXPECT_TRUE(s.is_finite());
   EXPECT_EQ(slam->counters().coop.applied, cs.applied);
   EXPECT_EQ(with_information, cs.applied) << "every applied update holds information and is on probation";
+}
+
+// coop_min_gain: an update is refused (counted as little_gain, the state untouched) where the
+// robot's own prediction of the measurement is not that many times as uncertain as it. At 1e6
+// every feature is refused; at 1.0 only those the robot knows better than the second view.
+TEST(Office, CooperativeUpdateWithLittleGainIsRefusedAndCounted) {
+  const SyntheticSequence& seq = office_sequence(8);
+  std::vector<LandmarkRecord> landmarks;
+  EkfOptions o;
+  o.coop_min_gain = 1e6;
+  const std::unique_ptr<MonoSlam> slam = run_first_frames(seq, 8, &landmarks, o);
+  const CoopCase c = true_second_view_update(seq, *slam, landmarks);
+  ASSERT_GE(c.before.size(), 5u);
+  auto mean = [](const State& st) {
+    std::vector<double> x(st.camera().data(), st.camera().data() + st.camera().size());
+    for (int i = 0; i < st.feature_count(); ++i) {
+      const Eigen::VectorXd y = st.feature_mean(i);
+      x.insert(x.end(), y.data(), y.data() + y.size());
+    }
+    return x;
+  };
+  const std::vector<double> x0 = mean(slam->state());
+  const CoopStats cs = slam->apply_cooperative(c.update);
+  EXPECT_EQ(cs.little_gain, static_cast<int>(c.before.size()));
+  EXPECT_EQ(cs.applied, 0);
+  EXPECT_EQ(slam->counters().coop.little_gain, cs.little_gain);
+  EXPECT_EQ(mean(slam->state()), x0) << "a refused update changed the state";
+
+  o.coop_min_gain = 1.0;
+  const std::unique_ptr<MonoSlam> some = run_first_frames(seq, 8, &landmarks, o);
+  const CoopStats cs1 = some->apply_cooperative(true_second_view_update(seq, *some, landmarks).update);
+  EXPECT_GT(cs1.applied, 0) << "fresh inverse-depth features are far less certain than a second view";
+  EXPECT_EQ(cs1.applied + cs1.little_gain + cs1.gated, static_cast<int>(c.before.size()));
 }
 
 TEST(Office, BadInputIsRejectedCountedAndNeverReachesTheState) {

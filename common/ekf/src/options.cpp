@@ -54,6 +54,7 @@ std::string EkfOptions::validate() const {
   if (coop_max_reverts < 0) return bad("coop_max_reverts", "must be >= 0", coop_max_reverts);
   if (!pos(coop_probation_chi2)) return bad("coop_probation_chi2", "must be > 0", coop_probation_chi2);
   if (!pos(coop_probation_teeth)) return bad("coop_probation_teeth", "must be > 0", coop_probation_teeth);
+  if (!(coop_min_gain >= 0) || !std::isfinite(coop_min_gain)) return bad("coop_min_gain", "must be >= 0", coop_min_gain);
   return "";
 }
 

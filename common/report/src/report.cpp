@@ -434,10 +434,14 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     if (c->has_solo_ate_m()) cs.solo_ate_m = c->solo_ate_m();
     if (auto r = length_ratio(ac)) c->set_coop_length_ratio(*r), cs.coop_length_ratio = *r;
     if (auto r = length_ratio(as)) c->set_solo_length_ratio(*r), cs.solo_length_ratio = *r;
-    cs.updates_applied = ac.metrics.json.value("coop_features_applied", 0LL);
-    cs.updates_reverted = ac.metrics.json.value("coop_reverted", 0LL);
-    cs.updates_refused = ac.metrics.json.value("coop_gated", 0LL) + ac.metrics.json.value("coop_refused", 0LL) +
-                         ac.metrics.json.value("coop_on_probation_skipped", 0LL);
+    auto counter = [&](const char* k) {
+      const auto& j = ac.metrics.json;
+      return j.is_object() && j.contains(k) && j[k].is_number_integer() ? j[k].get<long long>() : 0LL;
+    };
+    cs.updates_applied = counter("coop_features_applied");
+    cs.updates_reverted = counter("coop_reverted");
+    cs.updates_refused = counter("coop_gated") + counter("coop_refused") + counter("coop_on_probation_skipped") +
+                         counter("coop_little_gain");
     cs.corrupted_matches = corrupted_of[id];
     c->set_coop_updates_applied(static_cast<std::uint64_t>(cs.updates_applied));
     c->set_coop_updates_reverted(static_cast<std::uint64_t>(cs.updates_reverted));

@@ -556,6 +556,21 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
     ++cs.rejected;
     return false;
   }
+  if (options_.coop_min_gain > 0) {
+    const auto model = ekf::second_view_model(*state_, idx, m);
+    const Eigen::VectorXd y = state_->feature_mean(idx);
+    Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, y.size());
+    Vec2 h;
+    if (!model(y, h, H)) {
+      ++cs.rejected;
+      return false;
+    }
+    const double gain = std::sqrt((H * state_->feature_covariance(idx) * H.transpose()).trace() / m.R.trace());
+    if (!(gain >= options_.coop_min_gain)) {
+      ++cs.little_gain;
+      return false;
+    }
+  }
   const auto r = StateHelper::iterated_feature_update(*state_, idx, ekf::second_view_model(*state_, idx, m), m.z, m.R,
                                                       options_.coop_iterations, options_.coop_gate_chi2);
   if (!r.applied) {
@@ -583,6 +598,7 @@ CoopStats MonoSlam::apply_cooperative(const LandmarkUpdate& update) {
   counters_.coop.not_initialized += cs.not_initialized;
   counters_.coop.refused += cs.refused;
   counters_.coop.on_probation += cs.on_probation;
+  counters_.coop.little_gain += cs.little_gain;
   return cs;
 }
 
@@ -598,7 +614,6 @@ void MonoSlam::check_probation(FrameStats& st) {
     const int idx = state_->find(tf.id);
     double teeth = std::numeric_limits<double>::infinity();
     const double chi2 = idx >= 0 ? ekf::second_view_delayed_chi2(*state_, idx, p.measurement, p.linearization, &teeth) : 0.0;
-    if (std::getenv("PARALLAX_PROBATION_DEBUG")) std::fprintf(stderr, "PROB frame %ld f%ld searched %d inlier %d misses %d chi2 %.2f teeth %.2f\n", (long)frame_, (long)tf.id, p.searched, (int)tf.inlier, p.misses, chi2, teeth);
     const bool disagrees = p.misses >= options_.coop_probation_misses && 3 * p.misses > p.searched;
     if (chi2 > options_.coop_probation_chi2 || disagrees) {
       failed.push_back(tf.id);

@@ -207,6 +207,7 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
     j["updates_gated"] = k.coop.gated;
     j["coop_refused"] = k.coop.refused;              // feature already failed its probation
     j["coop_on_probation_skipped"] = k.coop.on_probation;
+    j["coop_little_gain"] = k.coop.little_gain;  // the robot already knew the feature about as well
     j["coop_reverted"] = k.coop_reverted;            // probation failed: information removed
     j["coop_revert_failed"] = k.coop_revert_failed;  // … could not be removed: feature deleted
     j["coop_confirmed"] = k.coop_confirmed;

@@ -46,6 +46,7 @@ ekf::EkfOptions ekf_options_from_proto(const proto::EkfConfig& c, const std::str
   o.coop_probation_misses = c.coop_probation_misses();
   o.coop_probation_chi2 = c.coop_probation_chi2();
   o.coop_probation_teeth = c.coop_probation_teeth();
+  o.coop_min_gain = c.coop_min_gain();
   o.coop_max_reverts = c.coop_max_reverts();
   // EkfOptions::validate() names the field as "ekf.<field>: <rule> (got v)".
   if (const std::string err = o.validate(); !err.empty()) {
@@ -108,6 +109,7 @@ proto::EkfConfig to_proto(const ekf::EkfOptions& o) {
   c.set_coop_probation_misses(o.coop_probation_misses);
   c.set_coop_probation_chi2(o.coop_probation_chi2);
   c.set_coop_probation_teeth(o.coop_probation_teeth);
+  c.set_coop_min_gain(o.coop_min_gain);
   c.set_coop_max_reverts(o.coop_max_reverts);
   return c;
 }

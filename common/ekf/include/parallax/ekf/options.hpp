@@ -89,6 +89,11 @@ struct EkfOptions {
   double coop_probation_teeth = 3.0;
   /// A feature reverted this many times gets no more cooperative updates.
   int coop_max_reverts = 1;
+  /// When > 0, a cooperative update is applied only where it tells the robot much more than
+  /// it knows: the robot's own prediction of the measurement must be at least this many times
+  /// as uncertain as the measurement (√(trace(H P Hᵀ) / trace(R))). Off by default: 2.0 gave
+  /// no scenario a better map and cost the corridor a third of its updates (docs/results.md).
+  double coop_min_gain = 0.0;
 
   /// Empty when valid; else one sentence naming the field.
   std::string validate() const;

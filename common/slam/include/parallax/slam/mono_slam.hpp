@@ -81,6 +81,7 @@ struct CoopStats {
   int not_initialized = 0;  ///< match status other than kInitialized (nothing to apply)
   int refused = 0;          ///< the feature already failed a probation coop_max_reverts times
   int on_probation = 0;     ///< the feature is on probation from an earlier update
+  int little_gain = 0;      ///< the robot already knows the feature about as well (coop_min_gain)
 };
 
 struct SlamCounters {
