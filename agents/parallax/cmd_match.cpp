@@ -1,4 +1,4 @@
-// `parallax match`: the cooperative initializer offline on any image pair (seed 000).
+// `parallax match`: the cooperative initializer offline on any image pair (docs/method.md).
 //   parallax match --robot-image A --robot-camera CA --human-image B --human-camera CB
 //                  --features F --out result.json [--draw out.png] [--config coop.pbtxt]
 // Camera files: docs/formats.md (idl/camera.proto); both need known_pose.fixed (T_w_c and its
@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -23,6 +24,7 @@
 #include "parallax/base/log.hpp"
 #include "parallax/config/camera_file.hpp"
 #include "parallax/config/coop_config.hpp"
+#include "parallax/coop/scorer.hpp"
 #include "parallax/coop/draw.hpp"
 #include "parallax/coop/initializer.hpp"
 
@@ -30,7 +32,7 @@ namespace parallax::cli {
 namespace {
 
 struct MatchArgs {
-  std::string robot_image, robot_camera, human_image, human_camera, features, out, draw, config;
+  std::string robot_image, robot_camera, human_image, human_camera, features, out, draw, config, scorer, patches;
   double min_parallax_deg = -1;
   std::string mode;
   double k_sigma = -1;
@@ -130,6 +132,55 @@ std::vector<KeyframeFeature> read_features(const std::string& path, const geomet
   return out;
 }
 
+/// The features' patches from a CSV file instead of the robot image: rows
+/// `id,level,v0,...,v(n-1)` with level full, half or quarter and n = side² grey levels
+/// (row-major; every row the same side, odd, 9..63). Returns the side.
+int read_patches(const std::string& path, RobotKeyframe& robot) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path, "cannot read the patches file");
+  std::map<FeatureId, std::size_t> index;
+  for (std::size_t i = 0; i < robot.features.size(); ++i) index[robot.features[i].id] = i;
+  std::string line;
+  int row = 0, side = 0, first_row = 0;
+  while (std::getline(in, line)) {
+    ++row;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    if (row == 1 && !cells.empty() && cells[0] == "id") continue;  // header
+    auto err = [&](const std::string& what) { return ConfigError(path + ": row " + std::to_string(row) + ": " + what); };
+    if (cells.size() < 3) throw err("expected id,level,values...");
+    const double id = parse_number(cells[0], path, row, "id");
+    const auto it = index.find(static_cast<FeatureId>(id));
+    if (id != std::floor(id) || it == index.end()) throw err("feature id " + cells[0] + " is not in the features file");
+    const std::size_t n = cells.size() - 2;
+    const int s = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
+    if (static_cast<std::size_t>(s) * static_cast<std::size_t>(s) != n || s % 2 == 0 || s < 9 || s > 63) {
+      throw err(std::to_string(n) + " grey levels: not an odd square side in [9, 63] (side² values)");
+    }
+    if (side == 0) side = s, first_row = row;
+    if (s != side) {
+      throw err(std::to_string(n) + " grey levels, but row " + std::to_string(first_row) + " has " + std::to_string(side * side) +
+                " (every patch must have the same side)");
+    }
+    KeyframeFeature& f = robot.features[it->second];
+    std::vector<std::uint8_t>* level = cells[1] == "full" ? &f.patch : cells[1] == "half" ? &f.patch_half
+                                     : cells[1] == "quarter" ? &f.patch_quarter : nullptr;
+    if (!level) throw err("level '" + cells[1] + "' is not full, half or quarter");
+    if (!level->empty()) throw err("a second " + cells[1] + " patch for feature " + cells[0]);
+    level->resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double v = parse_number(cells[k + 2], path, row, "value");
+      if (!(v >= 0 && v <= 255) || v != std::floor(v)) throw err("value " + cells[k + 2] + " is not a grey level 0..255");
+      (*level)[k] = static_cast<std::uint8_t>(v);
+    }
+  }
+  if (side == 0) throw ConfigError(path, "no patches");
+  return side;
+}
+
 nlohmann::json vec(const Eigen::Ref<const Eigen::VectorXd>& v) {
   nlohmann::json j = nlohmann::json::array();
   for (Eigen::Index i = 0; i < v.size(); ++i) j.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json(nullptr));
@@ -146,6 +197,9 @@ int run_match(const MatchArgs& a) {
   if (a.mode == "polytope") options.search_mode = coop::SearchMode::kPolytope;
   if (a.mode == "covariance") options.search_mode = coop::SearchMode::kCovariance;
   if (a.mode == "final") options.search_mode = coop::SearchMode::kFinal;
+  if (!a.scorer.empty() && !coop::scorer_from_string(a.scorer, options.scorer)) {
+    throw ConfigError("--scorer: '" + a.scorer + "' is not brief, patch_ncc or sift");
+  }
   if (auto e = options.validate(); !e.empty()) throw ConfigError("options: " + e);
 
   RobotKeyframe robot;
@@ -165,8 +219,18 @@ int run_match(const MatchArgs& a) {
   for (std::size_t i = 0; i < robot.features.size(); ++i) {
     if (!cam1.in_image(robot.features[i].uv)) reason[i] = "outside image 1";
   }
-  for (std::size_t i : coop::describe_features(robot, options.brief)) {
+  coop::DescribeOptions describe = coop::describe_options(options);
+  if (!a.patches.empty()) describe.patch_side = 0;  // from the file instead
+  for (std::size_t i : coop::describe_features(robot, describe)) {
     if (reason[i].empty()) reason[i] = "BRIEF patch leaves image 1";
+  }
+  if (!a.patches.empty()) {
+    robot.patch_side = read_patches(a.patches, robot);
+    for (const auto& f : robot.features) {
+      if (f.patch.empty() && f.patch_half.empty() && f.patch_quarter.empty() && cam1.in_image(f.uv)) {
+        log().warn("{}: feature {} has no patch: it is answered invalid_feature", a.patches, f.id);
+      }
+    }
   }
   for (std::size_t i = 0; i < robot.features.size(); ++i) {
     if (!reason[i].empty()) robot.features[i].uv = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -181,6 +245,9 @@ int run_match(const MatchArgs& a) {
   j["options"] = {{"min_parallax_deg", options.min_parallax_rad * 180 / std::numbers::pi},
                   {"search_mode", coop::to_string(options.search_mode)},
                   {"steering", coop::to_string(options.steering)},
+                  {"scorer", coop::to_string(options.scorer)},
+                  {"lk", options.lk.enabled},
+                  {"back_match", options.back_match},
                   {"k_sigma", options.k_sigma},
                   {"epsilon_px", options.epsilon_px},
                   {"clip_to_parallax_region", options.clip_to_parallax_region},
@@ -209,6 +276,10 @@ int run_match(const MatchArgs& a) {
       f["best_pixel"] = vec(fd.best_px);
       f["cost"] = fd.best_cost;
       f["second_cost"] = fd.second_cost;
+      if (fd.lk_ncc > -1.5) f["aligned_ncc"] = fd.lk_ncc;
+      if (fd.failed_check != coop::FeatureDiagnostics::Check::kNone) {
+        f["failed_check"] = fd.failed_check == coop::FeatureDiagnostics::Check::kAlignment ? "alignment" : "back_match";
+      }
     }
     if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax || m.status == MatchStatus::kBehindCamera) {
       f["match"] = vec(m.uv_second);
@@ -251,7 +322,14 @@ const CommandRegistrar kMatch{Command{
       sub.add_option("--human-camera", args->human_camera, "second camera file (known_pose.fixed + covariance)")->required();
       sub.add_option("--features", args->features, "CSV id,u,v,inverse_depth,sigma_inverse_depth[,ox,oy,oz,dx,dy,dz]")->required();
       sub.add_option("--out", args->out, "result JSON")->required();
-      sub.add_option("--draw", args->draw, "side-by-side picture (common region, segments, matches)");
+      sub.add_option("--draw", args->draw,
+                     "side-by-side picture: common region, segments, matches, and each rejected feature's best candidate "
+                     "coloured by the reason (no_match, ambiguous, unverified)");
+      sub.add_option("--scorer", args->scorer, "brief, patch_ncc or sift (overrides --config; default patch_ncc)")
+          ->check(CLI::IsMember({"brief", "patch_ncc", "sift"}));
+      sub.add_option("--patches", args->patches,
+                     "CSV id,level,v0..v(n-1) (level full/half/quarter, n = side² grey levels): the features' patches "
+                     "instead of cutting them from --robot-image");
       sub.add_option("--config", args->config, "CoopConfig text file (idl/coop.proto)");
       sub.add_option("--min-parallax-deg", args->min_parallax_deg, "phi_min (overrides --config)");
       sub.add_option("--mode", args->mode, "search space: final, polytope or covariance")

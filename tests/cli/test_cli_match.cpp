@@ -14,6 +14,7 @@
 
 #include "parallax/config/camera_file.hpp"
 #include "parallax/config/scenario.hpp"
+#include "parallax/coop/scorer.hpp"
 #include "sim_pair.hpp"
 
 namespace parallax {
@@ -69,10 +70,27 @@ void save_features(const fs::path& p, const RobotKeyframe& kf) {
   }
 }
 
+/// id,level,v0..v(n-1) for every level a feature has.
+void save_patches(const fs::path& p, const RobotKeyframe& kf) {
+  std::ofstream out(p);
+  out << "id,level,values\n";
+  for (const auto& f : kf.features) {
+    const std::pair<const char*, const std::vector<std::uint8_t>*> levels[] = {
+        {"full", &f.patch}, {"half", &f.patch_half}, {"quarter", &f.patch_quarter}};
+    for (const auto& [name, v] : levels) {
+      if (v->empty()) continue;
+      out << f.id << ',' << name;
+      for (const std::uint8_t g : *v) out << ',' << static_cast<int>(g);
+      out << '\n';
+    }
+  }
+}
+
 struct Files {
   fs::path dir, robot_image, robot_camera, human_image, human_camera, features;
-  std::string args(const fs::path& features_file, const fs::path& out, const fs::path& draw = {}) const {
-    std::string a = "--robot-image " + robot_image.string() + " --robot-camera " + robot_camera.string() +
+  std::string args(const fs::path& features_file, const fs::path& out, const fs::path& draw = {},
+                   const std::string& extra = {}) const {
+    std::string a = extra + " " + "--robot-image " + robot_image.string() + " --robot-camera " + robot_camera.string() +
                     " --human-image " + human_image.string() + " --human-camera " + human_camera.string() +
                     " --features " + features_file.string() + " --out " + out.string();
     if (!draw.empty()) a += " --draw " + draw.string();
@@ -168,6 +186,82 @@ TEST(CliMatch, BadInputExitsTwoNamingTheFileAndRow) {
   no_pose.human_camera = f.dir / "no_pose.pbtxt";
   EXPECT_EQ(run(no_pose.args(f.features, json), log), 2) << slurp(log);
   EXPECT_NE(slurp(log).find("known_pose.fixed"), std::string::npos) << slurp(log);
+}
+
+/// --scorer picks the scorer as the library's option does; --patches gives the same answers
+/// as the patches cut from the robot image when it holds exactly those patches.
+TEST(CliMatch, ScorerAndPatchesFileAnswerAsTheLibrary) {
+  const test::SimPair p = marker_wall_pair();
+  const Files f = write_pair(p, "match_scorer");
+  const fs::path log = f.dir / "log.txt";
+  auto statuses = [](const nlohmann::json& j) {
+    std::vector<std::string> s;
+    for (const auto& jf : j["features"]) s.push_back(jf["status"].get<std::string>());
+    return s;
+  };
+  auto library = [&](coop::ScorerKind scorer) {
+    coop::CoopOptions o;
+    o.scorer = scorer;
+    std::vector<std::string> s;
+    for (const auto& m : coop::initialize(p.robot, p.human, o).matches) s.push_back(to_string(m.status));
+    return s;
+  };
+  const fs::path brief = f.dir / "brief.json";
+  ASSERT_EQ(run(f.args(f.features, brief, {}, "--scorer brief"), log), 0) << slurp(log);
+  const nlohmann::json jb = nlohmann::json::parse(slurp(brief));
+  EXPECT_EQ(jb["options"]["scorer"].get<std::string>(), "brief");
+  EXPECT_EQ(statuses(jb), library(coop::ScorerKind::kBrief));
+
+  const fs::path from_image = f.dir / "from_image.json";
+  ASSERT_EQ(run(f.args(f.features, from_image, {}, "--scorer patch_ncc"), log), 0) << slurp(log);
+  const nlohmann::json ji = nlohmann::json::parse(slurp(from_image));
+  EXPECT_EQ(ji["options"]["scorer"].get<std::string>(), "patch_ncc");
+  EXPECT_EQ(statuses(ji), library(coop::ScorerKind::kPatchNcc));
+  EXPECT_GT(ji["counts"]["initialized"].get<int>(), 10);
+
+  RobotKeyframe described = p.robot;
+  coop::describe_features(described, coop::describe_options(coop::CoopOptions{}));
+  const fs::path patches = f.dir / "patches.csv", from_file = f.dir / "from_file.json";
+  save_patches(patches, described);
+  ASSERT_EQ(run(f.args(f.features, from_file, {}, "--scorer patch_ncc --patches " + patches.string()), log), 0) << slurp(log);
+  const nlohmann::json jf = nlohmann::json::parse(slurp(from_file));
+  EXPECT_EQ(statuses(jf), statuses(ji));
+  ASSERT_EQ(jf["features"].size(), ji["features"].size());
+  for (std::size_t i = 0; i < ji["features"].size(); ++i) {
+    if (!ji["features"][i].contains("match")) continue;
+    EXPECT_NEAR(jf["features"][i]["match"][0].get<double>(), ji["features"][i]["match"][0].get<double>(), 1e-9) << i;
+  }
+
+  EXPECT_EQ(run(f.args(f.features, from_file, {}, "--scorer orb"), log), 2) << slurp(log);
+  EXPECT_NE(slurp(log).find("--scorer: orb"), std::string::npos) << slurp(log);
+}
+
+TEST(CliMatch, BadPatchesFileExitsTwoNamingTheFileAndRow) {
+  const test::SimPair p = marker_wall_pair();
+  const Files f = write_pair(p, "match_bad_patches");
+  const fs::path json = f.dir / "result.json", log = f.dir / "log.txt";
+  const int id = static_cast<int>(p.robot.features.at(0).id);
+  const std::string good = std::to_string(id) + ",full" + [] {
+    std::string v;
+    for (int k = 0; k < 21 * 21; ++k) v += ",128";
+    return v;
+  }();
+  auto expect_error = [&](const std::string& name, const std::string& content, const std::string& needle) {
+    const fs::path file = f.dir / name;
+    std::ofstream(file) << content;
+    EXPECT_EQ(run(f.args(f.features, json, {}, "--patches " + file.string()), log), 2) << slurp(log);
+    EXPECT_NE(slurp(log).find(file.string() + needle), std::string::npos)
+        << "expected '" << file.string() + needle << "' in: " << slurp(log);
+  };
+  expect_error("count.csv", "id,level,values\n" + good + "\n" + std::to_string(id) + ",half,1,2,3\n",
+               ": row 3: 3 grey levels: not an odd square side");
+  expect_error("level.csv", good.substr(0, good.find(',')) + ",huge" + good.substr(good.find(",full") + 5) + "\n",
+               ": row 1: level 'huge' is not full, half or quarter");
+  expect_error("value.csv", good + "\n" + std::to_string(id) + ",half,300" + good.substr(good.find(",full") + 9) + "\n",
+               ": row 2: value 300 is not a grey level 0..255");
+  expect_error("unknown.csv", "987654" + good.substr(good.find(',')) + "\n", ": row 1: feature id 987654 is not in the features file");
+  expect_error("twice.csv", good + "\n" + good + "\n", ": row 2: a second full patch for feature");
+  expect_error("empty.csv", "id,level,values\n", ": no patches");
 }
 
 }  // namespace

@@ -15,6 +15,10 @@ const cv::Scalar kRegion(255, 160, 0);   // BGR orange-blue: common region outli
 const cv::Scalar kSegment(0, 200, 255);  // yellow: search segment in image 2
 const cv::Scalar kMatched(0, 255, 0);
 const cv::Scalar kRejected(0, 0, 255);
+// A rejected feature's best candidate in image 2, by the reason it was not accepted.
+const cv::Scalar kNoMatchCand(255, 0, 255);     // magenta: best above the threshold
+const cv::Scalar kAmbiguousCand(0, 140, 255);   // orange: a second candidate too close
+const cv::Scalar kUnverifiedCand(255, 255, 0);  // cyan: failed the alignment or the back-match
 
 bool drawable(const Vec2& p) { return p.allFinite() && p.cwiseAbs().maxCoeff() < 1e5; }
 
@@ -111,6 +115,23 @@ cv::Mat draw_match(const RobotKeyframe& robot, const HumanKeyframe& second, int 
       cv::line(canvas, pt(uv1, 0), pt(m.uv_second, w1), kMatched, 1, cv::LINE_AA);
     } else {
       cv::circle(canvas, pt(uv1, 0), 3, kRejected, 1, cv::LINE_AA);
+      // The rejected feature's best candidate, coloured by why it was rejected.
+      if (i < d.features.size() && d.features[i].view_index == view && d.features[i].best_cost >= 0 &&
+          drawable(d.features[i].best_px)) {
+        const MatchStatus s = d.features[i].status;
+        const cv::Scalar* c = s == MatchStatus::kNoMatch ? &kNoMatchCand : s == MatchStatus::kAmbiguous ? &kAmbiguousCand
+                            : s == MatchStatus::kUnverified ? &kUnverifiedCand : nullptr;
+        if (c) cv::drawMarker(canvas, pt(d.features[i].best_px, w1), *c, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
+      }
+    }
+  }
+  {  // legend of the rejected candidates
+    int x = w1 + 6;
+    for (const auto& [label, c] : {std::pair{"no match", kNoMatchCand}, std::pair{"ambiguous", kAmbiguousCand},
+                                  std::pair{"unverified", kUnverifiedCand}}) {
+      cv::drawMarker(canvas, cv::Point(x + 4, 10), c, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
+      cv::putText(canvas, label, cv::Point(x + 12, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4, c, 1, cv::LINE_AA);
+      x += 90;
     }
   }
   if (band > 0) {

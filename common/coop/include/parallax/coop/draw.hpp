@@ -3,7 +3,9 @@
 /// initializer agent keeps it for the run report (match.png): the robot keyframe image on the
 /// left, one second-view image on the right, the common region's outline projected into both
 /// (orange), each feature's search segment in image 2 (yellow), matched features joined by a
-/// green line, every other feature circled in red in image 1, and a caption line.
+/// green line, every other feature circled in red in image 1 with its best candidate in
+/// image 2 marked by the reason it was rejected (no match: magenta, ambiguous: orange,
+/// unverified: cyan; a legend at the top of image 2), and a caption line.
 #include <string>
 
 #include <opencv2/core.hpp>

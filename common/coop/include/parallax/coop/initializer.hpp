@@ -45,7 +45,7 @@ struct FeatureDiagnostics {
   int pixels = 0;                ///< discretised pixels in image 2
   int candidates = 0;            ///< descriptors computed
   double angle_rad = 0.0;        ///< predicted in-plane rotation
-  int best_cost = -1, second_cost = -1;
+  double best_cost = -1, second_cost = -1;  ///< in the scorer's units (bits, 1 − ZNCC, L2)
   Vec2 best_px = Vec2::Zero();
   Vec2 second_px = Vec2::Zero();
   double band_px = 0.0;          ///< band half-width used (ε, or ε' with the pose band)

@@ -67,7 +67,7 @@ struct LkOptions {
   /// warp, large values translation only (the predicted map is kept).
   double affine_damping = 1.0;
   double max_shift_px = 2.5;    ///< reject when the centre moved farther from the integer best
-  double min_ncc = 0.75;        ///< reject when the aligned patch correlates less
+  double min_ncc = 0.8;         ///< reject when the aligned patch correlates less
   /// The best `candidates` basins of the band (best first) are aligned; the match is the one
   /// that correlates best after its alignment, and it must beat every other aligned one:
   /// 1 − ZNCC ≤ uniqueness_ratio · (1 − ZNCC of the other).
