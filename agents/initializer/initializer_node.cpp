@@ -12,6 +12,7 @@
 #include "parallax/agent/metrics.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/coop/draw.hpp"
+#include "parallax/coop/scorer.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/topics.hpp"
 
@@ -93,6 +94,14 @@ void InitializerNode::take_robot_keyframes() {
         continue;
       }
       RobotKeyframe& kf = decoded.value();
+      // A keyframe the configured scorer cannot read (a robot configured for another
+      // matcher) is refused, counted by reason, rather than matched with nothing.
+      if (const std::string why = coop::scorer_input_problem(kf, options_.config.service.coop); !why.empty()) {
+        ++rejected_total_;
+        ++rejected_[std::string("robot_keyframe.") + agent::rejection_key(why)];
+        log().warn("rejected a robot keyframe (robot {} seq {}): {}", kf.robot_id, kf.seq, why);
+        continue;
+      }
       auto& link = ensure_writer(kf.robot_id);
       const bool queued = std::any_of(pending_.begin(), pending_.end(), [&](const Pending& p) {
         return p.kf.robot_id == kf.robot_id && p.kf.seq == kf.seq;

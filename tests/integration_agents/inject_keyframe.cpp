@@ -1,5 +1,6 @@
 // Test helper: publishes malformed robot keyframes (NaN pose, raw image of the wrong size,
-// duplicated feature ids) and then a valid one on a domain, and waits for the initializer's
+// duplicated feature ids, no patches for the default warped-patch matcher) and then a valid
+// one on a domain, and waits for the initializer's
 // landmark update to the valid one. Exit 0 iff that update arrives (the service kept serving
 // after the malformed samples), 1 otherwise, 2 on usage errors.
 #include <CLI/CLI.hpp>
@@ -47,6 +48,15 @@ int main(int argc, char** argv) {
       f.inverse_depth_cov(5, 5) = 0.25;
       kf.features.push_back(f);
     }
+    // 4) Well formed, but without the patches the default matcher (patch ZNCC + Lucas-Kanade)
+    // needs: a robot configured for another matcher.
+    kf.seq = 3;
+    writer.write(*dds::to_msg(kf));
+    kf.patch_side = 21;
+    for (auto& f : kf.features) {
+      f.patch.assign(21 * 21, 128);
+      f.patch_half.assign(21 * 21, 128);
+    }
     // 1) NaN in the pose.
     kf.seq = 0;
     auto bad_pose = dds::to_msg(kf);
@@ -64,8 +74,8 @@ int main(int argc, char** argv) {
     auto dup = dds::to_msg(kf);
     dup->features._buffer[1].id = dup->features._buffer[0].id;
     writer.write(*dup);
-    // 4) A valid keyframe: it must be answered.
-    kf.seq = 3;
+    // 5) A valid keyframe: it must be answered.
+    kf.seq = 4;
     writer.write(*dds::to_msg(kf));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < deadline) {
@@ -75,7 +85,7 @@ int main(int argc, char** argv) {
         if (!u.ok()) continue;
         std::cout << "update for keyframe " << u.value().keyframe_seq << " with " << u.value().matches.size()
                   << " matches\n";
-        if (u.value().keyframe_seq != 3) {
+        if (u.value().keyframe_seq != 4) {
           std::cerr << "an update answered malformed keyframe " << u.value().keyframe_seq << "\n";
           return 1;
         }

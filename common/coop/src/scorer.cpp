@@ -49,10 +49,10 @@ DescribeOptions describe_options(const CoopOptions& o) {
 std::string scorer_input_problem(const RobotKeyframe& kf, const CoopOptions& o) {
   const bool patches = o.scorer == ScorerKind::kPatchNcc || o.lk.enabled;
   if (patches) {
-    if (kf.patch_side == 0) return "patches missing (the matcher needs the robot's patches: robot keyframe_patch_side)";
-    if (kf.patch_side < 9) return "patch_side " + std::to_string(kf.patch_side) + " is smaller than 9";
+    if (kf.patch_side == 0) return "patches missing: the matcher needs the robot's patches (robot keyframe_patch_side)";
+    if (kf.patch_side < 9) return "patches too small: patch_side " + std::to_string(kf.patch_side) + " < 9";
   }
-  if (o.scorer == ScorerKind::kSift && !(kf.sift_size > 0)) return "SIFT descriptors missing (robot keyframe_sift)";
+  if (o.scorer == ScorerKind::kSift && !(kf.sift_size > 0)) return "sift missing: the matcher needs the robot's SIFT descriptors (robot keyframe_sift)";
   return {};
 }
 
