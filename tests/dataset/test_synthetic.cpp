@@ -95,18 +95,27 @@ TEST(SyntheticSource, KnownTargetVisibleAtStartAndHumansSeeWhatRobotsLookAt) {
       if (r.role != AgentRole::kRobot) continue;
       SCOPED_TRACE(r.name);
       const auto& target = s.options[i].known_target;
-      ASSERT_EQ(target.points_w.size(), 4u);
       const Frame f0 = SyntheticSource(s, static_cast<int>(i), renderer).frame(0);
-      // The marker's black-square corners, pulled 5 % towards its centre (a corner pixel
-      // itself borders the white quiet zone of the same plane, either is fine).
-      Vec3 centre = Vec3::Zero();
-      for (const Vec3& c : target.points_w) centre += c / 4.0;
-      for (const Vec3& c : target.points_w) EXPECT_TRUE(visible(r, f0, c + 0.05 * (centre - c), 10.0)) << "known target occluded or out of view";
-      // What the robot looks at: its target, or (looking along its path) the point 4 m ahead
-      // on its optical axis at that frame.
+      if (s.scenario.name == "no_target") {
+        EXPECT_TRUE(target.points_w.empty()) << "no_target's robot has no known target";
+      } else {
+        ASSERT_EQ(target.points_w.size(), 4u);
+        // The marker's black-square corners, pulled 5 % towards its centre (a corner pixel
+        // itself borders the white quiet zone of the same plane, either is fine).
+        Vec3 centre = Vec3::Zero();
+        for (const Vec3& c : target.points_w) centre += c / 4.0;
+        for (const Vec3& c : target.points_w) {
+          EXPECT_TRUE(visible(r, f0, c + 0.05 * (centre - c), 10.0)) << "known target occluded or out of view";
+        }
+      }
+      // What the robot looks at: the point on its optical axis at its look target's distance
+      // (at most 4 m: a target far behind a wall only sets a direction).
       auto look_point = [&](int k) {
-        if (r.trajectory.look == sim::LookMode::kAtTarget) return Vec3(r.trajectory.target_w);
-        return Vec3(sim::true_pose(r, k) * Vec3(0, 0, 4.0));
+        const geometry::SE3 T = sim::true_pose(r, k);
+        const double d = r.trajectory.look == sim::LookMode::kAtTarget
+                             ? std::min(4.0, (Vec3(r.trajectory.target_w) - T.translation()).norm())
+                             : 4.0;
+        return Vec3(T * Vec3(0, 0, d));
       };
       for (std::size_t j = 0; j < s.scenario.agents.size(); ++j) {
         const sim::AgentSpec& h = s.scenario.agents[j];
