@@ -1,7 +1,7 @@
 #pragma once
 /// parallax-human's node: a camera with a known pose (worn by a person) that publishes
 /// human keyframes — image, pose as its sensors report it, and that pose's covariance — at a
-/// configurable rate, not every frame (seed 000: matching is not needed for each new frame).
+/// configurable rate, not every frame (docs/method.md, "Keyframes: what a robot sends").
 ///
 /// Pacing: real time (frame i no earlier than start + t_i) for the demo, or as fast as the
 /// initializer acknowledges (deterministic mode: every keyframe is written and acknowledged

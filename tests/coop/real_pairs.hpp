@@ -62,25 +62,10 @@ inline cv::Mat read_gray(const std::string& file) {
 inline void add_feature(SimPair& p, const Vec2& uv, const Vec3& P, const Vec2* uv2_true, bool seen2, bool visible2,
                         std::mt19937_64& rng, double rel_sigma = 0.3) {
   std::normal_distribution<double> g(0.0, 1.0);
-  const Vec3 c1 = p.robot.pose.T_w_c.translation();
-  const Vec3 m = (P - c1).normalized();
-  const double rho = 1.0 / (P - c1).norm();
-  const double sigma = rel_sigma * rho;
-  const double rho_est = std::max(rho + sigma * g(rng), 0.2 * rho);
-  KeyframeFeature f;
-  f.id = static_cast<FeatureId>(p.robot.features.size());
-  f.uv = uv;
-  f.inverse_depth(0) = c1.x();
-  f.inverse_depth(1) = c1.y();
-  f.inverse_depth(2) = c1.z();
-  f.inverse_depth(3) = std::atan2(m.x(), m.z());
-  f.inverse_depth(4) = std::atan2(-m.y(), std::hypot(m.x(), m.z()));
-  f.inverse_depth(5) = rho_est;
-  f.inverse_depth_cov(5, 5) = sigma * sigma;
   FeatureTruth t;
-  t.p_w = P;
-  t.p_est_w = c1 + m / rho_est;
-  t.parallax_rad = coop::parallax_angle(P, c1, p.human.pose.T_w_c.translation());
+  const KeyframeFeature f =
+      feature_with_prior(static_cast<FeatureId>(p.robot.features.size()), uv, p.robot.pose.T_w_c.translation(), P,
+                         p.human.pose.T_w_c.translation(), rel_sigma, g(rng), t);
   t.seen2 = seen2;
   t.visible2 = seen2 && visible2;
   if (uv2_true) t.uv2 = *uv2_true;

@@ -61,6 +61,34 @@ inline int find_agent(const sim::Scenario& s, AgentRole role) {
   return -1;
 }
 
+/// Robot feature `id` at uv, from camera centre c1, whose true point is P: its inverse-depth
+/// prior has the true direction and ρ perturbed by `noise` standard deviations of
+/// rel_sigma · ρ (kept above 0.2 ρ); `truth` gets the true and the estimated point and the
+/// parallax angle to the second camera centre c2.
+inline KeyframeFeature feature_with_prior(FeatureId id, const Vec2& uv, const Vec3& c1, const Vec3& P, const Vec3& c2,
+                                          double rel_sigma, double noise, FeatureTruth& truth) {
+  const Vec3 m = (P - c1).normalized();
+  const double rho = 1.0 / (P - c1).norm();
+  const double sigma = rel_sigma * rho;
+  const double rho_est = std::max(rho + sigma * noise, 0.2 * rho);
+  KeyframeFeature f;
+  f.id = id;
+  f.uv = uv;
+  // Element by element: the comma initializer trips GCC 12's false -Warray-bounds with AVX
+  // (PR 106247) in every file that includes this header.
+  f.inverse_depth(0) = c1.x();
+  f.inverse_depth(1) = c1.y();
+  f.inverse_depth(2) = c1.z();
+  f.inverse_depth(3) = std::atan2(m.x(), m.z());
+  f.inverse_depth(4) = std::atan2(-m.y(), std::hypot(m.x(), m.z()));
+  f.inverse_depth(5) = rho_est;
+  f.inverse_depth_cov(5, 5) = sigma * sigma;
+  truth.p_w = P;
+  truth.p_est_w = c1 + m / rho_est;
+  truth.parallax_rad = coop::parallax_angle(P, c1, c2);
+  return f;
+}
+
 inline SimPair make_sim_pair(const sim::Scenario& scenario, const std::shared_ptr<const sim::Renderer>& renderer,
                              const SimPairOptions& o, const coop::DescribeOptions& describe) {
   const int ri = find_agent(scenario, AgentRole::kRobot), hi = find_agent(scenario, AgentRole::kHuman);
@@ -103,27 +131,9 @@ inline SimPair make_sim_pair(const sim::Scenario& scenario, const std::shared_pt
     if (!(z > 0) || !cam1.unproject(uv, r)) continue;
     const Vec3 P = rf.T_w_c * Vec3(double(z) * r);
     if (o.keep && !o.keep(P)) continue;
-    const Vec3 m = (P - c1).normalized();
-    const double rho = 1.0 / (P - c1).norm();
-    const double sigma = o.rel_sigma * rho;
-    double rho_est = rho + sigma * g(rng);
-    rho_est = std::max(rho_est, 0.2 * rho);
-    KeyframeFeature f;
-    f.id = static_cast<FeatureId>(p.robot.features.size());
-    f.uv = uv;
-    // Element by element: the comma initializer trips GCC 12's false -Warray-bounds with AVX
-    // (PR 106247) in every file that includes this header.
-    f.inverse_depth(0) = c1.x();
-    f.inverse_depth(1) = c1.y();
-    f.inverse_depth(2) = c1.z();
-    f.inverse_depth(3) = std::atan2(m.x(), m.z());
-    f.inverse_depth(4) = std::atan2(-m.y(), std::hypot(m.x(), m.z()));
-    f.inverse_depth(5) = rho_est;
-    f.inverse_depth_cov(5, 5) = sigma * sigma;
     FeatureTruth t;
-    t.p_w = P;
-    t.p_est_w = c1 + m / rho_est;
-    t.parallax_rad = coop::parallax_angle(P, c1, hf.T_w_c.translation());
+    const KeyframeFeature f = feature_with_prior(static_cast<FeatureId>(p.robot.features.size()), uv, c1, P,
+                                                 hf.T_w_c.translation(), o.rel_sigma, g(rng), t);
     const Vec3 Pc2 = T_h_w * P;
     if (cam2.project(Pc2, t.uv2) && cam2.in_image(t.uv2, 0.5)) {
       const float z2 = hf.depth.at<float>(static_cast<int>(std::round(t.uv2.y())), static_cast<int>(std::round(t.uv2.x())));

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <set>
 
@@ -90,8 +91,8 @@ TEST(CommonRegion, RotatedSecondCameraVerticesAreOnThreePlanesAndInside) {
   const Camera cam(square90());
   const SE3 T1(Quat::Identity(), Vec3::Zero());
   // Toed-in second camera: 2 m to the right, turned 30° towards the first one's axis.
-  const SE3 T2(geometry::quat_exp(Vec3(0, -30.0 * M_PI / 180.0, 0)), Vec3(2, 0, 0));
-  const CommonRegion r = common_region(cam, T1, cam, T2, 10.0 * M_PI / 180.0);
+  const SE3 T2(geometry::quat_exp(Vec3(0, -30.0 * std::numbers::pi / 180.0, 0)), Vec3(2, 0, 0));
+  const CommonRegion r = common_region(cam, T1, cam, T2, 10.0 * std::numbers::pi / 180.0);
   ASSERT_FALSE(r.empty());
   for (const auto& v : r.vertices) {
     EXPECT_TRUE(r.polytope.contains(v, 1e-9));
@@ -120,13 +121,13 @@ TEST(CommonRegion, RotatedSecondCameraVerticesAreOnThreePlanesAndInside) {
 TEST(CommonRegion, CamerasLookingAwayHaveNoCommonRegion) {
   const Camera cam(square90());
   const SE3 T1(Quat::Identity(), Vec3::Zero());
-  const SE3 T2(geometry::quat_exp(Vec3(0, M_PI, 0)), Vec3(1, 0, 0));  // looking along −z
+  const SE3 T2(geometry::quat_exp(Vec3(0, std::numbers::pi, 0)), Vec3(1, 0, 0));  // looking along −z
   const CommonRegion r = common_region(cam, T1, cam, T2, kPhi4);
   EXPECT_TRUE(r.empty());
   EXPECT_EQ(r.volume, 0.0);
   // Also: side by side, turned outwards by 60° each (90° FOV: no overlap within d_max).
-  const SE3 A(geometry::quat_exp(Vec3(0, -60.0 * M_PI / 180, 0)), Vec3(0, 0, 0));
-  const SE3 B(geometry::quat_exp(Vec3(0, 60.0 * M_PI / 180, 0)), Vec3(1, 0, 0));
+  const SE3 A(geometry::quat_exp(Vec3(0, -60.0 * std::numbers::pi / 180, 0)), Vec3(0, 0, 0));
+  const SE3 B(geometry::quat_exp(Vec3(0, 60.0 * std::numbers::pi / 180, 0)), Vec3(1, 0, 0));
   EXPECT_TRUE(common_region(cam, A, cam, B, kPhi4).empty());
 }
 
@@ -292,7 +293,7 @@ TEST(SearchSpace, InfiniteFarEndProjectsToTheVanishingPoint) {
   ASSERT_TRUE(cam2.project(ray.dir, vp));
   EXPECT_LT((seg->uv_far - vp).norm(), 1e-9);
   // Entirely behind camera 2: nothing.
-  const SE3 back(geometry::quat_exp(Vec3(0, M_PI, 0)), Vec3(0, 0, 0));
+  const SE3 back(geometry::quat_exp(Vec3(0, std::numbers::pi, 0)), Vec3(0, 0, 0));
   EXPECT_FALSE(project_segment(ray, RayInterval{1.0, 3.0}, cam2, back));
 }
 

@@ -2,6 +2,7 @@
 // first-order covariance against a Monte-Carlo estimate.
 #include <gtest/gtest.h>
 
+#include <numbers>
 #include <random>
 
 #include "jacobian_check.hpp"
@@ -72,7 +73,7 @@ TEST(Triangulation, BehindCameraIsFlagged) {
   // Rays that meet behind camera 1: pixels of a point in front of camera 2 only.
   TriangulationInput in;
   in.pose1.T_w_c = SE3(Quat::Identity(), Vec3::Zero());
-  in.pose2.T_w_c = SE3(geometry::quat_exp(Vec3(0, M_PI, 0)), Vec3(1, 0, 4));  // faces camera 1
+  in.pose2.T_w_c = SE3(geometry::quat_exp(Vec3(0, std::numbers::pi, 0)), Vec3(1, 0, 4));  // faces camera 1
   const Vec3 X(0.5, 0.1, -2.0);  // behind camera 1, in front of camera 2
   ASSERT_TRUE(p.cam2.project(in.pose2.T_w_c.inverse() * X, in.uv2));
   // Camera 1 sees the mirror direction: the pixel of −X (ray through it passes behind).

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <map>
 #include <mutex>
 
@@ -27,7 +28,7 @@ sim::Scenario builtin_scenario(int frames, std::vector<Vec3>& target_w) {
   sc.world.boxes.push_back(sim::make_box("desk", -1.0, 2.2, 1.6, 0.8, 0.75, 0.0, 21));
   sc.world.boxes.push_back(sim::make_box("cabinet", 3.2, -1.0, 0.6, 1.2, 1.4, 0.0, 22));
   sc.world.boxes.push_back(sim::make_box("crate", -2.8, -1.8, 0.7, 0.7, 0.6, 0.4, 23));
-  sim::make_marker_wall(sc.world, "target", 1.5, 2.2, -M_PI / 2, 1.4, 1.2, 0, 0.5, 31);
+  sim::make_marker_wall(sc.world, "target", 1.5, 2.2, -std::numbers::pi / 2, 1.4, 1.2, 0, 0.5, 31);
   target_w = sim::marker_corners_w(sc.world.markers.front());
   sim::AgentSpec robot;
   robot.name = "robot";

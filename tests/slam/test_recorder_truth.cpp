@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "parallax/slam/recorder.hpp"
 
@@ -26,7 +27,7 @@ cv::Mat tilted_plane(double z0, double angle, double f = 500) {
 
 TEST(RecorderTruth, SteeplySlantedPlaneIsOneSurface) {
   // 80° from fronto-parallel, 3 m away: ~1 % per pixel near the centre.
-  const cv::Mat d = tilted_plane(3.0, 80.0 * M_PI / 180.0);
+  const cv::Mat d = tilted_plane(3.0, 80.0 * std::numbers::pi / 180.0);
   EXPECT_FALSE(spans_depth_discontinuity(d, 320, 240, 5));
   EXPECT_FALSE(spans_depth_discontinuity(d, 639, 479, 5));  // window clipped at the image corner
 }

@@ -1,6 +1,6 @@
 #pragma once
-/// Fields of view as pyramids and their intersection, the common region (seed 000, "The
-/// Common Region", "Fields of view as pyramids", "Intersection Polytope").
+/// Fields of view as pyramids and their intersection, the common region (docs/method.md,
+/// "The common region and d_max").
 ///
 /// A camera's field of view is the pyramid with apex at the camera centre c and edges along
 /// the rays through the four image corners (Camera::unproject, so distortion is honoured at

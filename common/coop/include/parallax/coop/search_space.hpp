@@ -1,6 +1,6 @@
 #pragma once
-/// The search space of one robot feature in the second image (seed 000, "Search Space":
-/// polytope, covariance and final approaches; "Discretization").
+/// The search space of one robot feature in the second image (docs/method.md, "The
+/// search interval and the search modes", "The search segment, its discretisation and the pose band").
 ///
 /// The feature's ray (uncertainty only in depth, as the seed assumes):
 ///  * inverse depth y = (x0, y0, z0, θ, φ, ρ): origin o = (x0, y0, z0) (the anchor), unit

@@ -1,6 +1,6 @@
 #pragma once
-/// Triangulation of a matched pair (seed 000, "Pose Estimation": "find feature position as the
-/// pair of rays intersection").
+/// Triangulation of a matched pair (docs/method.md, "Triangulation and its
+/// covariance").
 ///
 /// Rays: cᵢ + λᵢ·dᵢ with dᵢ = R_w_cᵢ · unproject(uvᵢ) (unnormalised, z_c = 1). The point is
 /// the midpoint of the closest points of the two rays: with w = c1 − c2, a = d1·d1,

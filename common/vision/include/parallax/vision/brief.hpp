@@ -1,7 +1,7 @@
 #pragma once
 /// Steered BRIEF (Calonder, Lepetit, Strecha, Fua, "BRIEF: Binary Robust Independent
 /// Elementary Features", ECCV 2010; steering as in ORB, Rublee et al., ICCV 2011), the
-/// descriptor of the cooperative initializer (seed 000, "BRIEF descriptor"):
+/// descriptor of the cooperative initializer (docs/method.md, "Stage 3: scorers"):
 ///
 ///  1. Smooth the image once with a Gaussian (σ = smoothing_sigma, default 2 px).
 ///  2. A fixed list of 256 point pairs (x_i, y_i) is drawn once from an isotropic Gaussian
