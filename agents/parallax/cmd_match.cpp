@@ -1,6 +1,7 @@
 // `parallax match`: the cooperative initializer offline on any image pair (docs/method.md).
 //   parallax match --robot-image A --robot-camera CA --human-image B --human-camera CB
 //                  --features F --out result.json [--draw out.png] [--config coop.pbtxt]
+//                  [--scorer NAME] [--patches P.csv] [--corrupt-fraction F [--corrupt-seed S]]
 // Camera files: docs/formats.md (idl/camera.proto); both need known_pose.fixed (T_w_c and its
 // covariance; the robot's is its keyframe pose estimate). Features CSV, one row per feature:
 //   id,u,v,inverse_depth,sigma_inverse_depth[,ox,oy,oz,dx,dy,dz]
@@ -10,8 +11,8 @@
 // ends with status invalid_feature.
 #include <cmath>
 #include <fstream>
-#include <numbers>
 #include <map>
+#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -20,13 +21,15 @@
 #include <opencv2/imgproc.hpp>
 
 #include "command.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/config/camera_file.hpp"
 #include "parallax/config/coop_config.hpp"
-#include "parallax/coop/scorer.hpp"
 #include "parallax/coop/draw.hpp"
+#include "parallax/coop/fault_injection.hpp"
 #include "parallax/coop/initializer.hpp"
+#include "parallax/coop/scorer.hpp"
 
 namespace parallax::cli {
 namespace {
@@ -37,12 +40,14 @@ struct MatchArgs {
   std::string mode;
   double k_sigma = -1;
   bool parallax_clip = false;
+  coop::CorruptionOptions corruption;  ///< fault injection, off (fraction 0) by default
 };
 
 cv::Mat read_gray(const std::string& path, const geometry::CameraIntrinsics& k, const std::string& camera_file) {
   cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (img.empty()) throw ConfigError(path, "cannot read the image");
-  if (img.depth() != CV_8U) throw ConfigError(path, "image must be 8-bit (got OpenCV depth " + std::to_string(img.depth()) + ")");
+  if (img.depth() != CV_8U)
+    throw ConfigError(path, "image must be 8-bit (got OpenCV depth " + std::to_string(img.depth()) + ")");
   if (img.channels() == 3) {
     cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
   } else if (img.channels() == 4) {
@@ -51,8 +56,9 @@ cv::Mat read_gray(const std::string& path, const geometry::CameraIntrinsics& k, 
     throw ConfigError(path, "image must have 1, 3 or 4 channels (got " + std::to_string(img.channels()) + ")");
   }
   if (img.cols != k.width || img.rows != k.height) {
-    throw ConfigError(path, "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but " + camera_file +
-                                " says intrinsics " + std::to_string(k.width) + "x" + std::to_string(k.height));
+    throw ConfigError(path, "image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but " +
+                                camera_file + " says intrinsics " + std::to_string(k.width) + "x" +
+                                std::to_string(k.height));
   }
   return img;
 }
@@ -83,7 +89,8 @@ std::vector<KeyframeFeature> read_features(const std::string& path, const geomet
                                            const geometry::SE3& T_w_c1) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path, "cannot read the features file");
-  static const char* kCols[] = {"id", "u", "v", "inverse_depth", "sigma_inverse_depth", "ox", "oy", "oz", "dx", "dy", "dz"};
+  static const char* kCols[] = {"id", "u",  "v", "inverse_depth", "sigma_inverse_depth", "ox", "oy", "oz",
+                                "dx", "dy", "dz"};
   std::vector<KeyframeFeature> out;
   std::set<long long> ids;
   std::string line;
@@ -97,7 +104,9 @@ std::vector<KeyframeFeature> read_features(const std::string& path, const geomet
     std::string cell;
     while (std::getline(ss, cell, ',')) cells.push_back(cell);
     if (row == 1 && !cells.empty() && cells[0].find_first_of("0123456789") == std::string::npos) continue;  // header
-    auto err = [&](const std::string& what) { return ConfigError(path + ": row " + std::to_string(row) + ": " + what); };
+    auto err = [&](const std::string& what) {
+      return ConfigError(path + ": row " + std::to_string(row) + ": " + what);
+    };
     if (cells.size() != 5 && cells.size() != 11) {
       throw err("expected 5 columns (id,u,v,inverse_depth,sigma_inverse_depth) or 11 (+ox,oy,oz,dx,dy,dz), got " +
                 std::to_string(cells.size()));
@@ -150,7 +159,9 @@ int read_patches(const std::string& path, RobotKeyframe& robot) {
     std::stringstream ss(line);
     for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
     if (row == 1 && !cells.empty() && cells[0] == "id") continue;  // header
-    auto err = [&](const std::string& what) { return ConfigError(path + ": row " + std::to_string(row) + ": " + what); };
+    auto err = [&](const std::string& what) {
+      return ConfigError(path + ": row " + std::to_string(row) + ": " + what);
+    };
     if (cells.size() < 3) throw err("expected id,level,values...");
     const double id = parse_number(cells[0], path, row, "id");
     const auto it = index.find(static_cast<FeatureId>(id));
@@ -162,18 +173,21 @@ int read_patches(const std::string& path, RobotKeyframe& robot) {
     }
     if (side == 0) side = s, first_row = row;
     if (s != side) {
-      throw err(std::to_string(n) + " grey levels, but row " + std::to_string(first_row) + " has " + std::to_string(side * side) +
-                " (every patch must have the same side)");
+      throw err(std::to_string(n) + " grey levels, but row " + std::to_string(first_row) + " has " +
+                std::to_string(side * side) + " (every patch must have the same side)");
     }
     KeyframeFeature& f = robot.features[it->second];
-    std::vector<std::uint8_t>* level = cells[1] == "full" ? &f.patch : cells[1] == "half" ? &f.patch_half
-                                     : cells[1] == "quarter" ? &f.patch_quarter : nullptr;
+    std::vector<std::uint8_t>* level = cells[1] == "full"      ? &f.patch
+                                       : cells[1] == "half"    ? &f.patch_half
+                                       : cells[1] == "quarter" ? &f.patch_quarter
+                                                               : nullptr;
     if (!level) throw err("level '" + cells[1] + "' is not full, half or quarter");
     if (!level->empty()) throw err("a second " + cells[1] + " patch for feature " + cells[0]);
     level->resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       const double v = parse_number(cells[k + 2], path, row, "value");
-      if (!(v >= 0 && v <= 255) || v != std::floor(v)) throw err("value " + cells[k + 2] + " is not a grey level 0..255");
+      if (!(v >= 0 && v <= 255) || v != std::floor(v))
+        throw err("value " + cells[k + 2] + " is not a grey level 0..255");
       (*level)[k] = static_cast<std::uint8_t>(v);
     }
   }
@@ -183,7 +197,8 @@ int read_patches(const std::string& path, RobotKeyframe& robot) {
 
 nlohmann::json vec(const Eigen::Ref<const Eigen::VectorXd>& v) {
   nlohmann::json j = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) j.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json(nullptr));
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    j.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json(nullptr));
   return j;
 }
 
@@ -201,6 +216,10 @@ int run_match(const MatchArgs& a) {
     throw ConfigError("--scorer: '" + a.scorer + "' is not brief, patch_ncc or sift");
   }
   if (auto e = options.validate(); !e.empty()) throw ConfigError("options: " + e);
+  if (!(a.corruption.fraction >= 0 && a.corruption.fraction <= 1)) {
+    throw ConfigError("--corrupt-fraction: must be in [0, 1] (got " + std::to_string(a.corruption.fraction) + ")");
+  }
+  if (auto e = a.corruption.validate(); !e.empty()) throw ConfigError("--corrupt-min-px: " + e);
 
   RobotKeyframe robot;
   robot.intrinsics = rc.intrinsics;
@@ -237,7 +256,10 @@ int run_match(const MatchArgs& a) {
   }
 
   coop::CoopDiagnostics d;
-  const LandmarkUpdate u = coop::initialize(robot, human, options, &d);
+  LandmarkUpdate u = coop::initialize(robot, human, options, &d);
+  const std::vector<FeatureId> corrupted_ids =
+      a.corruption.fraction > 0 ? coop::corrupt_matches(u, robot, d, a.corruption) : std::vector<FeatureId>{};
+  const std::set<FeatureId> corrupted(corrupted_ids.begin(), corrupted_ids.end());
 
   nlohmann::json j;
   j["robot_image"] = a.robot_image;
@@ -252,13 +274,17 @@ int run_match(const MatchArgs& a) {
                   {"epsilon_px", options.epsilon_px},
                   {"clip_to_parallax_region", options.clip_to_parallax_region},
                   {"max_cost", options.max_cost},
-                  {"uniqueness_ratio", options.uniqueness_ratio}};
+                  {"uniqueness_ratio", options.uniqueness_ratio},
+                  {"corrupt_fraction", a.corruption.fraction},
+                  {"corrupt_seed", a.corruption.seed},
+                  {"corrupt_min_px", a.corruption.min_px}};
   const auto& v = d.views.at(0);
   nlohmann::json verts = nlohmann::json::array();
   for (const auto& p : v.vertices) verts.push_back(vec(p));
   nlohmann::json edges = nlohmann::json::array();
   for (const auto& [e0, e1] : v.edges) edges.push_back({e0, e1});
-  j["common_region"] = {{"empty", v.empty}, {"d_max", v.d_max}, {"volume", v.volume}, {"vertices", verts}, {"edges", edges}};
+  j["common_region"] = {
+      {"empty", v.empty}, {"d_max", v.d_max}, {"volume", v.volume}, {"vertices", verts}, {"edges", edges}};
   nlohmann::json feats = nlohmann::json::array();
   for (std::size_t i = 0; i < u.matches.size(); ++i) {
     const auto& m = u.matches[i];
@@ -267,10 +293,14 @@ int run_match(const MatchArgs& a) {
     f["id"] = m.feature_id;
     f["status"] = to_string(m.status);
     if (!reason[i].empty()) f["reason"] = reason[i];
-    f["u"] = std::isfinite(robot.features[i].uv.x()) ? nlohmann::json(robot.features[i].uv.x()) : nlohmann::json(nullptr);
-    f["v"] = std::isfinite(robot.features[i].uv.y()) ? nlohmann::json(robot.features[i].uv.y()) : nlohmann::json(nullptr);
+    if (corrupted.count(m.feature_id)) f["corrupted"] = true;  // fault injection: a wrong pixel on purpose
+    f["u"] =
+        std::isfinite(robot.features[i].uv.x()) ? nlohmann::json(robot.features[i].uv.x()) : nlohmann::json(nullptr);
+    f["v"] =
+        std::isfinite(robot.features[i].uv.y()) ? nlohmann::json(robot.features[i].uv.y()) : nlohmann::json(nullptr);
     if (fd.has_segment) {
-      f["segment"] = {{"near", vec(fd.uv_near)}, {"far", vec(fd.uv_far)}, {"pixels", fd.pixels}, {"candidates", fd.candidates}};
+      f["segment"] = {
+          {"near", vec(fd.uv_near)}, {"far", vec(fd.uv_far)}, {"pixels", fd.pixels}, {"candidates", fd.candidates}};
     }
     if (fd.best_cost >= 0) {
       f["best_pixel"] = vec(fd.best_px);
@@ -281,7 +311,8 @@ int run_match(const MatchArgs& a) {
         f["failed_check"] = fd.failed_check == coop::FeatureDiagnostics::Check::kAlignment ? "alignment" : "back_match";
       }
     }
-    if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax || m.status == MatchStatus::kBehindCamera) {
+    if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax ||
+        m.status == MatchStatus::kBehindCamera) {
       f["match"] = vec(m.uv_second);
       f["xyz"] = vec(m.p_w);
       f["covariance"] = vec(Eigen::Map<const Eigen::Matrix<double, 9, 1>>(m.p_w_cov.data()));
@@ -293,10 +324,14 @@ int run_match(const MatchArgs& a) {
   nlohmann::json counts;
   for (int k = 0; k < kMatchStatusCount; ++k) counts[to_string(static_cast<MatchStatus>(k))] = d.status_counts[k];
   j["counts"] = counts;
-  j["search_pixels"] = {{"total", d.total_pixels}, {"image2", static_cast<long long>(hc.intrinsics.width) * hc.intrinsics.height}};
-  j["timings_ms"] = {{"region", d.timings.region_ms}, {"smoothing", d.timings.smoothing_ms},
-                     {"segments", d.timings.segments_ms}, {"matching", d.timings.matching_ms},
-                     {"triangulation", d.timings.triangulation_ms}, {"total", d.timings.total_ms}};
+  j["search_pixels"] = {{"total", d.total_pixels},
+                        {"image2", static_cast<long long>(hc.intrinsics.width) * hc.intrinsics.height}};
+  j["timings_ms"] = {{"region", d.timings.region_ms},
+                     {"smoothing", d.timings.smoothing_ms},
+                     {"segments", d.timings.segments_ms},
+                     {"matching", d.timings.matching_ms},
+                     {"triangulation", d.timings.triangulation_ms},
+                     {"total", d.timings.total_ms}};
   std::ofstream out(a.out);
   if (!out) throw std::runtime_error(a.out + ": cannot write");
   out << j.dump(2) << "\n";
@@ -312,19 +347,22 @@ int run_match(const MatchArgs& a) {
 }
 
 const CommandRegistrar kMatch{Command{
-    "match",
-    "Cooperative initializer on an image pair: common region, search segments, steered BRIEF, triangulation",
+    "match", "Cooperative initializer on an image pair: common region, search segments, steered BRIEF, triangulation",
     [](CLI::App& sub) -> std::function<int()> {
       auto args = std::make_shared<MatchArgs>();
       sub.add_option("--robot-image", args->robot_image, "robot keyframe image")->required();
-      sub.add_option("--robot-camera", args->robot_camera, "robot camera file (known_pose.fixed = keyframe pose)")->required();
+      sub.add_option("--robot-camera", args->robot_camera, "robot camera file (known_pose.fixed = keyframe pose)")
+          ->required();
       sub.add_option("--human-image", args->human_image, "second-view image")->required();
-      sub.add_option("--human-camera", args->human_camera, "second camera file (known_pose.fixed + covariance)")->required();
-      sub.add_option("--features", args->features, "CSV id,u,v,inverse_depth,sigma_inverse_depth[,ox,oy,oz,dx,dy,dz]")->required();
+      sub.add_option("--human-camera", args->human_camera, "second camera file (known_pose.fixed + covariance)")
+          ->required();
+      sub.add_option("--features", args->features, "CSV id,u,v,inverse_depth,sigma_inverse_depth[,ox,oy,oz,dx,dy,dz]")
+          ->required();
       sub.add_option("--out", args->out, "result JSON")->required();
-      sub.add_option("--draw", args->draw,
-                     "side-by-side picture: common region, segments, matches, and each rejected feature's best candidate "
-                     "coloured by the reason (no_match, ambiguous, unverified)");
+      sub.add_option(
+          "--draw", args->draw,
+          "side-by-side picture: common region, segments, matches, and each rejected feature's best candidate "
+          "coloured by the reason (no_match, ambiguous, unverified)");
       sub.add_option("--scorer", args->scorer, "brief, patch_ncc or sift (overrides --config; default patch_ncc)")
           ->check(CLI::IsMember({"brief", "patch_ncc", "sift"}));
       sub.add_option("--patches", args->patches,
@@ -336,6 +374,12 @@ const CommandRegistrar kMatch{Command{
           ->check(CLI::IsMember({"final", "polytope", "covariance"}));
       sub.add_option("--k-sigma", args->k_sigma, "covariance interval rho +- k sigma");
       sub.add_flag("--parallax-clip", args->parallax_clip, "clip each ray to the exact parallax >= phi_min region");
+      sub.add_option("--corrupt-fraction", args->corruption.fraction,
+                     "fault injection: replace this fraction [0, 1] of the initialized matches by wrong pixels along "
+                     "their segments (marked \"corrupted\" in the result; default 0: off)");
+      sub.add_option("--corrupt-seed", args->corruption.seed, "fault injection seed (default 1)");
+      sub.add_option("--corrupt-min-px", args->corruption.min_px,
+                     "a wrong pixel is at least this far from the match (default 2)");
       return [args]() { return run_match(*args); };
     }}};
 

@@ -1,21 +1,22 @@
 // `parallax match` on files written from a synthetic marker_wall pair: the JSON answers every
 // feature with the same status as the library on the same inputs, the picture is drawn, and
 // bad input exits 2 naming the file and row.
-#include <gtest/gtest.h>
-#include <sys/wait.h>
-
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sys/wait.h>
+
+#include "sim_pair.hpp"
 
 #include "parallax/config/camera_file.hpp"
 #include "parallax/config/scenario.hpp"
 #include "parallax/coop/scorer.hpp"
-#include "sim_pair.hpp"
 
 namespace parallax {
 namespace {
@@ -36,7 +37,8 @@ std::string slurp(const fs::path& p) {
 }
 
 int run(const std::string& args, const fs::path& log) {
-  const std::string cmd = (fs::path(PARALLAX_BIN_DIR) / "parallax").string() + " match " + args + " > " + log.string() + " 2>&1";
+  const std::string cmd =
+      (fs::path(PARALLAX_BIN_DIR) / "parallax").string() + " match " + args + " > " + log.string() + " 2>&1";
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
@@ -181,7 +183,8 @@ TEST(CliMatch, BadInputExitsTwoNamingTheFileAndRow) {
   EXPECT_EQ(run(wrong_size.args(f.features, json), log), 2) << slurp(log);
   EXPECT_NE(slurp(log).find("small.png"), std::string::npos) << slurp(log);
   // A camera file without a known pose.
-  std::ofstream(f.dir / "no_pose.pbtxt") << "intrinsics { width: 640 height: 480 fx: 500 fy: 500 cx: 319.5 cy: 239.5 }\n";
+  std::ofstream(f.dir / "no_pose.pbtxt")
+      << "intrinsics { width: 640 height: 480 fx: 500 fy: 500 cx: 319.5 cy: 239.5 }\n";
   Files no_pose = f;
   no_pose.human_camera = f.dir / "no_pose.pbtxt";
   EXPECT_EQ(run(no_pose.args(f.features, json), log), 2) << slurp(log);
@@ -223,7 +226,8 @@ TEST(CliMatch, ScorerAndPatchesFileAnswerAsTheLibrary) {
   coop::describe_features(described, coop::describe_options(coop::CoopOptions{}));
   const fs::path patches = f.dir / "patches.csv", from_file = f.dir / "from_file.json";
   save_patches(patches, described);
-  ASSERT_EQ(run(f.args(f.features, from_file, {}, "--scorer patch_ncc --patches " + patches.string()), log), 0) << slurp(log);
+  ASSERT_EQ(run(f.args(f.features, from_file, {}, "--scorer patch_ncc --patches " + patches.string()), log), 0)
+      << slurp(log);
   const nlohmann::json jf = nlohmann::json::parse(slurp(from_file));
   EXPECT_EQ(statuses(jf), statuses(ji));
   ASSERT_EQ(jf["features"].size(), ji["features"].size());
@@ -234,6 +238,44 @@ TEST(CliMatch, ScorerAndPatchesFileAnswerAsTheLibrary) {
 
   EXPECT_EQ(run(f.args(f.features, from_file, {}, "--scorer orb"), log), 2) << slurp(log);
   EXPECT_NE(slurp(log).find("--scorer: orb"), std::string::npos) << slurp(log);
+}
+
+// Fault injection (--corrupt-fraction): every initialized match replaced by a pixel at least
+// --corrupt-min-px from the true one along its segment and marked; the other statuses as
+// without it; out of range → exit 2 naming the option.
+TEST(CliMatch, CorruptFractionReplacesAndMarksMatches) {
+  const test::SimPair p = marker_wall_pair();
+  const Files f = write_pair(p, "match_corrupt");
+  const fs::path clean = f.dir / "clean.json", bad = f.dir / "corrupted.json", log = f.dir / "log.txt";
+  ASSERT_EQ(run(f.args(f.features, clean), log), 0) << slurp(log);
+  ASSERT_EQ(run(f.args(f.features, bad, {}, "--corrupt-fraction 1 --corrupt-min-px 3"), log), 0) << slurp(log);
+  const nlohmann::json jc = nlohmann::json::parse(slurp(clean)), jb = nlohmann::json::parse(slurp(bad));
+  ASSERT_EQ(jc["features"].size(), jb["features"].size());
+  EXPECT_EQ(jb["options"]["corrupt_fraction"].get<double>(), 1.0);
+  int corrupted = 0, initialized = 0;
+  for (std::size_t i = 0; i < jc["features"].size(); ++i) {
+    const auto &c = jc["features"][i], &b = jb["features"][i];
+    EXPECT_FALSE(c.contains("corrupted")) << i;
+    if (c["status"] != "initialized") {
+      EXPECT_EQ(b["status"], c["status"]) << i;
+      EXPECT_FALSE(b.contains("corrupted")) << i;
+      continue;
+    }
+    ++initialized;
+    if (!b.value("corrupted", false)) continue;
+    ++corrupted;
+    const double du = b["match"][0].get<double>() - c["match"][0].get<double>();
+    const double dv = b["match"][1].get<double>() - c["match"][1].get<double>();
+    EXPECT_GE(std::hypot(du, dv), 3.0 - 1e-9) << "feature " << i;
+  }
+  ASSERT_GT(initialized, 10);
+  // A match is left as it was only where its segment is too short for a pixel 3 px away.
+  EXPECT_GE(corrupted, initialized * 8 / 10) << corrupted << " of " << initialized;
+
+  EXPECT_EQ(run(f.args(f.features, bad, {}, "--corrupt-fraction 1.5"), log), 2) << slurp(log);
+  EXPECT_NE(slurp(log).find("--corrupt-fraction"), std::string::npos) << slurp(log);
+  EXPECT_EQ(run(f.args(f.features, bad, {}, "--corrupt-fraction 0.5 --corrupt-min-px -1"), log), 2) << slurp(log);
+  EXPECT_NE(slurp(log).find("--corrupt-min-px"), std::string::npos) << slurp(log);
 }
 
 TEST(CliMatch, BadPatchesFileExitsTwoNamingTheFileAndRow) {
@@ -259,7 +301,8 @@ TEST(CliMatch, BadPatchesFileExitsTwoNamingTheFileAndRow) {
                ": row 1: level 'huge' is not full, half or quarter");
   expect_error("value.csv", good + "\n" + std::to_string(id) + ",half,300" + good.substr(good.find(",full") + 9) + "\n",
                ": row 2: value 300 is not a grey level 0..255");
-  expect_error("unknown.csv", "987654" + good.substr(good.find(',')) + "\n", ": row 1: feature id 987654 is not in the features file");
+  expect_error("unknown.csv", "987654" + good.substr(good.find(',')) + "\n",
+               ": row 1: feature id 987654 is not in the features file");
   expect_error("twice.csv", good + "\n" + good + "\n", ": row 2: a second full patch for feature");
   expect_error("empty.csv", "id,level,values\n", ": no patches");
 }
