@@ -3,15 +3,16 @@
 // candidates per feature): the whole initializer (common region, segments, smoothing, steered
 // BRIEF along the segments, triangulation) against OpenCV ORB (500 features) detect+describe
 // on both images + brute-force Hamming with cross-check, in the same run. Single thread.
-#include <benchmark/benchmark.h>
-
 #include <algorithm>
 #include <map>
 
+#include <benchmark/benchmark.h>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 
 #include "../office_pair.hpp"
+
+#include "parallax/coop/scorer.hpp"
 
 using namespace parallax;
 
@@ -39,6 +40,30 @@ void BM_CoopInitialize(benchmark::State& state) {
 }
 BENCHMARK(BM_CoopInitialize)->Unit(benchmark::kMillisecond);
 
+// The matching issue's speed target: 100 features, σ_ρ = 10 % of ρ, true human pose, one
+// thread, ≤ 5 ms and faster than BM_OrbBruteForce in the same run; for each scorer with its
+// default verification (arg 0: steered BRIEF, 1: warped-patch ZNCC + Lucas-Kanade, the
+// default, 2: SIFT).
+void BM_CoopInitializeTarget(benchmark::State& state) {
+  static const test::SimPair p = bench::office_pair(100, 0.10, false);
+  coop::CoopOptions o;
+  o.threads = 1;
+  o.scorer = state.range(0) == 0 ? coop::ScorerKind::kBrief
+                                 : (state.range(0) == 1 ? coop::ScorerKind::kPatchNcc : coop::ScorerKind::kSift);
+  o.lk.enabled = state.range(0) == 1;
+  test::SimPair q = p;
+  coop::describe_features(q.robot, coop::describe_options(o));
+  coop::CoopDiagnostics d;
+  for (auto _ : state) {
+    LandmarkUpdate u = coop::initialize(q.robot, q.human, o, &d);
+    benchmark::DoNotOptimize(u);
+  }
+  state.counters["features"] = static_cast<double>(q.robot.features.size());
+  state.counters["initialized"] = d.status_counts[0];
+  state.counters["candidates_per_feature"] = static_cast<double>(d.total_candidates) / q.robot.features.size();
+}
+BENCHMARK(BM_CoopInitializeTarget)->Arg(0)->Arg(1)->Arg(2)->ArgName("scorer")->Unit(benchmark::kMillisecond);
+
 // The conditions of a live run: features as uncertain as a robot keyframes them (σ_ρ/ρ =
 // 10 %…100 %, a fresh feature is at 100 %) and the human's reported pose with its covariance
 // (σ 2 cm, 0.01 rad in office.pbtxt), which widens every segment into a band. Args: σ_ρ/ρ in
@@ -47,7 +72,9 @@ BENCHMARK(BM_CoopInitialize)->Unit(benchmark::kMillisecond);
 const test::SimPair& live_pair(int rel_sigma_pct, bool reported) {
   static std::map<std::pair<int, bool>, test::SimPair> cache;
   auto it = cache.find({rel_sigma_pct, reported});
-  if (it == cache.end()) it = cache.emplace(std::pair{rel_sigma_pct, reported}, bench::office_pair(100, rel_sigma_pct / 100.0, reported)).first;
+  if (it == cache.end())
+    it = cache.emplace(std::pair{rel_sigma_pct, reported}, bench::office_pair(100, rel_sigma_pct / 100.0, reported))
+             .first;
   return it->second;
 }
 
@@ -129,8 +156,8 @@ void BM_BriefBatch(benchmark::State& state) {
     brief.describe_many_affine(s, uvs, A, out, ok);
     benchmark::DoNotOptimize(out.data());
   }
-  state.counters["per_descriptor_ns"] =
-      benchmark::Counter(static_cast<double>(uvs.size()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["per_descriptor_ns"] = benchmark::Counter(
+      static_cast<double>(uvs.size()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_BriefBatch)->ArgsProduct({{1, 2, 4, 8}, {1, 0}})->ArgNames({"run", "row_batches"});
 
