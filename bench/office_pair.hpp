@@ -8,8 +8,9 @@
 
 #include <opencv2/core/utility.hpp>
 
-#include "parallax/config/scenario.hpp"
 #include "sim_pair.hpp"
+
+#include "parallax/config/scenario.hpp"
 
 namespace parallax::bench {
 

@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   iproute2 procps
+  clang-format
   # Real photographs with ground truth for the matcher's tests and its comparison table
   # (OpenCV's sample data: a stereo pair with true disparity, a chessboard stereo set, a
   # planar wall under a viewpoint change with its true homography).

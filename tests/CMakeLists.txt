@@ -11,3 +11,6 @@ foreach(_d ${_test_dirs})
     add_subdirectory(${_d})
   endif()
 endforeach()
+
+# The .clang-format written down is the one in force: every C++ file is formatted by it.
+add_test(NAME Style.ClangFormat COMMAND ${CMAKE_SOURCE_DIR}/deploy/check_format.sh)

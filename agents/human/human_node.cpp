@@ -38,7 +38,9 @@ int HumanNode::run() {
   }
   log().info("human {}: {} — keyframe every {:.2f} s, {} images", options_.id, source_->describe(),
              options_.keyframe_period_s,
-             options_.image.encoding == ImageEncoding::kRaw ? "raw" : options_.image.encoding == ImageEncoding::kPng ? "PNG" : "JPEG");
+             options_.image.encoding == ImageEncoding::kRaw   ? "raw"
+             : options_.image.encoding == ImageEncoding::kPng ? "PNG"
+                                                              : "JPEG");
 
   std::vector<dataset::StampedPose> truth, reported;
   std::vector<std::pair<KeyframeSeq, TimestampNs>> keyframes;
@@ -94,7 +96,8 @@ int HumanNode::run() {
 
   if (!options_.out_dir.empty()) {
     std::filesystem::create_directories(options_.out_dir);
-    if (!truth.empty()) dataset::write_trajectory(options_.out_dir / "groundtruth.txt", truth, "true T_w_c of the human camera");
+    if (!truth.empty())
+      dataset::write_trajectory(options_.out_dir / "groundtruth.txt", truth, "true T_w_c of the human camera");
     dataset::write_trajectory(options_.out_dir / "trajectory.txt", reported, "T_w_c as the human's sensors report it");
     // The camera file of this camera with known pose: its intrinsics and the reported poses.
     config::CameraSpec spec = source_->camera();
@@ -117,7 +120,9 @@ int HumanNode::run() {
     j["duration_s"] = wall_s;
     j["sequence_s"] = stamp0 && !reported.empty() ? to_seconds(reported.back().stamp - *stamp0) : 0.0;
     j["bytes_sent"] = {{dds::kHumanKeyframeTopic, writer_.bytes_written()}};
-    j["image_encoding"] = options_.image.encoding == ImageEncoding::kRaw ? "raw" : options_.image.encoding == ImageEncoding::kPng ? "png" : "jpeg";
+    j["image_encoding"] = options_.image.encoding == ImageEncoding::kRaw   ? "raw"
+                          : options_.image.encoding == ImageEncoding::kPng ? "png"
+                                                                           : "jpeg";
     agent::write_json(options_.out_dir / "metrics.json", j);
   }
   status_.status().state = "finished";

@@ -24,10 +24,10 @@ struct NodeOptions {
   AgentId id = 0;
   std::string name;
   int domain = 0;
-  double keyframe_period_s = 0;    ///< > 0: resolved by the caller (CLI, agent config, scenario)
-  dds::ImageOptions image;         ///< raw / PNG / JPEG
+  double keyframe_period_s = 0;  ///< > 0: resolved by the caller (CLI, agent config, scenario)
+  dds::ImageOptions image;       ///< raw / PNG / JPEG
   bool realtime = true;
-  bool wait_for_acks = false;      ///< deterministic mode
+  bool wait_for_acks = false;           ///< deterministic mode
   double wait_for_initializer_s = 0.0;  ///< > 0: wait (bounded) for a matched reader before the first keyframe
   bool exit_at_end = false;
   std::filesystem::path out_dir;

@@ -1,6 +1,7 @@
 // parallax-human: a camera with a known pose that publishes human keyframes (thin main; see
 // human_node.hpp).
 #include "human_node.hpp"
+
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
 #include "parallax/agent/isa_check.hpp"

@@ -1,13 +1,12 @@
 #include "initializer_node.hpp"
 
-#include <sys/resource.h>
-
 #include <algorithm>
-#include <set>
 #include <numbers>
-#include <nlohmann/json.hpp>
+#include <set>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sys/resource.h>
 
 #include "parallax/agent/metrics.hpp"
 #include "parallax/base/log.hpp"
@@ -48,7 +47,8 @@ InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutd
     std::filesystem::create_directories(options_.out_dir);
     matches_csv_.open(options_.out_dir / "matches.csv");
     if (!matches_csv_) throw std::runtime_error("cannot write " + (options_.out_dir / "matches.csv").string());
-    matches_csv_ << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,corrupted\n";
+    matches_csv_
+        << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,corrupted\n";
   }
 }
 
@@ -150,9 +150,10 @@ bool InitializerNode::ready(const Pending& p) const {
 InitializerNode::RobotLink& InitializerNode::ensure_writer(AgentId robot) {
   auto& link = robots_[robot];
   if (!link.writer) {
-    link.publisher = std::make_unique<dds::Publisher>(participant_, std::vector<std::string>{dds::robot_partition(robot)});
+    link.publisher =
+        std::make_unique<dds::Publisher>(participant_, std::vector<std::string>{dds::robot_partition(robot)});
     link.writer = std::make_unique<dds::Writer<parallax_LandmarkUpdate>>(*link.publisher, update_topic_,
-                                                                          dds::landmark_update_qos());
+                                                                         dds::landmark_update_qos());
     link.writer_created = std::chrono::steady_clock::now();
   }
   return link;
@@ -166,7 +167,8 @@ dds::Writer<parallax_LandmarkUpdate>& InitializerNode::update_writer(AgentId rob
     const auto left = std::chrono::seconds(2) - (std::chrono::steady_clock::now() - link.writer_created);
     if (left <= std::chrono::steady_clock::duration::zero() ||
         !link.writer->wait_for_readers(1, std::chrono::duration_cast<dds::Duration>(left))) {
-      if (!link.warned_unmatched) log().warn("robot {}: no landmark-update reader matched yet; publishing anyway", robot);
+      if (!link.warned_unmatched)
+        log().warn("robot {}: no landmark-update reader matched yet; publishing anyway", robot);
       link.warned_unmatched = true;
     }
   }
@@ -193,8 +195,7 @@ void InitializerNode::serve(Pending& p) {
     if (!matches_csv_) continue;
     // The view that decided the feature's status (the matched one, or the one where it got
     // furthest), so the evaluator can judge rejections too; none when no view was tried.
-    const int vi = m.view_index >= 0 ? m.view_index
-                                     : (i < diag.features.size() ? diag.features[i].view_index : -1);
+    const int vi = m.view_index >= 0 ? m.view_index : (i < diag.features.size() ? diag.features[i].view_index : -1);
     const SecondView* v =
         vi >= 0 && vi < static_cast<int>(update.views.size()) ? &update.views[static_cast<std::size_t>(vi)] : nullptr;
     // Unmatched features have no second view: its ids are written as -1.
@@ -284,9 +285,11 @@ int InitializerNode::run() {
     st.updates_applied = service_.counters().updates;
     st.messages_rejected = rejected_total_;
     long long bytes = 0;
-    for (const auto& [id, link] : robots_) bytes += link.writer ? static_cast<long long>(link.writer->bytes_written()) : 0;
+    for (const auto& [id, link] : robots_)
+      bytes += link.writer ? static_cast<long long>(link.writer->bytes_written()) : 0;
     st.bytes_sent = bytes;
-    status_.extra()["keyframes_received"] = service_.counters().robot_keyframes + static_cast<long long>(pending_.size());
+    status_.extra()["keyframes_received"] =
+        service_.counters().robot_keyframes + static_cast<long long>(pending_.size());
     status_.extra()["human_keyframes"] = service_.counters().human_keyframes;
     status_.extra()["updates_sent"] = service_.counters().updates;
     status_.extra()["features_matched"] = features_matched_;
@@ -299,9 +302,10 @@ int InitializerNode::run() {
   log().info("initializer: {} robot keyframes served, {} features initialized, {} messages rejected",
              service_.counters().robot_keyframes, features_matched_, rejected_total_);
   if (service_.counters().causal_cap_dropped > 0) {
-    log().warn("deterministic mode: {} human keyframes dropped at the history cap ({} per human) while a robot could "
-               "still select them; this run may not repeat exactly",
-               service_.counters().causal_cap_dropped, service_.options().causal_cap_per_human);
+    log().warn(
+        "deterministic mode: {} human keyframes dropped at the history cap ({} per human) while a robot could "
+        "still select them; this run may not repeat exactly",
+        service_.counters().causal_cap_dropped, service_.options().causal_cap_per_human);
   }
   return 0;
 }
@@ -332,8 +336,9 @@ void InitializerNode::write_metrics() const {
   for (int s = 0; s < kMatchStatusCount; ++s) status[to_string(static_cast<MatchStatus>(s))] = c.status[s];
   j["matches_by_status"] = status;
   if (picture_.initialized > 0) {
-    j["match_picture"] = {{"file", "match.png"},     {"robot_id", picture_.robot},     {"keyframe_seq", picture_.keyframe},
-                          {"human_id", picture_.human}, {"human_seq", picture_.human_seq}, {"initialized", picture_.initialized}};
+    j["match_picture"] = {
+        {"file", "match.png"},        {"robot_id", picture_.robot},      {"keyframe_seq", picture_.keyframe},
+        {"human_id", picture_.human}, {"human_seq", picture_.human_seq}, {"initialized", picture_.initialized}};
   }
   nlohmann::json per_robot = nlohmann::json::object();
   long long bytes = 0;

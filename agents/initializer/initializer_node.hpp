@@ -34,7 +34,7 @@ struct NodeOptions {
   int domain = 0;
   agent::InitializerConfig config;  ///< the agent config's `initializer` section and coop options
   bool deterministic = false;
-  std::filesystem::path out_dir;      ///< metrics.json, matches.csv, match.png; empty: none
+  std::filesystem::path out_dir;  ///< metrics.json, matches.csv, match.png; empty: none
   bool status_stdout = false;
 };
 

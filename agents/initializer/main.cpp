@@ -1,5 +1,6 @@
 // parallax-initializer: the cooperative initializer service (thin main; see initializer_node.hpp).
 #include "initializer_node.hpp"
+
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
 #include "parallax/agent/isa_check.hpp"
@@ -8,13 +9,15 @@
 
 int main(int argc, char** argv) {
   using namespace parallax;
-  CLI::App app{"parallax-initializer: matches robot keyframes against human keyframes in their common region "
-               "and returns landmark updates to each robot"};
+  CLI::App app{
+      "parallax-initializer: matches robot keyframes against human keyframes in their common region "
+      "and returns landmark updates to each robot"};
   agent::CommonArgs args;
   agent::add_common_options(app, args, false);
   std::string scenario;
-  app.add_option("--scenario", scenario, "Scenario file (optional: only checked and named in the log; the service "
-                                         "needs no world)")
+  app.add_option("--scenario", scenario,
+                 "Scenario file (optional: only checked and named in the log; the service "
+                 "needs no world)")
       ->check(CLI::ExistingFile);
   return agent::run_agent_main(argc, argv, app, args, "initializer", false, [&] {
     const agent::AgentConfig cfg = agent::load_agent_config(args.config);

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "command.hpp"
+
 #include "parallax/eval/alignment.hpp"
 #include "parallax/report/report.hpp"
 
@@ -9,8 +10,7 @@ namespace parallax::cli {
 namespace {
 
 const CommandRegistrar kEval{Command{
-    "eval",
-    "Evaluate a run folder: report.json (idl/report.proto) and a self-contained report.html",
+    "eval", "Evaluate a run folder: report.json (idl/report.proto) and a self-contained report.html",
     [](CLI::App& sub) -> std::function<int()> {
       struct Args {
         std::string run_dir, out_dir;

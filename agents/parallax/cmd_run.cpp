@@ -12,21 +12,25 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
 #include "launch.hpp"
+#include "process_group.hpp"
+#include "progress.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/config/scenario.hpp"
-#include "process_group.hpp"
-#include "progress.hpp"
 
 namespace parallax::cli {
 namespace {
 
 std::atomic<int> g_stop_signal{0};
-extern "C" void on_stop_signal(int sig) { g_stop_signal.store(sig); }
+extern "C" void on_stop_signal(int sig) {
+  g_stop_signal.store(sig);
+}
 
 std::string iso_now() {
   const std::time_t t = std::time(nullptr);
@@ -51,19 +55,20 @@ struct RunArgs {
 
 int run_launcher(const RunArgs& args) {
   const auto scenario = config::load_scenario(args.scenario);
-  LaunchPlan plan = make_plan(scenario, LaunchSettings{
-                                            .bin_dir = agent_bin_dir(),
-                                            .run_dir = args.out.empty() ? default_run_dir(scenario) : std::filesystem::path(args.out),
-                                            .scenario_path = std::filesystem::absolute(args.scenario),
-                                            .config_path = args.config,
-                                            .domain = args.domain >= 0 ? args.domain : default_domain(),
-                                            .solo = args.solo,
-                                            .deterministic = args.deterministic,
-                                            .realtime = args.realtime,
-                                            .max_frames = args.frames,
-                                            .image_encoding = args.image_encoding,
-                                            .log_level = args.log_level,
-                                        });
+  LaunchPlan plan =
+      make_plan(scenario, LaunchSettings{
+                              .bin_dir = agent_bin_dir(),
+                              .run_dir = args.out.empty() ? default_run_dir(scenario) : std::filesystem::path(args.out),
+                              .scenario_path = std::filesystem::absolute(args.scenario),
+                              .config_path = args.config,
+                              .domain = args.domain >= 0 ? args.domain : default_domain(),
+                              .solo = args.solo,
+                              .deterministic = args.deterministic,
+                              .realtime = args.realtime,
+                              .max_frames = args.frames,
+                              .image_encoding = args.image_encoding,
+                              .log_level = args.log_level,
+                          });
   std::filesystem::create_directories(plan.run_dir);
   std::cerr << "parallax run: " << scenario.scenario.name << " — " << plan.agents.size() << " processes, DDS domain "
             << plan.domain << ", run folder " << plan.run_dir.string() << "\n";
@@ -123,7 +128,8 @@ int run_launcher(const RunArgs& args) {
       const auto& s = last_status[i];
       const std::string state = s.contains("state") ? s["state"].get<std::string>() : "";
       if (plan.agents[i].role == "human") {
-        if (!(s.contains("keyframes_sent") && s["keyframes_sent"].get<long long>() > 0) && state != "finished") return false;
+        if (!(s.contains("keyframes_sent") && s["keyframes_sent"].get<long long>() > 0) && state != "finished")
+          return false;
       } else if (state != "running" && state != "finished") {
         return false;
       }
@@ -149,8 +155,8 @@ int run_launcher(const RunArgs& args) {
     if (i == SIZE_MAX) return;
     exit_codes[i] = code;
     display.finished(plan.agents[i].name, code);
-    const bool expected_stop = services_stopping && plan.agents[i].stage == AgentStage::kService &&
-                               (code == 0 || code == 128 + SIGTERM);
+    const bool expected_stop =
+        services_stopping && plan.agents[i].stage == AgentStage::kService && (code == 0 || code == 128 + SIGTERM);
     if (code != 0 && !expected_stop && !interrupted) {
       ++failures;
       log().error("{} exited with code {} (log: {})", plan.agents[i].name, code,
@@ -195,8 +201,13 @@ int run_launcher(const RunArgs& args) {
   nlohmann::json agents = nlohmann::json::array();
   for (std::size_t i = 0; i < plan.agents.size(); ++i) {
     const auto& a = plan.agents[i];
-    agents.push_back({{"name", a.name}, {"role", a.role}, {"id", a.id}, {"mode", a.mode}, {"dir", a.dir},
-                      {"exit_code", exit_codes[i]}, {"argv", a.argv}});
+    agents.push_back({{"name", a.name},
+                      {"role", a.role},
+                      {"id", a.id},
+                      {"mode", a.mode},
+                      {"dir", a.dir},
+                      {"exit_code", exit_codes[i]},
+                      {"argv", a.argv}});
   }
   manifest["agents"] = agents;
   {
@@ -216,7 +227,8 @@ const CommandRegistrar kRun{Command{
     "run", "Launch every agent of a scenario as its own process, show progress, write and evaluate a run folder",
     [](CLI::App& sub) -> std::function<int()> {
       auto args = std::make_shared<RunArgs>();
-      sub.add_option("scenario", args->scenario, "Scenario file (protobuf text), e.g. deploy/scenarios/two_robots.pbtxt")
+      sub.add_option("scenario", args->scenario,
+                     "Scenario file (protobuf text), e.g. deploy/scenarios/two_robots.pbtxt")
           ->required()
           ->check(CLI::ExistingFile);
       sub.add_option("--out", args->out, "Run folder (default: runs/<scenario>-<UTC time>)");
@@ -225,10 +237,12 @@ const CommandRegistrar kRun{Command{
       sub.add_flag("--solo", args->solo, "Also run each robot without cooperation on the same frames, for comparison");
       sub.add_flag("--deterministic", args->deterministic,
                    "Repeatable results: robots wait (bounded) for each keyframe's update; humans publish ahead");
-      sub.add_flag("--realtime", args->realtime, "Pace every agent at the scenario's frame rate (default: as fast as possible)");
+      sub.add_flag("--realtime", args->realtime,
+                   "Pace every agent at the scenario's frame rate (default: as fast as possible)");
       sub.add_option("--domain", args->domain, "DDS domain id (default: derived from the process id, 1..200)")
           ->check(CLI::Range(0, 232));
-      sub.add_option("--frames", args->frames, "Limit every agent to its first N frames (0: all)")->check(CLI::NonNegativeNumber);
+      sub.add_option("--frames", args->frames, "Limit every agent to its first N frames (0: all)")
+          ->check(CLI::NonNegativeNumber);
       sub.add_option("--image-encoding", args->image_encoding, "Human keyframe images: raw, png or jpeg")
           ->check(CLI::IsMember({"raw", "png", "jpeg"}))
           ->capture_default_str();

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "command.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/config/scenario.hpp"
@@ -30,7 +31,8 @@ struct SimArgs {
 };
 
 int run_sim(const SimArgs& a) {
-  if (a.frames == 0 || a.frames < -1) throw ConfigError("--frames", "must be > 0 (got " + std::to_string(a.frames) + ")");
+  if (a.frames == 0 || a.frames < -1)
+    throw ConfigError("--frames", "must be > 0 (got " + std::to_string(a.frames) + ")");
   const config::ScenarioFile s = config::load_scenario(a.scenario);
   log().info("scenario {} ('{}'): {} agents", a.scenario, s.scenario.name, s.scenario.agents.size());
   log().debug("effective scenario:\n{}", s.effective_text);
@@ -60,8 +62,8 @@ int run_sim(const SimArgs& a) {
       writer.write(*f);
       const auto now = std::chrono::steady_clock::now();
       if (now - last_print > std::chrono::milliseconds(500) || writer.frames_written() == total) {
-        std::fprintf(stderr, "\r[%s] %lld/%lld frames", src.agent().name.c_str(), static_cast<long long>(writer.frames_written()),
-                     static_cast<long long>(total));
+        std::fprintf(stderr, "\r[%s] %lld/%lld frames", src.agent().name.c_str(),
+                     static_cast<long long>(writer.frames_written()), static_cast<long long>(total));
         std::fflush(stderr);
         last_print = now;
       }
@@ -76,17 +78,20 @@ int run_sim(const SimArgs& a) {
 }
 
 const CommandRegistrar kSim{Command{
-    "sim",
-    "Render every camera of a scenario into TUM RGB-D dataset folders OUT/<agent-name>/",
+    "sim", "Render every camera of a scenario into TUM RGB-D dataset folders OUT/<agent-name>/",
     [](CLI::App& sub) -> std::function<int()> {
       auto args = std::make_shared<SimArgs>();
-      sub.add_option("--scenario", args->scenario, "scenario file (idl/scenario.proto), e.g. deploy/scenarios/office.pbtxt")->required();
+      sub.add_option("--scenario", args->scenario,
+                     "scenario file (idl/scenario.proto), e.g. deploy/scenarios/office.pbtxt")
+          ->required();
       sub.add_option("--out", args->out, "output folder; one dataset folder per agent is written in it")->required();
       sub.add_flag("--depth", args->depth, "also write the exact depth maps (depth.txt, depth/)");
-      sub.add_option("--depth-format", args->depth_format, "png16: TUM 16-bit PNG, metres x 5000; tiff: 32-bit float metres (exact)")
+      sub.add_option("--depth-format", args->depth_format,
+                     "png16: TUM 16-bit PNG, metres x 5000; tiff: 32-bit float metres (exact)")
           ->check(CLI::IsMember({"png16", "tiff"}))
           ->capture_default_str();
-      sub.add_option("--frames", args->frames, "write at most N frames per agent (default: the scenario's frame count)");
+      sub.add_option("--frames", args->frames,
+                     "write at most N frames per agent (default: the scenario's frame count)");
       sub.add_option("--agent", args->agents, "only these agents (by name; repeatable)");
       return [args]() { return run_sim(*args); };
     }}};

@@ -15,6 +15,7 @@
 #include <memory>
 
 #include "command.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/config/ekf_config.hpp"
@@ -82,8 +83,10 @@ class Progress {
 };
 
 int run_slam(const SlamArgs& a) {
-  if (a.dataset.empty() == a.scenario.empty()) throw ConfigError("parallax slam", "give exactly one of --dataset or --scenario");
-  if (a.frames == 0 || a.frames < -1) throw ConfigError("--frames", "must be > 0 (got " + std::to_string(a.frames) + ")");
+  if (a.dataset.empty() == a.scenario.empty())
+    throw ConfigError("parallax slam", "give exactly one of --dataset or --scenario");
+  if (a.frames == 0 || a.frames < -1)
+    throw ConfigError("--frames", "must be > 0 (got " + std::to_string(a.frames) + ")");
   std::unique_ptr<dataset::FrameSource> source;
   std::unique_ptr<config::ScenarioFile> scenario;
   ekf::EkfOptions options;
@@ -126,8 +129,8 @@ int run_slam(const SlamArgs& a) {
   std::unique_ptr<slam::MonoSlam> slam;
   const auto& intrinsics = source->camera().intrinsics;
   const geometry::Camera cam(intrinsics);
-  const std::int64_t total = a.frames > 0 ? std::min<std::int64_t>(a.frames, source->size().value_or(a.frames))
-                                          : source->size().value_or(-1);
+  const std::int64_t total =
+      a.frames > 0 ? std::min<std::int64_t>(a.frames, source->size().value_or(a.frames)) : source->size().value_or(-1);
   Progress progress(total);
   const auto t0 = std::chrono::steady_clock::now();
   std::int64_t n = 0;
@@ -167,13 +170,15 @@ const CommandRegistrar kSlam{Command{
     "Inverse-depth monocular EKF SLAM on a TUM folder or a synthetic scenario robot; writes a SLAM output folder",
     [](CLI::App& sub) -> std::function<int()> {
       auto args = std::make_shared<SlamArgs>();
-      sub.add_option("--dataset", args->dataset, "TUM RGB-D convention folder (rgb.txt, rgb/, camera.pbtxt, [groundtruth.txt])");
+      sub.add_option("--dataset", args->dataset,
+                     "TUM RGB-D convention folder (rgb.txt, rgb/, camera.pbtxt, [groundtruth.txt])");
       sub.add_option("--scenario", args->scenario, "scenario file; runs on its robot rendered on the fly");
       sub.add_option("--agent", args->agent, "robot of the scenario (default: the first robot)");
       sub.add_option("--out", args->out, "output folder (trajectory.txt, map.csv, landmarks.csv, ...)")->required();
       sub.add_option("--config", args->config, "EKF options (protobuf text, idl/ekf.proto)");
       sub.add_option("--frames", args->frames, "process at most N frames");
-      sub.add_flag("--no-known-target", args->no_known_target, "ignore the scenario's known target (scale unobservable)");
+      sub.add_flag("--no-known-target", args->no_known_target,
+                   "ignore the scenario's known target (scale unobservable)");
       return [args]() { return run_slam(*args); };
     }}};
 

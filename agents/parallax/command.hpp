@@ -2,11 +2,11 @@
 /// Subcommand registry of the `parallax` CLI. Each cmd_<name>.cpp registers itself with a
 /// static CommandRegistrar; main() builds the CLI11 app from the registry. A command's run
 /// function returns the process exit code; ConfigError thrown from it becomes exit 2.
-#include <CLI/CLI.hpp>
-
 #include <functional>
 #include <string>
 #include <vector>
+
+#include <CLI/CLI.hpp>
 
 namespace parallax::cli {
 

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "launch.hpp"
+
 #include "parallax/base/log.hpp"
 #include "parallax/eval/map_metrics.hpp"
 #include "parallax/report/report.hpp"
@@ -123,7 +124,8 @@ void print_summary(const nlohmann::json& summary, std::ostream& out) {
   out << "\n"
       << std::left << std::setw(18) << "agent" << std::setw(6) << "mode" << std::right << std::setw(10) << "ATE [m]"
       << std::setw(11) << "ATE-S3 [m]" << std::setw(9) << "scale±" << std::setw(13) << "depth err[m]" << std::setw(12)
-      << "σ-conv [fr]" << std::setw(10) << "updates" << std::setw(11) << "kB/s sent" << "\n";
+      << "σ-conv [fr]" << std::setw(10) << "updates" << std::setw(11) << "kB/s sent"
+      << "\n";
   out << std::string(100, '-') << "\n";
   for (const auto& row : summary["agents"]) {
     out << std::left << std::setw(18) << row.value("name", "") << std::setw(6) << row.value("mode", "") << std::right
@@ -140,22 +142,24 @@ void print_summary(const nlohmann::json& summary, std::ostream& out) {
     auto ratio = [](double coop, double solo) {
       std::ostringstream os;
       os << std::fixed << std::setprecision(1);
-      if (coop > 0 && solo >= coop) os << solo / coop << "x lower";
-      else if (solo > 0 && coop > solo) os << coop / solo << "x HIGHER";
+      if (coop > 0 && solo >= coop)
+        os << solo / coop << "x lower";
+      else if (solo > 0 && coop > solo)
+        os << coop / solo << "x HIGHER";
       return os.str();
     };
     for (const auto& c : summary["comparisons"]) {
       out << "  robot " << c.value("robot_id", 0) << ": depth error ";
       if (c.contains("coop_paired_depth_error_m")) {
         const double a = c["coop_paired_depth_error_m"].get<double>(), b = c["solo_paired_depth_error_m"].get<double>();
-        out << cell(c, "coop_paired_depth_error_m", 4, " m") << " vs " << cell(c, "solo_paired_depth_error_m", 4, " m") << " ("
-            << ratio(a, b) << ", " << c.value("paired_landmarks", 0) << " landmarks)";
+        out << cell(c, "coop_paired_depth_error_m", 4, " m") << " vs " << cell(c, "solo_paired_depth_error_m", 4, " m")
+            << " (" << ratio(a, b) << ", " << c.value("paired_landmarks", 0) << " landmarks)";
       } else {
         out << "- (no landmark in both runs)";
       }
       if (c.contains("coop_ate_m") && c.contains("solo_ate_m")) {
-        out << "; trajectory error " << cell(c, "coop_ate_m", 3, " m") << " vs " << cell(c, "solo_ate_m", 3, " m") << " ("
-            << ratio(c["coop_ate_m"].get<double>(), c["solo_ate_m"].get<double>()) << ")";
+        out << "; trajectory error " << cell(c, "coop_ate_m", 3, " m") << " vs " << cell(c, "solo_ate_m", 3, " m")
+            << " (" << ratio(c["coop_ate_m"].get<double>(), c["solo_ate_m"].get<double>()) << ")";
       }
       out << "\n    at age";
       std::string coop_s, solo_s, ages_s;
@@ -175,10 +179,11 @@ void print_summary(const nlohmann::json& summary, std::ostream& out) {
       out << "; sigma < 5 % of depth after " << frames("coop_frames_to_5pct") << " vs " << frames("solo_frames_to_5pct")
           << " frames (median)\n";
       out << "    path length / true: " << cell(c, "coop_length_ratio", 3) << " vs " << cell(c, "solo_length_ratio", 3)
-          << "; cooperative updates " << c.value("updates_applied", 0LL) << " applied to " << c.value("with_coop_update", 0)
-          << " of " << c.value("coop_landmarks", 0) << " landmarks, " << c.value("updates_reverted", 0LL)
-          << " reverted, " << c.value("updates_refused", 0LL) << " refused";
-      if (c.value("corrupted_matches", 0LL) > 0) out << "; " << c.value("corrupted_matches", 0LL) << " matches corrupted by fault injection";
+          << "; cooperative updates " << c.value("updates_applied", 0LL) << " applied to "
+          << c.value("with_coop_update", 0) << " of " << c.value("coop_landmarks", 0) << " landmarks, "
+          << c.value("updates_reverted", 0LL) << " reverted, " << c.value("updates_refused", 0LL) << " refused";
+      if (c.value("corrupted_matches", 0LL) > 0)
+        out << "; " << c.value("corrupted_matches", 0LL) << " matches corrupted by fault injection";
       out << "\n";
     }
   }

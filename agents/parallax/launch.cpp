@@ -23,7 +23,9 @@ std::filesystem::path default_run_dir(const config::ScenarioFile& scenario) {
   return std::filesystem::path("runs") / (name + "-" + buf);
 }
 
-int default_domain() { return 1 + static_cast<int>(getpid() % 200); }
+int default_domain() {
+  return 1 + static_cast<int>(getpid() % 200);
+}
 
 LaunchPlan make_plan(const config::ScenarioFile& scenario, const LaunchSettings& s) {
   LaunchPlan plan;
@@ -39,11 +41,15 @@ LaunchPlan make_plan(const config::ScenarioFile& scenario, const LaunchSettings&
   }
   auto common = [&](const std::string& exe, const std::string& dir) {
     std::vector<std::string> argv{(s.bin_dir / exe).string(),
-                                  "--scenario", s.scenario_path.string(),
-                                  "--domain", std::to_string(s.domain),
-                                  "--out", (plan.run_dir / dir).string(),
+                                  "--scenario",
+                                  s.scenario_path.string(),
+                                  "--domain",
+                                  std::to_string(s.domain),
+                                  "--out",
+                                  (plan.run_dir / dir).string(),
                                   "--status-stdout",
-                                  "--log-level", s.log_level};
+                                  "--log-level",
+                                  s.log_level};
     if (!s.config_path.empty()) {
       argv.push_back("--config");
       argv.push_back(std::filesystem::absolute(s.config_path).string());

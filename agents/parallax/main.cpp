@@ -4,6 +4,7 @@
 #include <map>
 
 #include "command.hpp"
+
 #include "parallax/agent/isa_check.hpp"
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"

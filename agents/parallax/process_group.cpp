@@ -3,8 +3,6 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -12,9 +10,14 @@
 #include <stdexcept>
 #include <thread>
 
+#include <sys/prctl.h>
+#include <sys/wait.h>
+
 namespace parallax::cli {
 
-ProcessGroup::~ProcessGroup() { terminate_all(); }
+ProcessGroup::~ProcessGroup() {
+  terminate_all();
+}
 
 std::size_t ProcessGroup::spawn(const ChildSpec& spec) {
   if (spec.argv.empty()) throw std::runtime_error("spawn " + spec.name + ": empty argv");
@@ -156,6 +159,8 @@ void ProcessGroup::terminate_all(std::chrono::milliseconds grace) {
   }
 }
 
-bool ProcessGroup::running(std::size_t index) const { return !children_.at(index).exited; }
+bool ProcessGroup::running(std::size_t index) const {
+  return !children_.at(index).exited;
+}
 
 }  // namespace parallax::cli

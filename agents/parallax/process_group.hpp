@@ -7,12 +7,12 @@
 ///  * terminate_all() sends SIGTERM, waits up to a grace period, then SIGKILLs stragglers;
 ///  * the destructor calls terminate_all() and reaps every child.
 /// Each child's stdout is a pipe read line by line (status lines); stderr goes to a log file.
-#include <sys/types.h>
-
 #include <chrono>
 #include <functional>
 #include <string>
 #include <vector>
+
+#include <sys/types.h>
 
 namespace parallax::cli {
 

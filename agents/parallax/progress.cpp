@@ -2,8 +2,8 @@
 
 #include <unistd.h>
 
-#include <sstream>
 #include <iomanip>
+#include <sstream>
 
 namespace parallax::cli {
 
@@ -30,7 +30,9 @@ void ProgressDisplay::finished(const std::string& name, int exit_code) {
 std::string ProgressDisplay::line(const std::string& name) const {
   const auto& e = entries_.at(name);
   const auto& s = e.status;
-  auto num = [&](const char* key) -> long long { return s.contains(key) && s[key].is_number() ? s[key].get<long long>() : 0; };
+  auto num = [&](const char* key) -> long long {
+    return s.contains(key) && s[key].is_number() ? s[key].get<long long>() : 0;
+  };
   std::ostringstream os;
   os << std::left << std::setw(18) << name << " ";
   const std::string state = e.ended ? (e.exit_code == 0 ? "done" : "exit " + std::to_string(e.exit_code))
@@ -41,16 +43,18 @@ std::string ProgressDisplay::line(const std::string& name) const {
     const long long frames = num("frames"), total = num("total_frames");
     os << std::right << " frame " << std::setw(5) << frames;
     if (total > 0) os << "/" << std::setw(5) << std::left << total << std::right;
-    os << "  features " << std::setw(3) << num("features") << "  keyframes sent " << std::setw(4) << num("keyframes_sent")
-       << "  updates applied " << std::setw(4) << num("updates_applied");
-    if (s.contains("fps") && s["fps"].is_number()) os << "  " << std::fixed << std::setprecision(1) << s["fps"].get<double>() << " fps";
+    os << "  features " << std::setw(3) << num("features") << "  keyframes sent " << std::setw(4)
+       << num("keyframes_sent") << "  updates applied " << std::setw(4) << num("updates_applied");
+    if (s.contains("fps") && s["fps"].is_number())
+      os << "  " << std::fixed << std::setprecision(1) << s["fps"].get<double>() << " fps";
   } else if (role == "human") {
-    os << std::right << " frame " << std::setw(5) << num("frames") << "  keyframes sent " << std::setw(4) << num("keyframes_sent")
-       << "  " << std::fixed << std::setprecision(1) << (num("bytes_sent") / 1e6) << " MB sent";
+    os << std::right << " frame " << std::setw(5) << num("frames") << "  keyframes sent " << std::setw(4)
+       << num("keyframes_sent") << "  " << std::fixed << std::setprecision(1) << (num("bytes_sent") / 1e6)
+       << " MB sent";
   } else if (role == "initializer") {
-    os << std::right << " robot keyframes " << std::setw(4) << num("keyframes_received") << "  human keyframes " << std::setw(4)
-       << num("human_keyframes") << "  updates sent " << std::setw(4) << num("updates_sent") << "  matched "
-       << std::setw(5) << num("features_matched") << "  rejected msgs " << num("messages_rejected");
+    os << std::right << " robot keyframes " << std::setw(4) << num("keyframes_received") << "  human keyframes "
+       << std::setw(4) << num("human_keyframes") << "  updates sent " << std::setw(4) << num("updates_sent")
+       << "  matched " << std::setw(5) << num("features_matched") << "  rejected msgs " << num("messages_rejected");
   }
   return os.str();
 }

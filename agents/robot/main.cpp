@@ -1,16 +1,18 @@
 // parallax-robot: the robot agent (thin main; see robot_node.hpp).
+#include "robot_node.hpp"
+
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/cli.hpp"
 #include "parallax/agent/isa_check.hpp"
 #include "parallax/agent/sources.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/coop/scorer.hpp"
-#include "robot_node.hpp"
 
 int main(int argc, char** argv) {
   using namespace parallax;
-  CLI::App app{"parallax-robot: inverse-depth EKF monocular SLAM that publishes keyframes of uncertain features "
-               "and applies the cooperative landmark updates addressed to it"};
+  CLI::App app{
+      "parallax-robot: inverse-depth EKF monocular SLAM that publishes keyframes of uncertain features "
+      "and applies the cooperative landmark updates addressed to it"};
   agent::CommonArgs args;
   bool solo = false;
   agent::add_common_options(app, args, true);

@@ -46,7 +46,8 @@ RobotNode::RobotNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> 
       source_(std::move(source)),
       shutdown_(shutdown),
       slam_(source_->camera().intrinsics, options_.config.ekf, T_w_c0, std::move(known_points)) {
-  if (!options_.out_dir.empty()) recorder_.emplace(options_.out_dir.string(), options_.config.ekf.converged_sigma_ratio);
+  if (!options_.out_dir.empty())
+    recorder_.emplace(options_.out_dir.string(), options_.config.ekf.converged_sigma_ratio);
   if (!options_.solo) transport_ = std::make_unique<Transport>(options_.domain, options_.id, shutdown_.guard());
   status_ = std::make_unique<agent::StatusReporter>(transport_ ? &transport_->participant : nullptr, AgentRole::kRobot,
                                                     options_.id, options_.name, options_.status_stdout);
@@ -125,7 +126,8 @@ void RobotNode::apply_parked(std::int64_t frames, bool all) {
 }
 
 RobotKeyframe RobotNode::build_keyframe(const cv::Mat& gray, bool with_image) {
-  RobotKeyframe kf = slam::select_keyframe(slam_, options_.id, next_seq_, {options_.config.ekf.keyframe_sigma_ratio, -1});
+  RobotKeyframe kf =
+      slam::select_keyframe(slam_, options_.id, next_seq_, {options_.config.ekf.keyframe_sigma_ratio, -1});
   kf.image = gray;
   coop::describe_keyframe(kf, options_.describe, options_.config.keyframe_anchors);
   kf.image = with_image ? gray.clone() : cv::Mat();
@@ -139,7 +141,8 @@ void RobotNode::maybe_publish_keyframe(std::int64_t frame_index, const dataset::
   const bool with_image = options_.every_keyframe_image || (options_.config.keyframe_image_every > 0 &&
                                                             next_seq_ % options_.config.keyframe_image_every == 0);
   RobotKeyframe kf = build_keyframe(gray, with_image);
-  const auto uncertain = std::count_if(kf.features.begin(), kf.features.end(), [](const KeyframeFeature& f) { return !f.anchor; });
+  const auto uncertain =
+      std::count_if(kf.features.begin(), kf.features.end(), [](const KeyframeFeature& f) { return !f.anchor; });
   if (uncertain < options_.config.min_keyframe_features) return;
   transport_->keyframe_writer.write(*dds::to_msg(kf));
   if (recorder_) recorder_->on_keyframe(slam_, kf, frame.T_w_c, frame.depth);
@@ -179,10 +182,10 @@ int RobotNode::run() {
     if (options_.realtime) {
       const auto due = wall0 + std::chrono::nanoseconds(frame->stamp - *stamp0);
       while (std::chrono::steady_clock::now() < due && !shutdown_.requested()) {
-        poll_updates(true, std::chrono::duration_cast<std::chrono::milliseconds>(
-                               std::min<std::chrono::steady_clock::duration>(due - std::chrono::steady_clock::now(),
-                                                                             std::chrono::milliseconds(20))) +
-                               std::chrono::milliseconds(1));
+        poll_updates(
+            true, std::chrono::duration_cast<std::chrono::milliseconds>(std::min<std::chrono::steady_clock::duration>(
+                      due - std::chrono::steady_clock::now(), std::chrono::milliseconds(20))) +
+                      std::chrono::milliseconds(1));
       }
     }
     poll_updates(false, {});
@@ -278,8 +281,8 @@ int RobotNode::run() {
 
   status_->status().state = "finished";
   status_->publish(true);
-  log().info("robot {}: {} frames in {:.1f} s, {} keyframes sent, {} updates applied ({} features)", options_.id, frames,
-             duration_s, keyframes_sent_, updates_applied_, coop_features_applied_);
+  log().info("robot {}: {} frames in {:.1f} s, {} keyframes sent, {} updates applied ({} features)", options_.id,
+             frames, duration_s, keyframes_sent_, updates_applied_, coop_features_applied_);
   return 0;
 }
 

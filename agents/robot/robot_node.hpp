@@ -19,9 +19,9 @@
 
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/status.hpp"
+#include "parallax/coop/initializer.hpp"
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/dds/entity.hpp"
-#include "parallax/coop/initializer.hpp"
 #include "parallax/slam/mono_slam.hpp"
 #include "parallax/slam/recorder.hpp"
 
@@ -72,7 +72,7 @@ class RobotNode {
     std::int64_t frame;
     std::chrono::steady_clock::time_point at;
   };
-  std::map<KeyframeSeq, Sent> awaiting_;      ///< keyframes sent, update not yet received
+  std::map<KeyframeSeq, Sent> awaiting_;  ///< keyframes sent, update not yet received
   /// Deterministic mode: updates received but not yet applied, with their keyframe's frame.
   /// Each is applied just before frame (keyframe's frame + lag) — the same frame in every run —
   /// or, if it arrived later than that (the bounded wait timed out), before the next frame.
@@ -81,8 +81,8 @@ class RobotNode {
     LandmarkUpdate update;
   };
   std::map<KeyframeSeq, Parked> parked_;
-  std::set<KeyframeSeq> answered_;            ///< updates applied (duplicates ignored)
-  std::vector<double> latency_ms_;            ///< keyframe publish → update receipt
+  std::set<KeyframeSeq> answered_;                                 ///< updates applied (duplicates ignored)
+  std::vector<double> latency_ms_;                                 ///< keyframe publish → update receipt
   std::vector<std::pair<KeyframeSeq, std::int64_t>> applied_log_;  ///< (keyframe seq, frames processed at receipt)
   std::int64_t frames_processed_ = 0;
   void apply_update(const LandmarkUpdate& update);

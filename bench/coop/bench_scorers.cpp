@@ -28,14 +28,14 @@ namespace {
 struct Config {
   std::string name;
   coop::CoopOptions options;
-  int wire_bytes = 0;        ///< per feature, beyond the state (BRIEF descriptors always sent)
+  int wire_bytes = 0;  ///< per feature, beyond the state (BRIEF descriptors always sent)
   std::string wire_note;
 };
 
 std::vector<Config> configs() {
   std::vector<Config> c;
-  const int brief = 2 * 32 + 1;          // full + half BRIEF, flag
-  const int patches = 2 * 21 * 21 + 8;   // full + half 21×21 patches, sequence headers
+  const int brief = 2 * 32 + 1;         // full + half BRIEF, flag
+  const int patches = 2 * 21 * 21 + 8;  // full + half 21×21 patches, sequence headers
   const int sift = 128 + 4;
   auto add = [&](std::string name, auto&& set, int bytes, std::string note) {
     coop::CoopOptions o;  // every configuration from the seed's: BRIEF, no verification
@@ -46,15 +46,24 @@ std::vector<Config> configs() {
     set(o);
     c.push_back({std::move(name), o, bytes, std::move(note)});
   };
-  add("brief", [](coop::CoopOptions&) {}, brief, "BRIEF");
-  add("brief+lk", [](coop::CoopOptions& o) { o.lk.enabled = true; }, brief + patches, "BRIEF + patches");
-  add("patch_ncc", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc; }, brief + patches, "BRIEF + patches");
-  add("patch_ncc+lk", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc, o.lk.enabled = true; },
+  add(
+      "brief", [](coop::CoopOptions&) {}, brief, "BRIEF");
+  add(
+      "brief+lk", [](coop::CoopOptions& o) { o.lk.enabled = true; }, brief + patches, "BRIEF + patches");
+  add(
+      "patch_ncc", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc; }, brief + patches,
+      "BRIEF + patches");
+  add(
+      "patch_ncc+lk", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc, o.lk.enabled = true; },
       brief + patches, "BRIEF + patches");
-  add("patch_ncc+lk+back", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc, o.lk.enabled = o.back_match = true; },
+  add(
+      "patch_ncc+lk+back",
+      [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc, o.lk.enabled = o.back_match = true; },
       brief + patches, "+ robot image");
-  add("sift", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kSift; }, brief + sift, "BRIEF + SIFT");
-  add("sift+lk", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kSift, o.lk.enabled = true; },
+  add(
+      "sift", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kSift; }, brief + sift, "BRIEF + SIFT");
+  add(
+      "sift+lk", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kSift, o.lk.enabled = true; },
       brief + sift + patches, "BRIEF + SIFT + patches");
   return c;
 }
@@ -66,23 +75,31 @@ struct Scene {
 };
 
 std::vector<Scene> scenes(const std::vector<std::string>& wanted) {
-  auto want = [&](const std::string& n) { return wanted.empty() || std::find(wanted.begin(), wanted.end(), n) != wanted.end(); };
+  auto want = [&](const std::string& n) {
+    return wanted.empty() || std::find(wanted.begin(), wanted.end(), n) != wanted.end();
+  };
   coop::DescribeOptions d;
   d.sift_size = coop::SiftOptions{}.keypoint_size;
   const std::string dir = std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/";
   std::vector<Scene> s;
-  if (want("office")) s.push_back({"office", test::scenario_pairs(dir + "office.pbtxt", test::office_seed_frames(), d)});
+  if (want("office"))
+    s.push_back({"office", test::scenario_pairs(dir + "office.pbtxt", test::office_seed_frames(), d)});
   if (want("marker_wall"))
     s.push_back({"marker_wall", test::scenario_pairs(dir + "marker_wall.pbtxt", {{11, 0}, {11, 150}, {11, 300}}, d)});
   if (want("corridor"))
-    s.push_back({"corridor", test::scenario_pairs(dir + "corridor.pbtxt", {{11, 60}, {11, 200}, {11, 340}, {11, 480}, {11, 620}}, d)});
+    s.push_back({"corridor", test::scenario_pairs(dir + "corridor.pbtxt",
+                                                  {{11, 60}, {11, 200}, {11, 340}, {11, 480}, {11, 620}}, d)});
   if (want("office_reported"))
-    s.push_back({"office, reported pose", test::scenario_pairs(dir + "office.pbtxt", test::office_seed_frames(), d, 100, 0.3, true)});
+    s.push_back({"office, reported pose",
+                 test::scenario_pairs(dir + "office.pbtxt", test::office_seed_frames(), d, 100, 0.3, true)});
   if (want("corridor_reported"))
     s.push_back({"corridor, reported pose",
-                 test::scenario_pairs(dir + "corridor.pbtxt", {{11, 60}, {11, 200}, {11, 340}, {11, 480}, {11, 620}}, d, 100, 0.3, true)});
+                 test::scenario_pairs(dir + "corridor.pbtxt", {{11, 60}, {11, 200}, {11, 340}, {11, 480}, {11, 620}}, d,
+                                      100, 0.3, true)});
   if (want("photo_walls"))
-    s.push_back({"photo_walls", test::scenario_pairs(std::string(PARALLAX_SOURCE_DIR) + "/tests/coop/data/photo_walls.pbtxt", {{5, 60}, {5, 200}, {5, 340}, {5, 480}}, d)});
+    s.push_back(
+        {"photo_walls", test::scenario_pairs(std::string(PARALLAX_SOURCE_DIR) + "/tests/coop/data/photo_walls.pbtxt",
+                                             {{5, 60}, {5, 200}, {5, 340}, {5, 480}}, d)});
   if (test::real_data_available()) {
     if (want("aloe")) s.push_back({"real: aloe", {test::aloe_pair(d).pair}});
     if (want("graffiti")) s.push_back({"real: graffiti", {test::graffiti_pair(d).pair}});
@@ -119,9 +136,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> want_scenes, want_configs;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--out" && i + 1 < argc) out_path = argv[++i];
-    else if (a == "--scenes" && i + 1 < argc) want_scenes = split(argv[++i]);
-    else if (a == "--configs" && i + 1 < argc) want_configs = split(argv[++i]);
+    if (a == "--out" && i + 1 < argc)
+      out_path = argv[++i];
+    else if (a == "--scenes" && i + 1 < argc)
+      want_scenes = split(argv[++i]);
+    else if (a == "--configs" && i + 1 < argc)
+      want_configs = split(argv[++i]);
     else {
       std::cerr << "usage: bench_scorers [--out FILE.md] [--scenes a,b] [--configs a,b]\n";
       return 2;
@@ -134,12 +154,14 @@ int main(int argc, char** argv) {
         "features | bytes per feature |\n|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, test::ScorerScore> totals;
   for (const auto& cfg : configs()) {
-    if (!want_configs.empty() && std::find(want_configs.begin(), want_configs.end(), cfg.name) == want_configs.end()) continue;
+    if (!want_configs.empty() && std::find(want_configs.begin(), want_configs.end(), cfg.name) == want_configs.end())
+      continue;
     for (const auto& sc : all_scenes) {
       const test::ScorerScore s = test::evaluate(sc.pairs, cfg.options);
       totals[cfg.name].add(s);
       long long bytes = cfg.wire_bytes;
-      if (cfg.options.back_match) bytes += sc.image_bytes / std::max<long long>(1, s.features / static_cast<long long>(sc.pairs.size()));
+      if (cfg.options.back_match)
+        bytes += sc.image_bytes / std::max<long long>(1, s.features / static_cast<long long>(sc.pairs.size()));
       char line[512];
       std::snprintf(line, sizeof line, "| %s | %s | %s | %s | %lld / %lld | %.2f px | %.1f | %lld |\n", sc.name.c_str(),
                     cfg.name.c_str(), pct(s.precision()).c_str(), pct(s.recall()).c_str(), s.correct, s.initialized,
@@ -148,11 +170,13 @@ int main(int argc, char** argv) {
       std::cout << line << std::flush;
     }
   }
-  md << "\n| configuration (all scenes) | precision | recall | correct / initialized | ms per 100 features |\n|---|---|---|---|---|\n";
+  md << "\n| configuration (all scenes) | precision | recall | correct / initialized | ms per 100 features "
+        "|\n|---|---|---|---|---|\n";
   for (const auto& [name, s] : totals) {
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %s | %s | %lld / %lld | %.1f |\n", name.c_str(), pct(s.precision()).c_str(),
-                  pct(s.recall()).c_str(), s.correct, s.initialized, s.ms_per_100_features());
+    std::snprintf(line, sizeof line, "| %s | %s | %s | %lld / %lld | %.1f |\n", name.c_str(),
+                  pct(s.precision()).c_str(), pct(s.recall()).c_str(), s.correct, s.initialized,
+                  s.ms_per_100_features());
     md << line;
   }
   std::cout << "\n" << md.str().substr(md.str().find("| configuration (all")) << std::flush;

@@ -9,11 +9,8 @@
 // back, take it. Per-sample round-trip times are recorded: p50/p90/p99 counters (µs).
 // Throughput: bursts of 64 human keyframes (reliable keep-all), the echo process acks the
 // last one of each burst.
-#include <benchmark/benchmark.h>
-
 #include <signal.h>
 #include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -26,11 +23,15 @@
 #include <thread>
 #include <vector>
 
+#include <benchmark/benchmark.h>
+#include <sys/wait.h>
+
+#include "sample_data.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
-#include "sample_data.hpp"
 
 extern char** environ;
 
@@ -50,15 +51,21 @@ std::string name(const char* base, const std::string& what, const std::string& s
   return s;
 }
 
-Qos ping_qos() { return Qos::reliable_keep_last(1, 10s); }
-Qos flood_qos() { return Qos::reliable_keep_all(kBurst, 1, kBurst, 10s); }
+Qos ping_qos() {
+  return Qos::reliable_keep_last(1, 10s);
+}
+Qos flood_qos() {
+  return Qos::reliable_keep_all(kBurst, 1, kBurst, 10s);
+}
 
 /// The echo process.
 int run_pong(int domain, const std::string& sfx) {
   ShutdownSignal shutdown;
   Participant p(domain);
-  Topic<parallax_RobotKeyframe> rping(p, name(kRobotKeyframeTopic, "_ping", sfx)), rpong(p, name(kRobotKeyframeTopic, "_pong", sfx));
-  Topic<parallax_HumanKeyframe> hping(p, name(kHumanKeyframeTopic, "_ping", sfx)), hpong(p, name(kHumanKeyframeTopic, "_pong", sfx));
+  Topic<parallax_RobotKeyframe> rping(p, name(kRobotKeyframeTopic, "_ping", sfx)),
+      rpong(p, name(kRobotKeyframeTopic, "_pong", sfx));
+  Topic<parallax_HumanKeyframe> hping(p, name(kHumanKeyframeTopic, "_ping", sfx)),
+      hpong(p, name(kHumanKeyframeTopic, "_pong", sfx));
   Topic<parallax_HumanKeyframe> flood(p, name(kHumanKeyframeTopic, "_flood", sfx));
   Topic<parallax_AgentStatus> ack(p, name(kAgentStatusTopic, "_ack", sfx));
   Reader<parallax_RobotKeyframe> r_rping(p, rping, ping_qos());
@@ -136,7 +143,9 @@ bool wait_one(Reader<T>& r, WaitSet& ws, std::vector<Sample<T>>& buf) {
 void set_percentiles(benchmark::State& state, std::vector<double>& us) {
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
-  auto at = [&](double q) { return us[std::min(us.size() - 1, static_cast<std::size_t>(q * static_cast<double>(us.size())))]; };
+  auto at = [&](double q) {
+    return us[std::min(us.size() - 1, static_cast<std::size_t>(q * static_cast<double>(us.size())))];
+  };
   state.counters["p50_us"] = at(0.50);
   state.counters["p90_us"] = at(0.90);
   state.counters["p99_us"] = at(0.99);
@@ -144,8 +153,8 @@ void set_percentiles(benchmark::State& state, std::vector<double>& us) {
 
 /// Round trip of a wire sample. `convert`: also to_msg before writing and from_msg after.
 template <class T, class Domain, class MakeMsg>
-void round_trip(benchmark::State& state, Writer<T>& w, Reader<T>& r, const Domain& domain, MakeMsg make_msg, bool convert,
-                bool count_bytes) {
+void round_trip(benchmark::State& state, Writer<T>& w, Reader<T>& r, const Domain& domain, MakeMsg make_msg,
+                bool convert, bool count_bytes) {
   w.set_count_bytes(count_bytes);
   ReadCondition rc(r);
   WaitSet ws;
@@ -178,19 +187,31 @@ void round_trip(benchmark::State& state, Writer<T>& w, Reader<T>& r, const Domai
 
 void BM_RoundTripRobotKeyframe(benchmark::State& state) {
   const auto kf = test::make_robot_keyframe(1, kRobotFeatures);
-  round_trip(state, *g_rig->w_rping, *g_rig->r_rpong, kf, [](const RobotKeyframe& k) { return to_msg(k); },
-             state.range(0) != 0, state.range(1) != 0);
+  round_trip(
+      state, *g_rig->w_rping, *g_rig->r_rpong, kf, [](const RobotKeyframe& k) { return to_msg(k); },
+      state.range(0) != 0, state.range(1) != 0);
 }
-BENCHMARK(BM_RoundTripRobotKeyframe)->ArgNames({"convert", "count_bytes"})->Args({0, 1})->Args({0, 0})->Args({1, 1})
-    ->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_RoundTripRobotKeyframe)
+    ->ArgNames({"convert", "count_bytes"})
+    ->Args({0, 1})
+    ->Args({0, 0})
+    ->Args({1, 1})
+    ->UseRealTime()
+    ->MinTime(1.0);
 
 void BM_RoundTripHumanKeyframeRaw(benchmark::State& state) {
   const auto kf = test::make_human_keyframe(2);
-  round_trip(state, *g_rig->w_hping, *g_rig->r_hpong, kf, [](const HumanKeyframe& k) { return to_msg(k); },
-             state.range(0) != 0, state.range(1) != 0);
+  round_trip(
+      state, *g_rig->w_hping, *g_rig->r_hpong, kf, [](const HumanKeyframe& k) { return to_msg(k); },
+      state.range(0) != 0, state.range(1) != 0);
 }
-BENCHMARK(BM_RoundTripHumanKeyframeRaw)->ArgNames({"convert", "count_bytes"})->Args({0, 1})->Args({0, 0})->Args({1, 1})
-    ->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_RoundTripHumanKeyframeRaw)
+    ->ArgNames({"convert", "count_bytes"})
+    ->Args({0, 1})
+    ->Args({0, 0})
+    ->Args({1, 1})
+    ->UseRealTime()
+    ->MinTime(1.0);
 
 /// Baseline: the same entities driven through the raw C API (dds_write, a C waitset,
 /// dds_take with a loan + dds_return_loan): what common/dds adds is the difference.
@@ -268,11 +289,12 @@ void BM_ThroughputHumanKeyframeRaw(benchmark::State& state) {
     }
     if (!got) break;
   }
-  const double bytes = static_cast<double>(detail::CdrSizer(TopicTraits<parallax_HumanKeyframe>::descriptor()).size(msg.get()));
+  const double bytes =
+      static_cast<double>(detail::CdrSizer(TopicTraits<parallax_HumanKeyframe>::descriptor()).size(msg.get()));
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * kBurst);
   state.SetBytesProcessed(static_cast<std::int64_t>(static_cast<double>(state.iterations()) * kBurst * bytes));
-  state.counters["Gbit_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()) * kBurst * bytes * 8e-9,
-                                                    benchmark::Counter::kIsRate);
+  state.counters["Gbit_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * kBurst * bytes * 8e-9, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ThroughputHumanKeyframeRaw)->UseRealTime()->MinTime(1.0);
 
@@ -315,7 +337,12 @@ void BM_HumanKeyframeEncodeDecode(benchmark::State& state) {
   }
   state.counters["image_bytes"] = bytes;
 }
-BENCHMARK(BM_HumanKeyframeEncodeDecode)->ArgName("raw0_png1_jpeg2")->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_HumanKeyframeEncodeDecode)
+    ->ArgName("raw0_png1_jpeg2")
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMicrosecond);
 
 int run_benchmarks(int argc, char** argv) {
   const int domain = 20 + static_cast<int>(::getpid() % 60);

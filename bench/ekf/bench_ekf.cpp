@@ -2,16 +2,16 @@
 // map management) at 25/50/100/200 features, on frames rendered once from a synthetic room
 // (a camera sliding sideways 3 m from a textured wall, so N features stay in view), and the
 // cost of the EKF update alone (StateHelper::update with all N features measured).
-#include <benchmark/benchmark.h>
-
 #include <memory>
 #include <random>
 
-#include "parallax/slam/mono_slam.hpp"
+#include <benchmark/benchmark.h>
+
 #include "parallax/sim/renderer.hpp"
 #include "parallax/sim/scenario.hpp"
 #include "parallax/sim/trajectory.hpp"
 #include "parallax/sim/world.hpp"
+#include "parallax/slam/mono_slam.hpp"
 
 namespace {
 

@@ -14,26 +14,27 @@
 // quarter's p50 within 2× the first quarter's).
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <string>
 #include <fstream>
 #include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
+#include <string>
 #include <thread>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
+
+#include "../office_pair.hpp"
+#include "process_group.hpp"
 
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
-#include "process_group.hpp"
-#include "../office_pair.hpp"
 
 using namespace parallax;
 using Clock = std::chrono::steady_clock;
@@ -67,7 +68,8 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", seconds)->check(CLI::Range(1.0, 600.0));
   app.add_option("--features", features)->check(CLI::Range(1, 400));
   app.add_option("--sigma-pct", sigma_pct, "σ_ρ as % of ρ")->check(CLI::Range(1, 100));
-  app.add_option("--reported", reported, "1: the humans' noisy reported pose + covariance; 0: true pose")->check(CLI::Range(0, 1));
+  app.add_option("--reported", reported, "1: the humans' noisy reported pose + covariance; 0: true pose")
+      ->check(CLI::Range(0, 1));
   std::string config;
   app.add_option("--config", config, "agent configuration file passed to the initializer (idl/agent.proto)")
       ->check(CLI::ExistingFile);
@@ -80,8 +82,15 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(out);
   const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
   cli::ProcessGroup group;
-  std::vector<std::string> init_args{(bin / "parallax-initializer").string(), "--id", "900", "--domain",
-                                     std::to_string(domain), "--out", out.string(), "--log-level", "warn"};
+  std::vector<std::string> init_args{(bin / "parallax-initializer").string(),
+                                     "--id",
+                                     "900",
+                                     "--domain",
+                                     std::to_string(domain),
+                                     "--out",
+                                     out.string(),
+                                     "--log-level",
+                                     "warn"};
   if (!config.empty()) {
     init_args.push_back("--config");
     init_args.push_back(std::filesystem::absolute(config).string());
@@ -95,7 +104,8 @@ int main(int argc, char** argv) {
   dds::Writer<parallax_RobotKeyframe> robot_writer(participant, robot_topic, dds::robot_keyframe_qos());
   std::vector<std::unique_ptr<dds::Writer<parallax_HumanKeyframe>>> human_writers;
   for (int h = 0; h < humans; ++h) {
-    human_writers.push_back(std::make_unique<dds::Writer<parallax_HumanKeyframe>>(participant, human_topic, dds::human_keyframe_qos()));
+    human_writers.push_back(
+        std::make_unique<dds::Writer<parallax_HumanKeyframe>>(participant, human_topic, dds::human_keyframe_qos()));
   }
   std::vector<RobotLink> links(static_cast<std::size_t>(robots));
   for (int r = 0; r < robots; ++r) {
@@ -133,7 +143,8 @@ int main(int argc, char** argv) {
   const double period = 1.0 / rate;
   std::vector<double> next_human(static_cast<std::size_t>(humans)), next_robot(static_cast<std::size_t>(robots));
   for (int h = 0; h < humans; ++h) next_human[static_cast<std::size_t>(h)] = period * h / humans;
-  for (int r = 0; r < robots; ++r) next_robot[static_cast<std::size_t>(r)] = 0.5 + period * r / robots;  // after a human view
+  for (int r = 0; r < robots; ++r)
+    next_robot[static_cast<std::size_t>(r)] = 0.5 + period * r / robots;  // after a human view
   std::vector<KeyframeSeq> human_seq(static_cast<std::size_t>(humans), 0);
   long long sent = 0, answered = 0;
   auto now_s = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
@@ -197,13 +208,16 @@ int main(int argc, char** argv) {
   std::ifstream(out / "metrics.json") >> m;
   const double cpu = m.value("cpu_s", std::nan("")), dur = m.value("duration_s", std::nan(""));
   const bool kept_up = answered == sent && pct(last_q, 0.5) <= 2 * pct(first_q, 0.5);
-  std::printf("initializer load: %d robots + %d humans at %.1f keyframes/s each, %d features (σ_ρ %d %% of ρ), %s human pose, %.0f s\n",
-              robots, humans, rate, features, sigma_pct, reported ? "reported" : "true", seconds);
-  std::printf("  robot keyframes sent %lld, answered %lld; latency p50 %.1f ms, p90 %.1f, p99 %.1f, max %.1f "
-              "(first quarter p50 %.1f, last quarter p50 %.1f)\n",
-              sent, answered, pct(all, 0.5), pct(all, 0.9), pct(all, 0.99), pct(all, 1.0), pct(first_q, 0.5), pct(last_q, 0.5));
-  std::printf("  initializer: CPU %.2f s in %.2f s (%.0f %% of one core), max backlog %lld, human keyframes %lld\n", cpu, dur,
-              100 * cpu / dur, m.value("max_backlog", -1LL), m.value("human_keyframes", -1LL));
+  std::printf(
+      "initializer load: %d robots + %d humans at %.1f keyframes/s each, %d features (σ_ρ %d %% of ρ), %s human pose, "
+      "%.0f s\n",
+      robots, humans, rate, features, sigma_pct, reported ? "reported" : "true", seconds);
+  std::printf(
+      "  robot keyframes sent %lld, answered %lld; latency p50 %.1f ms, p90 %.1f, p99 %.1f, max %.1f "
+      "(first quarter p50 %.1f, last quarter p50 %.1f)\n",
+      sent, answered, pct(all, 0.5), pct(all, 0.9), pct(all, 0.99), pct(all, 1.0), pct(first_q, 0.5), pct(last_q, 0.5));
+  std::printf("  initializer: CPU %.2f s in %.2f s (%.0f %% of one core), max backlog %lld, human keyframes %lld\n",
+              cpu, dur, 100 * cpu / dur, m.value("max_backlog", -1LL), m.value("human_keyframes", -1LL));
   std::printf("  kept up: %s\n", kept_up ? "yes" : "no");
   return kept_up ? 0 : 3;
 }

@@ -17,7 +17,6 @@
 // Every robot keyframe re-sends the same features against the same human keyframe, so with
 // the alignment memory (remember_alignment, the default) every keyframe after the first
 // starts from the kept alignment: the favourable case.
-#include <benchmark/benchmark.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -31,13 +30,15 @@
 #include <thread>
 #include <vector>
 
+#include <benchmark/benchmark.h>
 #include <opencv2/core/utility.hpp>
+
+#include "../office_pair.hpp"
+#include "process_group.hpp"
 
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
-#include "process_group.hpp"
-#include "../office_pair.hpp"
 
 namespace parallax {
 namespace {
@@ -71,9 +72,15 @@ struct Rig {
   std::unique_ptr<dds::Writer<parallax_HumanKeyframe>> human_writer;
 
   Rig() {
-    const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
-    std::vector<std::string> args{(bin / "parallax-initializer").string(), "--id", std::to_string(kInitializer),
-                                  "--domain", std::to_string(domain), "--log-level", "info"};
+    const std::filesystem::path bin =
+        std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "bin";
+    std::vector<std::string> args{(bin / "parallax-initializer").string(),
+                                  "--id",
+                                  std::to_string(kInitializer),
+                                  "--domain",
+                                  std::to_string(domain),
+                                  "--log-level",
+                                  "info"};
     if (const char* config = std::getenv("PARALLAX_BENCH_INITIALIZER_CONFIG")) {
       args.push_back("--config");
       args.push_back(std::filesystem::absolute(config).string());
@@ -93,7 +100,8 @@ struct Rig {
     human_writer.reset();
     kf.human_id = kHuman + static_cast<AgentId>(next_human_seq++);
     kf.seq = 0;
-    human_writer = std::make_unique<dds::Writer<parallax_HumanKeyframe>>(participant, human_topic, dds::human_keyframe_qos());
+    human_writer =
+        std::make_unique<dds::Writer<parallax_HumanKeyframe>>(participant, human_topic, dds::human_keyframe_qos());
     human_writer->wait_for_readers(1, std::chrono::seconds(10));
     human_writer->write(*dds::to_msg(kf));
     return kf.human_id;

@@ -2,9 +2,9 @@
 // a marker wall 2), camera moving along a robot loop. Run with
 //   bench_sim --benchmark_repetitions=9 --benchmark_report_aggregates_only=true
 // and quote the median (single thread; the renderer never spawns threads).
-#include <benchmark/benchmark.h>
-
 #include <numbers>
+
+#include <benchmark/benchmark.h>
 
 #include "parallax/sim/renderer.hpp"
 
@@ -54,7 +54,9 @@ void render_loop(benchmark::State& state, const geometry::CameraIntrinsics& K) {
   }
 }
 
-void BM_RenderRoom20_Pinhole(benchmark::State& state) { render_loop(state, geometry::CameraIntrinsics{}); }
+void BM_RenderRoom20_Pinhole(benchmark::State& state) {
+  render_loop(state, geometry::CameraIntrinsics{});
+}
 
 void BM_RenderRoom20_RadTan(benchmark::State& state) {
   geometry::CameraIntrinsics K;

@@ -1,14 +1,15 @@
 // InitializerService (agents/common) on office.pbtxt pairs with the human's reported pose:
 // the alignment memory — a human keyframe's aligned pose kept per robot and used for that
 // robot's later keyframes.
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
-#include <cstdio>
+#include "sim_pair.hpp"
 
 #include "parallax/agent/initializer_service.hpp"
 #include "parallax/config/scenario.hpp"
 #include "parallax/geometry/so3.hpp"
-#include "sim_pair.hpp"
 
 namespace parallax::initializer {
 namespace {

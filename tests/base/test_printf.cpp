@@ -1,8 +1,8 @@
 // printf_string: the one printf-to-string helper (report, plots, scenario messages).
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <string>
+
+#include <gtest/gtest.h>
 
 #include "parallax/base/printf.hpp"
 

@@ -2,19 +2,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/config/camera_file.hpp"
 #include "parallax/geometry/so3.hpp"
-#include "test_support.hpp"
 
 namespace parallax::config {
 namespace {
 
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using test::error_of;
 using test::fresh_dir;
 using test::write_file;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 const char* kValid = R"(
 name: "head"
@@ -127,50 +128,66 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"cx missing", "intrinsics { fx: 500 fy: 500 cy: 1 }", "intrinsics.cx: is required"},
         BadCase{"fx nan", "intrinsics { fx: nan fy: 500 cx: 1 cy: 1 }", "intrinsics.fx: must be finite"},
         BadCase{"width zero", "intrinsics { width: 0 fx: 500 fy: 500 cx: 1 cy: 1 }", "intrinsics.width: must be > 0"},
-        BadCase{"civera with p1", "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\ndistortion { model: CIVERA_RADIAL k1: 0.1 p1: 0.01 }",
+        BadCase{"civera with p1",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\ndistortion { model: CIVERA_RADIAL k1: 0.1 p1: 0.01 }",
                 "distortion.p1"},
         BadCase{"none with k1", "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\ndistortion { k1: 0.1 }", "distortion.k1"},
-        BadCase{"distortion not invertible", "intrinsics { fx: 300 fy: 300 cx: 319.5 cy: 239.5 }\ndistortion { model: RADTAN k1: -2 }",
+        BadCase{"distortion not invertible",
+                "intrinsics { fx: 300 fy: 300 cx: 319.5 cy: 239.5 }\ndistortion { model: RADTAN k1: -2 }",
                 "distortion: is unusable"},
-        BadCase{"pose without source", "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { covariance { sigma: [1,1,1,1,1,1] } }",
+        BadCase{"pose without source",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { covariance { sigma: [1,1,1,1,1,1] } }",
                 "known_pose: needs a pose source"},
         BadCase{"non-unit quaternion",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { rotation { w: 1 x: 0.1 } } covariance { sigma: [1,1,1,1,1,1] } }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { rotation { w: 1 x: 0.1 } } "
+                "covariance { sigma: [1,1,1,1,1,1] } }",
                 "known_pose.fixed.rotation: is not a unit quaternion"},
         BadCase{"non-orthonormal matrix",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { matrix { rows: [1,0,0, 0,1,0.01, 0,0,1] } } covariance { sigma: [1,1,1,1,1,1] } }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { matrix { rows: [1,0,0, 0,1,0.01, "
+                "0,0,1] } } covariance { sigma: [1,1,1,1,1,1] } }",
                 "known_pose.fixed.matrix: is not orthonormal"},
         BadCase{"reflection matrix",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { matrix { rows: [1,0,0, 0,1,0, 0,0,-1] } } covariance { sigma: [1,1,1,1,1,1] } }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { matrix { rows: [1,0,0, 0,1,0, "
+                "0,0,-1] } } covariance { sigma: [1,1,1,1,1,1] } }",
                 "known_pose.fixed.matrix: has determinant -1"},
         BadCase{"matrix wrong size",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { matrix { rows: [1,0,0] } } covariance { sigma: [1,1,1,1,1,1] } }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { matrix { rows: [1,0,0] } } "
+                "covariance { sigma: [1,1,1,1,1,1] } }",
                 "known_pose.fixed.matrix.rows: must have 9 values"},
         BadCase{"translation inf",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { translation { y: inf } } covariance { sigma: [1,1,1,1,1,1] } }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { translation { y: inf } } covariance "
+                "{ sigma: [1,1,1,1,1,1] } }",
                 "known_pose.fixed.translation.y: must be finite"},
-        BadCase{"no covariance", "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } }", "known_pose.covariance: is required"},
-        BadCase{"sigma count", "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1] } }",
+        BadCase{"no covariance", "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } }",
+                "known_pose.covariance: is required"},
+        BadCase{"sigma count",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1] } }",
                 "known_pose.covariance.sigma: must have 6 values"},
-        BadCase{"negative sigma",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,-1,1] } }",
-                "known_pose.covariance.sigma[4]: must be a finite standard deviation"},
+        BadCase{
+            "negative sigma",
+            "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,-1,1] } }",
+            "known_pose.covariance.sigma[4]: must be a finite standard deviation"},
         BadCase{"both sigma and matrix",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,1,1] matrix: [1] } }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,1,1] "
+                "matrix: [1] } }",
                 "known_pose.covariance: needs exactly one"},
         BadCase{"matrix not PSD",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { matrix: [1,0,0,0,0,0, 0,1,0,0,0,0, 0,0,1,0,0,0, "
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { matrix: [1,0,0,0,0,0, "
+                "0,1,0,0,0,0, 0,0,1,0,0,0, "
                 "0,0,0,1,0,0, 0,0,0,0,1,2, 0,0,0,0,2,1] } }",
                 "known_pose.covariance.matrix: is not positive semi-definite"},
         BadCase{"matrix asymmetric",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { matrix: [1,0.5,0,0,0,0, 0,1,0,0,0,0, 0,0,1,0,0,0, "
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { matrix: "
+                "[1,0.5,0,0,0,0, 0,1,0,0,0,0, 0,0,1,0,0,0, "
                 "0,0,0,1,0,0, 0,0,0,0,1,0, 0,0,0,0,0,1] } }",
                 "known_pose.covariance.matrix: is not symmetric"},
         BadCase{"groundtruth missing",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { groundtruth: \"nope.txt\" covariance { sigma: [1,1,1,1,1,1] } }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { groundtruth: \"nope.txt\" covariance { "
+                "sigma: [1,1,1,1,1,1] } }",
                 "known_pose.groundtruth: names a file that does not exist"},
         BadCase{"negative offset",
-                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,1,1] } max_time_offset: -1 }",
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,1,1] "
+                "} max_time_offset: -1 }",
                 "known_pose.max_time_offset: must be >= 0"}),
     [](const ::testing::TestParamInfo<BadCase>& i) {
       std::string n = i.param.what;

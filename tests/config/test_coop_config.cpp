@@ -1,9 +1,10 @@
 // The cooperative initializer's options file (idl/coop.proto) ↔ coop::CoopOptions.
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/config/coop_config.hpp"
-#include "test_support.hpp"
 
 namespace parallax::config {
 namespace {

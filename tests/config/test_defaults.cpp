@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "proto_defaults.hpp"
+
 #include "parallax/config/coop_config.hpp"
 #include "parallax/config/coop_config_proto.hpp"
 #include "parallax/config/ekf_config.hpp"
@@ -12,7 +14,6 @@
 #include "parallax/config/proto_convert.hpp"
 #include "parallax/config/scenario.hpp"
 #include "parallax/sim/world.hpp"
-#include "proto_defaults.hpp"
 
 namespace parallax::config {
 namespace {

@@ -1,25 +1,25 @@
 // Scenario files: conversion onto sim::Scenario, every semantic error names its field, and
 // every shipped scenario in deploy/scenarios parses and validates.
+#include <filesystem>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
 #include <opencv2/imgcodecs.hpp>
 
-#include <filesystem>
+#include "test_support.hpp"
 
 #include "parallax/base/errors.hpp"
 #include "parallax/config/scenario.hpp"
-#include "test_support.hpp"
 
 namespace parallax::config {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using test::error_of;
 using test::fresh_dir;
 using test::write_file;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 // A small valid scenario; the error cases below each change one thing.
 const std::string kBase = R"(
@@ -102,7 +102,8 @@ TEST(Scenario, ConvertsOntoSimStructs) {
 
 TEST(Scenario, DefaultTextureSeedsDifferPerPrimitive) {
   const auto dir = fresh_dir();
-  const std::string text = replace(kBase, "  markers {", "  boxes { centre_w { x: -1.5 y: 1.5 } size { x: 0.3 y: 0.3 z: 0.3 } }\n  markers {");
+  const std::string text = replace(
+      kBase, "  markers {", "  boxes { centre_w { x: -1.5 y: 1.5 } size { x: 0.3 y: 0.3 z: 0.3 } }\n  markers {");
   const ScenarioFile s = load_scenario(write_file(dir / "t.pbtxt", text));
   ASSERT_EQ(s.scenario.world.boxes.size(), 2u);
   EXPECT_EQ(s.scenario.world.boxes[1].name, "box1");
@@ -114,7 +115,8 @@ TEST(Scenario, TextureImageResolvedRelativeToScenarioFile) {
   const auto dir = fresh_dir();
   fs::create_directories(dir / "textures");
   ASSERT_TRUE(cv::imwrite((dir / "textures" / "wood.png").string(), cv::Mat(64, 64, CV_8UC1, cv::Scalar(128))));
-  const std::string text = replace(kBase, "yaw: 0.2 }", "yaw: 0.2 texture { kind: IMAGE_FILE image_path: \"textures/wood.png\" } }");
+  const std::string text =
+      replace(kBase, "yaw: 0.2 }", "yaw: 0.2 texture { kind: IMAGE_FILE image_path: \"textures/wood.png\" } }");
   const ScenarioFile s = load_scenario(write_file(dir / "t.pbtxt", text));
   EXPECT_EQ(s.scenario.world.boxes[0].texture.kind, sim::TextureKind::kImageFile);
   EXPECT_TRUE(fs::equivalent(s.scenario.world.boxes[0].texture.image_path, dir / "textures" / "wood.png"));
@@ -161,23 +163,30 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"focal_zero", "fx: 250", "fx: 0", "agents[0] ('robot-1').intrinsics.fx: must be > 0 (got 0)"},
         BadCase{"focal_negative", "fy: 260", "fy: -260", "agents[1] ('human-1').intrinsics.fy: must be > 0 (got -260)"},
         BadCase{"camera_inside_box", "centre_w { x: 1.5 y: 0 } size { x: 0.5 y: 0.5 z: 0.5 }",
-                "centre_w { x: 0.8 y: 0 } size { x: 0.5 y: 0.5 z: 0.5 }", "agents[0] ('robot-1').trajectory: the camera is inside box 'crate'"},
-        BadCase{"texture_file_missing", "yaw: 0.2 }", "yaw: 0.2 texture { kind: IMAGE_FILE image_path: \"nope.png\" } }",
+                "centre_w { x: 0.8 y: 0 } size { x: 0.5 y: 0.5 z: 0.5 }",
+                "agents[0] ('robot-1').trajectory: the camera is inside box 'crate'"},
+        BadCase{"texture_file_missing", "yaw: 0.2 }",
+                "yaw: 0.2 texture { kind: IMAGE_FILE image_path: \"nope.png\" } }",
                 "world.boxes[0].texture.image_path: names a file that does not exist"},
         BadCase{"texture_path_without_kind", "yaw: 0.2 }", "yaw: 0.2 texture { image_path: \"a.png\" } }",
                 "world.boxes[0].texture.image_path: is set but kind is PROCEDURAL"},
-        BadCase{"frame_count_zero", "frame_count: 30", "frame_count: 0", "agents[0] ('robot-1').frame_count: must be > 0 (got 0)"},
-        BadCase{"frame_count_negative", "frame_count: 30", "frame_count: -5", "agents[0] ('robot-1').frame_count: must be > 0 (got -5)"},
+        BadCase{"frame_count_zero", "frame_count: 30", "frame_count: 0",
+                "agents[0] ('robot-1').frame_count: must be > 0 (got 0)"},
+        BadCase{"frame_count_negative", "frame_count: 30", "frame_count: -5",
+                "agents[0] ('robot-1').frame_count: must be > 0 (got -5)"},
         BadCase{"no_frame_count", "frame_count: 30", "", "agents[0] ('robot-1').frame_count: is required"},
         BadCase{"duplicate_id", "id: 101", "id: 1", "agents[1] ('human-1').id: duplicate agent id 1"},
-        BadCase{"duplicate_name", "name: \"human-1\"", "name: \"robot-1\"", "agents[1] ('robot-1').name: duplicate agent name"},
+        BadCase{"duplicate_name", "name: \"human-1\"", "name: \"robot-1\"",
+                "agents[1] ('robot-1').name: duplicate agent name"},
         BadCase{"missing_name", "name: \"robot-1\"", "", "agents[0].name: is required"},
         BadCase{"missing_id", "id: 1\n", "", "agents[0] ('robot-1').id: is required"},
         BadCase{"missing_intrinsics", "intrinsics { width: 320 height: 240 fx: 250 fy: 250 cx: 159.5 cy: 119.5 }", "",
                 "agents[0] ('robot-1').intrinsics: is required"},
         BadCase{"zero_speed", "speed: 0.4", "speed: 0", "agents[0] ('robot-1').trajectory.speed: must be > 0"},
-        BadCase{"bad_frame_rate", "frame_count: 30", "frame_count: 30 frame_rate_hz: -1", "agents[0] ('robot-1').frame_rate_hz: must be > 0"},
-        BadCase{"box_zero_size", "size { x: 0.5 y: 0.5 z: 0.5 }", "size { x: 0.5 y: 0 z: 0.5 }", "world.boxes[0] ('crate').size: every extent must be > 0"},
+        BadCase{"bad_frame_rate", "frame_count: 30", "frame_count: 30 frame_rate_hz: -1",
+                "agents[0] ('robot-1').frame_rate_hz: must be > 0"},
+        BadCase{"box_zero_size", "size { x: 0.5 y: 0.5 z: 0.5 }", "size { x: 0.5 y: 0 z: 0.5 }",
+                "world.boxes[0] ('crate').size: every extent must be > 0"},
         BadCase{"marker_id_range", "id: 4", "id: 60", "world.markers[0].id: must be in [0, 49]"},
         BadCase{"unknown_target_marker", "marker: \"m\"", "marker: \"nope\"",
                 "agents[0] ('robot-1').known_target.marker: names no marker of the world ('nope'; markers: 'm')"},
@@ -185,19 +194,23 @@ INSTANTIATE_TEST_SUITE_P(
                 "agents[1] ('human-1').known_target: is for robots only"},
         BadCase{"human_without_target", "end_xy { x: 1 y: -2 } target_w { x: 2 y: 0 z: 0.5 }", "end_xy { x: 1 y: -2 }",
                 "agents[1] ('human-1').trajectory.target_w: is required when look is AT_TARGET"},
-        BadCase{"keyframe_rate", "keyframe_rate_hz: 3", "keyframe_rate_hz: 0", "agents[1] ('human-1').keyframe_rate_hz: must be > 0"},
+        BadCase{"keyframe_rate", "keyframe_rate_hz: 3", "keyframe_rate_hz: 0",
+                "agents[1] ('human-1').keyframe_rate_hz: must be > 0"},
         BadCase{"ekf_config_missing", "frame_count: 30", "frame_count: 30 ekf_config: \"ekf/none.pbtxt\"",
                 "agents[0] ('robot-1').ekf_config: names a file that does not exist"},
-        BadCase{"camera_outside_room", "start_xy { x: -1 y: -2 }", "start_xy { x: -1 y: -4 }", "agents[1] ('human-1').trajectory: "},
-        BadCase{"distortion_not_invertible", "cy: 119.5 }\n  trajectory { path: ELLIPSE", "cy: 119.5 }\n  distortion { model: RADTAN k1: -3 }\n  trajectory { path: ELLIPSE",
+        BadCase{"camera_outside_room", "start_xy { x: -1 y: -2 }", "start_xy { x: -1 y: -4 }",
+                "agents[1] ('human-1').trajectory: "},
+        BadCase{"distortion_not_invertible", "cy: 119.5 }\n  trajectory { path: ELLIPSE",
+                "cy: 119.5 }\n  distortion { model: RADTAN k1: -3 }\n  trajectory { path: ELLIPSE",
                 "agents[0] ('robot-1').distortion: is unusable"}),
     [](const ::testing::TestParamInfo<BadCase>& i) { return std::string(i.param.what); });
 
 TEST(Scenario, EmptyWorldIsNamed) {
   const auto dir = fresh_dir();
-  const std::string text = replace(replace(replace(kBase, "  room { min_w { x: -3 y: -3 z: 0 } max_w { x: 3 y: 3 z: 2.5 } }\n", ""),
-                                           "  boxes { name: \"crate\" centre_w { x: 1.5 y: 0 } size { x: 0.5 y: 0.5 z: 0.5 } yaw: 0.2 }\n", ""),
-                                   "  markers { name: \"m\" id: 4 centre_w { x: 2.99 y: 0 z: 0.6 } yaw: 3.14159265358979 size: 0.4 }\n", "");
+  const std::string text = replace(
+      replace(replace(kBase, "  room { min_w { x: -3 y: -3 z: 0 } max_w { x: 3 y: 3 z: 2.5 } }\n", ""),
+              "  boxes { name: \"crate\" centre_w { x: 1.5 y: 0 } size { x: 0.5 y: 0.5 z: 0.5 } yaw: 0.2 }\n", ""),
+      "  markers { name: \"m\" id: 4 centre_w { x: 2.99 y: 0 z: 0.6 } yaw: 3.14159265358979 size: 0.4 }\n", "");
   const std::string no_target = replace(text, "  known_target { marker: \"m\" }\n", "");
   const std::string f = write_file(dir / "t.pbtxt", no_target);
   EXPECT_THAT(error_of<ConfigError>([&] { load_scenario(f); }), StartsWith(f + ": world: the world is empty"));
@@ -231,7 +244,8 @@ TEST(ShippedScenarios, AllParseAndValidate) {
 TEST(ShippedScenarios, MeetTheIssueRequirements) {
   const fs::path d = fs::path(PARALLAX_SOURCE_DIR) / "deploy" / "scenarios";
   auto count = [](const ScenarioFile& s, AgentRole r) {
-    return std::count_if(s.scenario.agents.begin(), s.scenario.agents.end(), [&](const sim::AgentSpec& a) { return a.role == r; });
+    return std::count_if(s.scenario.agents.begin(), s.scenario.agents.end(),
+                         [&](const sim::AgentSpec& a) { return a.role == r; });
   };
   for (const char* name : {"office.pbtxt", "two_robots.pbtxt", "marker_wall.pbtxt"}) {
     SCOPED_TRACE(name);

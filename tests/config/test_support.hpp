@@ -1,17 +1,18 @@
 #pragma once
 // Helpers for the config tests: temp files under PARALLAX_TEST_OUTPUT_DIR.
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include <gtest/gtest.h>
 
 namespace parallax::test {
 
 /// A fresh folder PARALLAX_TEST_OUTPUT_DIR/<suite>/<test>.
 inline std::filesystem::path fresh_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::filesystem::path d = std::filesystem::path(PARALLAX_TEST_OUTPUT_DIR) / "config" / info->test_suite_name() / info->name();
+  const std::filesystem::path d =
+      std::filesystem::path(PARALLAX_TEST_OUTPUT_DIR) / "config" / info->test_suite_name() / info->name();
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

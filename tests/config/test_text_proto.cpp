@@ -3,23 +3,25 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/config/text_proto.hpp"
 #include "parallax/proto/camera.pb.h"
-#include "test_support.hpp"
 
 namespace parallax::config {
 namespace {
 
-using ::testing::HasSubstr;
-using ::testing::StartsWith;
 using test::error_of;
 using test::fresh_dir;
 using test::write_file;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 TEST(TextProto, ParsesValidFile) {
   const auto dir = fresh_dir();
-  const auto f = write_file(dir / "ok.pbtxt", "name: \"cam\"\nintrinsics { width: 320 height: 240 fx: 250.5 fy: 251 cx: 159.5 cy: 119.5 }\n");
+  const auto f = write_file(
+      dir / "ok.pbtxt", "name: \"cam\"\nintrinsics { width: 320 height: 240 fx: 250.5 fy: 251 cx: 159.5 cy: 119.5 }\n");
   proto::CameraFile c;
   load_text_proto(f, c);
   EXPECT_EQ(c.name(), "cam");

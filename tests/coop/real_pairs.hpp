@@ -162,7 +162,8 @@ inline RealPair graffiti_pair(const coop::DescribeOptions& describe, int max_fea
   Mat3 R21;
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) R21(a, b) = Rs[static_cast<std::size_t>(chosen)].at<double>(a, b);
-  const Vec3 t21(ts[static_cast<std::size_t>(chosen)].at<double>(0) * dist, ts[static_cast<std::size_t>(chosen)].at<double>(1) * dist,
+  const Vec3 t21(ts[static_cast<std::size_t>(chosen)].at<double>(0) * dist,
+                 ts[static_cast<std::size_t>(chosen)].at<double>(1) * dist,
                  ts[static_cast<std::size_t>(chosen)].at<double>(2) * dist);
   const Vec3 n(ns[static_cast<std::size_t>(chosen)].at<double>(0), ns[static_cast<std::size_t>(chosen)].at<double>(1),
                ns[static_cast<std::size_t>(chosen)].at<double>(2));
@@ -178,7 +179,8 @@ inline RealPair graffiti_pair(const coop::DescribeOptions& describe, int max_fea
     const int x = static_cast<int>(std::lround(uv2.x())), y = static_cast<int>(std::lround(uv2.y()));
     if (x < 7 || y < 7 || x + 7 >= B.cols || y + 7 >= B.rows) return false;
     cv::Mat r;
-    cv::matchTemplate(B(cv::Rect(x - 7, y - 7, 15, 15)), warped(cv::Rect(x - 7, y - 7, 15, 15)), r, cv::TM_CCOEFF_NORMED);
+    cv::matchTemplate(B(cv::Rect(x - 7, y - 7, 15, 15)), warped(cv::Rect(x - 7, y - 7, 15, 15)), r,
+                      cv::TM_CCOEFF_NORMED);
     return r.at<float>(0) >= 0.8f;
   };
   for (const Vec2& uv : corners(A, 3 * max_features, 24)) {
@@ -205,7 +207,8 @@ struct ChessboardRig {
 
 inline std::vector<cv::Point2f> board_corners(const cv::Mat& img) {
   std::vector<cv::Point2f> c;
-  if (!cv::findChessboardCorners(img, cv::Size(9, 6), c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) return {};
+  if (!cv::findChessboardCorners(img, cv::Size(9, 6), c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+    return {};
   cv::cornerSubPix(img, c, cv::Size(11, 11), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01));
   return c;

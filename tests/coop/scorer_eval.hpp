@@ -36,7 +36,8 @@ inline ScorerScore evaluate_pair(const SimPair& p, const coop::CoopOptions& o, d
   const LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
   ScorerScore s;
   const MatchScore m = score(p, u, o.min_parallax_rad, tol_px);
-  s.initialized = m.initialized, s.correct = m.correct, s.eligible = m.eligible, s.eligible_correct = m.eligible_correct;
+  s.initialized = m.initialized, s.correct = m.correct, s.eligible = m.eligible,
+  s.eligible_correct = m.eligible_correct;
   s.features = static_cast<long long>(u.matches.size());
   s.ms = d.timings.total_ms;
   for (std::size_t i = 0; i < u.matches.size(); ++i) {
@@ -55,9 +56,10 @@ inline ScorerScore evaluate(const std::vector<SimPair>& pairs, const coop::CoopO
 
 /// The synthetic pairs of a scenario: for each (seed, frame), robot and human at the same
 /// frame, `features` features with σ_ρ = rel_sigma·ρ, the human's true pose.
-inline std::vector<SimPair> scenario_pairs(const std::string& path, const std::vector<std::pair<std::uint64_t, int>>& seed_frames,
-                                           const coop::DescribeOptions& describe, int features = 100, double rel_sigma = 0.3,
-                                           bool reported = false) {
+inline std::vector<SimPair> scenario_pairs(const std::string& path,
+                                           const std::vector<std::pair<std::uint64_t, int>>& seed_frames,
+                                           const coop::DescribeOptions& describe, int features = 100,
+                                           double rel_sigma = 0.3, bool reported = false) {
   auto file = config::load_scenario(path);
   std::vector<SimPair> out;
   std::uint64_t last_seed = ~0ull;

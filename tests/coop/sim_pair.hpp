@@ -22,17 +22,17 @@
 namespace parallax::test {
 
 struct FeatureTruth {
-  Vec3 p_w = Vec3::Zero();     ///< true point
-  Vec3 p_est_w = Vec3::Zero(); ///< the perturbed estimate given to the initializer
-  bool visible2 = false;       ///< visible in the human image (see file comment): eligible for recall
+  Vec3 p_w = Vec3::Zero();      ///< true point
+  Vec3 p_est_w = Vec3::Zero();  ///< the perturbed estimate given to the initializer
+  bool visible2 = false;        ///< visible in the human image (see file comment): eligible for recall
   /// The true point projects into the human image (at any distance from its edge) and is not
   /// occluded there: a match within the tolerance of uv2 is correct.
   bool seen2 = false;
   /// false: the ground truth does not hold here (a real pair's model is known to fail), the
   /// feature is left out of precision and recall.
   bool judged = true;
-  Vec2 uv2 = Vec2::Zero();     ///< true projection in the human image
-  double parallax_rad = 0.0;   ///< true parallax angle between the two camera centres
+  Vec2 uv2 = Vec2::Zero();    ///< true projection in the human image
+  double parallax_rad = 0.0;  ///< true parallax angle between the two camera centres
 };
 
 struct SimPair {
@@ -46,10 +46,10 @@ struct SimPairOptions {
   int robot_frame = 0;
   int human_frame = 0;
   int max_features = 100;
-  double rel_sigma = 0.3;         ///< σ_ρ / ρ
-  std::uint64_t seed = 1;         ///< depth perturbation
+  double rel_sigma = 0.3;            ///< σ_ρ / ρ
+  std::uint64_t seed = 1;            ///< depth perturbation
   bool reported_human_pose = false;  ///< true: the human's noisy reported pose + covariance
-  int border = 24;                ///< features and visibility this far from the image edges
+  int border = 24;                   ///< features and visibility this far from the image edges
   /// Keep only features whose true point satisfies this (e.g. "on the marker wall").
   std::function<bool(const Vec3&)> keep;
 };
@@ -136,7 +136,8 @@ inline SimPair make_sim_pair(const sim::Scenario& scenario, const std::shared_pt
                                                  hf.T_w_c.translation(), o.rel_sigma, g(rng), t);
     const Vec3 Pc2 = T_h_w * P;
     if (cam2.project(Pc2, t.uv2) && cam2.in_image(t.uv2, 0.5)) {
-      const float z2 = hf.depth.at<float>(static_cast<int>(std::round(t.uv2.y())), static_cast<int>(std::round(t.uv2.x())));
+      const float z2 =
+          hf.depth.at<float>(static_cast<int>(std::round(t.uv2.y())), static_cast<int>(std::round(t.uv2.x())));
       t.seen2 = z2 > 0 && std::abs(z2 - Pc2.z()) < 0.01 * Pc2.z();
       t.visible2 = t.seen2 && cam2.in_image(t.uv2, o.border);
     }

@@ -1,15 +1,16 @@
-// The seed's experiment (its result: 12 of 30 discarded) on marker_wall.pbtxt: 30 robot features on the marker wall (the plane
-// x = 3) with perturbed depths; those inside the common region are matched in the human
-// keyframe and triangulated; the corrected points lie on the plane.
-#include <gtest/gtest.h>
+// The seed's experiment (its result: 12 of 30 discarded) on marker_wall.pbtxt: 30 robot features on the marker wall
+// (the plane x = 3) with perturbed depths; those inside the common region are matched in the human keyframe and
+// triangulated; the corrected points lie on the plane.
+#include <iostream>
 
 #include <Eigen/SVD>
-#include <iostream>
+#include <gtest/gtest.h>
+
+#include "sim_pair.hpp"
 
 #include "parallax/config/scenario.hpp"
 #include "parallax/coop/draw.hpp"
 #include "parallax/geometry/so3.hpp"
-#include "sim_pair.hpp"
 
 using namespace parallax;
 
@@ -79,12 +80,14 @@ TEST(AccuracyMarkerWall, CorrectedFeaturesLieOnTheMarkerPlane) {
         if (d.status_counts[k]) std::cout << " " << to_string(static_cast<MatchStatus>(k)) << "=" << d.status_counts[k];
       }
       const double rms_after = after.size() >= 3 ? plane_fit_rms(after) : std::nan("");
-      std::cout << "; plane RMS before " << rms_before << " m, after " << rms_after << " m (x"
-                << rms_before / rms_after << "), max 3-D error " << max_err << " m\n";
+      std::cout << "; plane RMS before " << rms_before << " m, after " << rms_after << " m (x" << rms_before / rms_after
+                << "), max 3-D error " << max_err << " m\n";
       if (reported) {
         const auto& vd = d.views.at(0);
-        const Vec3 err_before = geometry::so3_log(p.T_w_human_true.rotation() * p.human.pose.T_w_c.rotation().transpose());
-        const Vec3 err_after = geometry::so3_log(p.T_w_human_true.rotation() * u.views.at(0).pose.T_w_c.rotation().transpose());
+        const Vec3 err_before =
+            geometry::so3_log(p.T_w_human_true.rotation() * p.human.pose.T_w_c.rotation().transpose());
+        const Vec3 err_after =
+            geometry::so3_log(p.T_w_human_true.rotation() * u.views.at(0).pose.T_w_c.rotation().transpose());
         std::cout << "    alignment: " << (vd.aligned ? "applied" : "not applied") << ", " << vd.align_inliers << "/"
                   << vd.align_matches << " matches, residual " << vd.align_residual_px << " px; rotation error "
                   << err_before.norm() * 1e3 << " -> " << err_after.norm() * 1e3 << " mrad, position error "
@@ -121,7 +124,8 @@ TEST(Initializer, PreparedViewsGiveTheSameUpdate) {
     initialized += a.matches[i].status == MatchStatus::kInitialized;
   }
   EXPECT_GT(initialized, 10);
-  const auto small = std::make_shared<const coop::ViewImage>(coop::prepare_view_image(cv::Mat(10, 10, CV_8UC1, cv::Scalar(1)), o));
+  const auto small =
+      std::make_shared<const coop::ViewImage>(coop::prepare_view_image(cv::Mat(10, 10, CV_8UC1, cv::Scalar(1)), o));
   EXPECT_THROW(coop::initialize(p.robot, views, {small}, o), std::invalid_argument);
   EXPECT_THROW(coop::initialize(p.robot, views, {image, image}, o), std::invalid_argument);
 }

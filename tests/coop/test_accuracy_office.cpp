@@ -1,18 +1,18 @@
 // Precision and recall on office.pbtxt (5 seeds × 2 keyframe pairs) with ground truth from
 // the exact depth maps, and the comparison with what a user would otherwise do: OpenCV ORB on
 // both images, brute-force Hamming matching (cross-check), and an epipolar-distance check.
-#include <gtest/gtest.h>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 
+#include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 
+#include "sim_pair.hpp"
+
 #include "parallax/config/scenario.hpp"
 #include "parallax/geometry/so3.hpp"
-#include "sim_pair.hpp"
 
 using namespace parallax;
 
@@ -71,8 +71,8 @@ OrbResult orb_pipeline(const test::SimPair& p, const cv::Mat& depth1) {
 
 /// The office keyframe pair at `frame` (robot and human), `max_features` robot features with
 /// σ_ρ = 0.3 ρ and depth perturbation `seed`; the human's true or reported pose.
-test::SimPair office_pair(const sim::Scenario& scenario, const std::shared_ptr<const sim::Renderer>& renderer, int frame,
-                          std::uint64_t seed, bool reported = false, int max_features = 100) {
+test::SimPair office_pair(const sim::Scenario& scenario, const std::shared_ptr<const sim::Renderer>& renderer,
+                          int frame, std::uint64_t seed, bool reported = false, int max_features = 100) {
   test::SimPairOptions so;
   so.robot_frame = so.human_frame = frame;
   so.max_features = max_features;
@@ -115,9 +115,9 @@ OfficeResult run_office(const coop::CoopOptions& o = {}) {
       orb_total.with_truth += orb.with_truth;
       orb_ms += orb.ms;
       ++pairs;
-      std::cout << "[ office ] seed " << seed << " frame " << frame << ": features " << u.matches.size() << ", eligible "
-                << s.eligible << ", initialized " << s.initialized << " (correct " << s.correct << ", eligible correct "
-                << s.eligible_correct << "); statuses:";
+      std::cout << "[ office ] seed " << seed << " frame " << frame << ": features " << u.matches.size()
+                << ", eligible " << s.eligible << ", initialized " << s.initialized << " (correct " << s.correct
+                << ", eligible correct " << s.eligible_correct << "); statuses:";
       for (int k = 0; k < kMatchStatusCount; ++k) {
         if (d.status_counts[k]) std::cout << " " << to_string(static_cast<MatchStatus>(k)) << "=" << d.status_counts[k];
       }
@@ -129,8 +129,9 @@ OfficeResult run_office(const coop::CoopOptions& o = {}) {
   const double recall = ours.eligible ? double(ours.eligible_correct) / ours.eligible : 0.0;
   const double orb_precision = orb_total.with_truth ? double(orb_total.correct) / orb_total.with_truth : 0.0;
   std::cout << "[ office ] ours: precision " << 100 * precision << "% (" << ours.correct << "/" << ours.initialized
-            << "), recall " << 100 * recall << "% (" << ours.eligible_correct << "/" << ours.eligible << "), search pixels per feature "
-            << double(ours.pixels) / ours.features << " of " << 640 * 480 << ", mean time " << ours.ms / pairs << " ms\n";
+            << "), recall " << 100 * recall << "% (" << ours.eligible_correct << "/" << ours.eligible
+            << "), search pixels per feature " << double(ours.pixels) / ours.features << " of " << 640 * 480
+            << ", mean time " << ours.ms / pairs << " ms\n";
   std::cout << "[ office ] ORB+BF+epipolar: precision " << 100 * orb_precision << "% (" << orb_total.correct << "/"
             << orb_total.with_truth << "), " << double(orb_total.matches) / pairs << " matches per pair, mean time "
             << orb_ms / pairs << " ms\n";
@@ -143,7 +144,7 @@ OfficeResult run_office(const coop::CoopOptions& o = {}) {
 // a fraction of a percent of image 2 (the seed's objective 2), and the comparison is printed.
 TEST(AccuracyOffice, SearchSpaceAndOrbComparison) {
   const OfficeResult r = run_office();
-  ASSERT_GE(r.eligible, 500);              // ground truth: enough features visible in both views
+  ASSERT_GE(r.eligible, 500);  // ground truth: enough features visible in both views
   EXPECT_LT(r.pixels_per_feature, 0.01 * 640 * 480);
   EXPECT_GT(r.precision, 0.0);
 }
@@ -180,7 +181,8 @@ TEST(AccuracyOffice, CoarseToFineFindsWhatTheExhaustiveSearchFinds) {
     file.scenario.seed = seed;
     auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
     for (bool reported : {false, true}) {
-      const test::SimPair p = office_pair(file.scenario, renderer, 60 * static_cast<int>(seed) + 300, seed * 1000 + 7, reported);
+      const test::SimPair p =
+          office_pair(file.scenario, renderer, 60 * static_cast<int>(seed) + 300, seed * 1000 + 7, reported);
       coop::CoopDiagnostics df, dc;
       const LandmarkUpdate uf = coop::initialize(p.robot, p.human, fine, &df);
       const LandmarkUpdate uc = coop::initialize(p.robot, p.human, coarse, &dc);
@@ -218,11 +220,13 @@ TEST(AccuracyOffice, ViewAlignmentShrinksTheSearchAndKeepsTheMatches) {
   for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
     file.scenario.seed = seed;
     auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
-    const test::SimPair p = office_pair(file.scenario, renderer, 60 * static_cast<int>(seed) + 300, seed * 1000 + 11, true);
+    const test::SimPair p =
+        office_pair(file.scenario, renderer, 60 * static_cast<int>(seed) + 300, seed * 1000 + 11, true);
     coop::CoopDiagnostics dp, da;
     const LandmarkUpdate up = coop::initialize(p.robot, p.human, plain, &dp);
     const LandmarkUpdate ua = coop::initialize(p.robot, p.human, aligned, &da);
-    const test::MatchScore sp = test::score(p, up, plain.min_parallax_rad), sa = test::score(p, ua, aligned.min_parallax_rad);
+    const test::MatchScore sp = test::score(p, up, plain.min_parallax_rad),
+                           sa = test::score(p, ua, aligned.min_parallax_rad);
     correct_plain += sp.correct;
     correct_aligned += sa.correct;
     wrong_plain += sp.initialized - sp.correct;
@@ -236,7 +240,8 @@ TEST(AccuracyOffice, ViewAlignmentShrinksTheSearchAndKeepsTheMatches) {
     for (const auto& t : p.truth) {
       Vec2 a, b, c;
       if (!t.visible2 || !cam2.project(p.human.pose.T_w_c.inverse() * t.p_w, a) ||
-          !cam2.project(ua.views.at(0).pose.T_w_c.inverse() * t.p_w, b) || !cam2.project(p.T_w_human_true.inverse() * t.p_w, c)) {
+          !cam2.project(ua.views.at(0).pose.T_w_c.inverse() * t.p_w, b) ||
+          !cam2.project(p.T_w_human_true.inverse() * t.p_w, c)) {
         continue;
       }
       e_rep += (a - c).norm();
@@ -316,8 +321,10 @@ TEST(AccuracyOffice, HalfResolutionDescriptorWinsWhereTheViewShrinksThePatch) {
       }
     }
   }
-  std::printf("[ office ] true-pixel cost <= %d: scale < 0.5 (%d features): full %d, half %d; scale >= 0.6 (%d): full %d, "
-              "half %d\n", o.max_cost, small, small_full, small_half, large, large_full, large_half);
+  std::printf(
+      "[ office ] true-pixel cost <= %d: scale < 0.5 (%d features): full %d, half %d; scale >= 0.6 (%d): full %d, "
+      "half %d\n",
+      o.max_cost, small, small_full, small_half, large, large_full, large_half);
   ASSERT_GE(small, 50);
   ASSERT_GE(large, 50);
   EXPECT_GE(small_half, 1.5 * small_full);
@@ -342,8 +349,8 @@ TEST(AccuracyOffice, ScaleSelectionRaisesRecall) {
 
 // Anchors (KeyframeFeature::anchor): a robot keyframe with only 6 uncertain features cannot
 // align the human's reported pose (align_min_matches 8); with 40 converged map features added
-// as anchors (all of them taking part: align_features 40) it can. Anchors are answered kAnchor (never initialized), and the uncertain
-// features are then matched in a narrower band against a pose closer to the truth.
+// as anchors (all of them taking part: align_features 40) it can. Anchors are answered kAnchor (never initialized), and
+// the uncertain features are then matched in a narrower band against a pose closer to the truth.
 TEST(AccuracyOffice, AnchorsAlignASmallKeyframe) {
   auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
   auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
@@ -382,9 +389,11 @@ TEST(AccuracyOffice, AnchorsAlignASmallKeyframe) {
   }
   EXPECT_EQ(da.status_counts[static_cast<int>(MatchStatus::kAnchor)], 40);
   for (std::size_t i = 0; i < 6; ++i) EXPECT_NE(ua.matches[i].status, MatchStatus::kAnchor);
-  std::printf("[ anchors ] 6 uncertain features: band %.2f px with 40 anchors (aligned, %d inliers), %.2f px without; "
-              "rotation error %.4f vs %.4f rad\n", band(da, 6), da.views[0].align_inliers, band(ds, 6),
-              rot_err(ua.views[0].pose.T_w_c), rot_err(us.views[0].pose.T_w_c));
+  std::printf(
+      "[ anchors ] 6 uncertain features: band %.2f px with 40 anchors (aligned, %d inliers), %.2f px without; "
+      "rotation error %.4f vs %.4f rad\n",
+      band(da, 6), da.views[0].align_inliers, band(ds, 6), rot_err(ua.views[0].pose.T_w_c),
+      rot_err(us.views[0].pose.T_w_c));
   EXPECT_LT(band(da, 6), 0.5 * band(ds, 6));
   EXPECT_LT(rot_err(ua.views[0].pose.T_w_c), 0.5 * rot_err(us.views[0].pose.T_w_c));
   // The view score counts only the features to initialize.

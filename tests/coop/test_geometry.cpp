@@ -1,11 +1,11 @@
 // Geometry of the cooperative initializer with hand-built cameras: pyramids, common region,
 // search intervals, projected segments and their discretisation, the exact parallax region.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <set>
+
+#include <gtest/gtest.h>
 
 #include "parallax/coop/polytope.hpp"
 #include "parallax/coop/search_space.hpp"
@@ -133,8 +133,8 @@ TEST(CommonRegion, CamerasLookingAwayHaveNoCommonRegion) {
 
 TEST(CommonRegion, RayClipping) {
   const Camera cam(square90());
-  const CommonRegion r = common_region(cam, SE3(Quat::Identity(), Vec3::Zero()), cam,
-                                       SE3(Quat::Identity(), Vec3(1, 0, 0)), kPhi4);
+  const CommonRegion r =
+      common_region(cam, SE3(Quat::Identity(), Vec3::Zero()), cam, SE3(Quat::Identity(), Vec3(1, 0, 0)), kPhi4);
   // The optical axis of camera 1: x = 0 needs 1 − z ≤ 0, i.e. z ≥ 1; leaves at z = 4.
   const auto in = r.polytope.clip_ray(Vec3::Zero(), Vec3::UnitZ());
   ASSERT_TRUE(in);
@@ -147,12 +147,13 @@ TEST(CommonRegion, RayClipping) {
 TEST(SearchSpace, FeatureRayFromInverseDepthAndXyz) {
   KeyframeFeature f;
   f.inverse_depth << 0.1, 0.2, 0.3, 0.4, -0.2, 0.5;  // depth 2
-  f.inverse_depth_cov(5, 5) = 0.01;                    // σ_ρ = 0.1
+  f.inverse_depth_cov(5, 5) = 0.01;                  // σ_ρ = 0.1
   const auto r = feature_ray(f, Vec3::Zero(), 2.0);
   ASSERT_TRUE(r);
   EXPECT_NEAR(r->dir.norm(), 1.0, 1e-15);
-  EXPECT_TRUE(r->at(2.0).isApprox(Vec3(0.1, 0.2, 0.3) + 2.0 * Vec3(std::cos(-0.2) * std::sin(0.4), std::sin(0.2),
-                                                                   std::cos(-0.2) * std::cos(0.4)), 1e-12));
+  EXPECT_TRUE(r->at(2.0).isApprox(
+      Vec3(0.1, 0.2, 0.3) + 2.0 * Vec3(std::cos(-0.2) * std::sin(0.4), std::sin(0.2), std::cos(-0.2) * std::cos(0.4)),
+      1e-12));
   EXPECT_NEAR(r->t_lo, 1.0 / 0.7, 1e-12);
   EXPECT_NEAR(r->t_hi, 1.0 / 0.3, 1e-12);
   // ρ − kσ ≤ 0: to infinity.
@@ -179,8 +180,8 @@ TEST(SearchSpace, FeatureRayFromInverseDepthAndXyz) {
 
 TEST(SearchSpace, ThreeModes) {
   const Camera cam(square90());
-  const CommonRegion r = common_region(cam, SE3(Quat::Identity(), Vec3::Zero()), cam,
-                                       SE3(Quat::Identity(), Vec3(1, 0, 0)), kPhi4);
+  const CommonRegion r =
+      common_region(cam, SE3(Quat::Identity(), Vec3::Zero()), cam, SE3(Quat::Identity(), Vec3(1, 0, 0)), kPhi4);
   FeatureRay ray;  // the optical axis, region [1, 4]
   ray.t_hat = 2.0;
   ray.t_lo = 1.5;
@@ -260,7 +261,8 @@ TEST(SearchSpace, SegmentEndPointsAreTheExactProjections) {
       Vec2 uv;
       ASSERT_TRUE(cam2.project(T2.inverse() * ray.at(t), uv));
       double d = 1e9;
-      for (std::size_t k = 0; k + 1 < seg->polyline.size(); ++k) d = std::min(d, dist_to_segment(uv, seg->polyline[k], seg->polyline[k + 1]));
+      for (std::size_t k = 0; k + 1 < seg->polyline.size(); ++k)
+        d = std::min(d, dist_to_segment(uv, seg->polyline[k], seg->polyline[k + 1]));
       EXPECT_LT(d, 0.25 + 1e-3);
     }
     // The chord between the end points deviates from the distorted curve by more than ε/4

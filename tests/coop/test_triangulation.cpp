@@ -1,11 +1,12 @@
 // Midpoint triangulation: exactness, analytic Jacobians against central differences, and the
 // first-order covariance against a Monte-Carlo estimate.
-#include <gtest/gtest.h>
-
 #include <numbers>
 #include <random>
 
+#include <gtest/gtest.h>
+
 #include "jacobian_check.hpp"
+
 #include "parallax/coop/triangulation.hpp"
 #include "parallax/geometry/so3.hpp"
 
@@ -55,7 +56,8 @@ TEST(Triangulation, ExactCorrespondencesRecoverThePoint) {
     TriangulationInput in;
     in.pose1 = p.pose1;
     in.pose2 = p.pose2;
-    if (!p.cam1.project(p.pose1.T_w_c.inverse() * X, in.uv1) || !p.cam2.project(p.pose2.T_w_c.inverse() * X, in.uv2)) continue;
+    if (!p.cam1.project(p.pose1.T_w_c.inverse() * X, in.uv1) || !p.cam2.project(p.pose2.T_w_c.inverse() * X, in.uv2))
+      continue;
     const Triangulation t = triangulate(p.cam1, p.cam2, in);
     ASSERT_TRUE(t.ok);
     EXPECT_LT((t.p_w - X).norm(), 1e-9) << X.transpose();
@@ -151,10 +153,12 @@ TEST(Triangulation, CovarianceMatchesMonteCarlo) {
       for (int k = 0; k < 6; ++k) z2[k] = g(rng);
       for (int k = 0; k < 6; ++k) z1[k] = g(rng);
       const Vec6 e2 = L2.matrixL() * z2;
-      q.pose2.T_w_c = SE3(Quat(geometry::so3_exp(e2.tail<3>()) * in.pose2.T_w_c.rotation()), in.pose2.T_w_c.translation() + e2.head<3>());
+      q.pose2.T_w_c = SE3(Quat(geometry::so3_exp(e2.tail<3>()) * in.pose2.T_w_c.rotation()),
+                          in.pose2.T_w_c.translation() + e2.head<3>());
       if (with_pose1) {
         const Vec6 e1 = L1.matrixL() * z1;
-        q.pose1.T_w_c = SE3(Quat(geometry::so3_exp(e1.tail<3>()) * in.pose1.T_w_c.rotation()), in.pose1.T_w_c.translation() + e1.head<3>());
+        q.pose1.T_w_c = SE3(Quat(geometry::so3_exp(e1.tail<3>()) * in.pose1.T_w_c.rotation()),
+                            in.pose1.T_w_c.translation() + e1.head<3>());
       }
       const Triangulation s = triangulate(p.cam1, p.cam2, q);
       ASSERT_TRUE(s.ok);

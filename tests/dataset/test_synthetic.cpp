@@ -2,16 +2,15 @@
 // depth and ground truth; the known target is in view of each robot's first frame; a human
 // sees what the robots look at; a simulated human's dataset folder plays back its reported
 // pose through its camera file.
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
-#include <opencv2/core.hpp>
-
 #include <cmath>
 #include <filesystem>
 
-#include "parallax/config/scenario.hpp"
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
 #include "parallax/base/errors.hpp"
+#include "parallax/config/scenario.hpp"
 #include "parallax/dataset/open_source.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
@@ -132,7 +131,8 @@ TEST(SyntheticSource, KnownTargetVisibleAtStartAndHumansSeeWhatRobotsLookAt) {
 TEST(SyntheticSource, HumanDatasetPlaysBackReportedPose) {
   const fs::path dir = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "dataset" / "synthetic_human";
   fs::remove_all(dir);
-  const config::ScenarioFile s = config::load_scenario((fs::path(PARALLAX_SOURCE_DIR) / "deploy/scenarios/marker_wall.pbtxt").string());
+  const config::ScenarioFile s =
+      config::load_scenario((fs::path(PARALLAX_SOURCE_DIR) / "deploy/scenarios/marker_wall.pbtxt").string());
   const int h = s.require_agent("human-1");
   auto renderer = std::make_shared<const sim::Renderer>(s.scenario.world);
   SyntheticSource src(s, h, renderer, 3);

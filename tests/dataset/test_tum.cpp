@@ -1,13 +1,12 @@
 // TUM text files, the dataset writer/reader round trip, ground-truth lookup, bad input.
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <random>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "parallax/base/errors.hpp"
 #include "parallax/dataset/tum.hpp"
@@ -29,7 +28,9 @@ fs::path fresh_dir() {
   return d;
 }
 
-void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
 
 std::string read_text(const fs::path& p) {
   std::ifstream in(p);
@@ -103,18 +104,21 @@ TEST(FileList, MalformedLinesNameFileAndLine) {
   EXPECT_THAT(config_error_of([&] { read_file_list(f); }), StartsWith(f.string() + ":2: bad timestamp 'x.5'"));
   write_text(f, "2.0 a.png\n1.0 b.png\n");
   EXPECT_THAT(config_error_of([&] { read_file_list(f); }), StartsWith(f.string() + ":2: timestamp 1.0 is not after"));
-  EXPECT_THAT(config_error_of([&] { read_file_list(dir / "missing.txt"); }), StartsWith((dir / "missing.txt").string() + ": cannot open"));
+  EXPECT_THAT(config_error_of([&] { read_file_list(dir / "missing.txt"); }),
+              StartsWith((dir / "missing.txt").string() + ": cannot open"));
 }
 
 TEST(Trajectory, MalformedLinesNameFileAndLine) {
   const auto dir = fresh_dir();
   const fs::path f = dir / "groundtruth.txt";
   write_text(f, "# gt\n1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 0\n");
-  EXPECT_THAT(config_error_of([&] { read_trajectory(f); }), StartsWith(f.string() + ":3: expected 'timestamp tx ty tz qx qy qz qw'"));
+  EXPECT_THAT(config_error_of([&] { read_trajectory(f); }),
+              StartsWith(f.string() + ":3: expected 'timestamp tx ty tz qx qy qz qw'"));
   write_text(f, "1.0 0 0 zero 0 0 0 1\n");
   EXPECT_THAT(config_error_of([&] { read_trajectory(f); }), StartsWith(f.string() + ":1: bad tz 'zero'"));
   write_text(f, "1.0 0 0 0 0 0 0 2\n");
-  EXPECT_THAT(config_error_of([&] { read_trajectory(f); }), StartsWith(f.string() + ":1: quaternion (qx qy qz qw) has norm 2"));
+  EXPECT_THAT(config_error_of([&] { read_trajectory(f); }),
+              StartsWith(f.string() + ":1: quaternion (qx qy qz qw) has norm 2"));
   write_text(f, "1.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 0 1\n");
   EXPECT_THAT(config_error_of([&] { read_trajectory(f); }), StartsWith(f.string() + ":2: timestamp 1.0 is not after"));
 }
@@ -130,7 +134,8 @@ TEST(Trajectory, TumQuaternionOrderAndRoundTrip) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0, 1);
   for (int i = 0; i < 50; ++i) {
-    poses.push_back({1'000'000'000LL + i * 33'333'333LL, geometry::SE3(geometry::quat_exp(Vec3(n(rng), n(rng), n(rng))), Vec3(n(rng), n(rng), n(rng)) * 10)});
+    poses.push_back({1'000'000'000LL + i * 33'333'333LL, geometry::SE3(geometry::quat_exp(Vec3(n(rng), n(rng), n(rng))),
+                                                                       Vec3(n(rng), n(rng), n(rng)) * 10)});
   }
   write_trajectory(dir / "rt.txt", poses, "test");
   const auto back = read_trajectory(dir / "rt.txt");
@@ -292,7 +297,8 @@ TEST(TumDataset, MissingCameraFileOrFolderIsConfigError) {
   const auto dir = fresh_dir();
   EXPECT_THAT(config_error_of([&] { TumDatasetSource s(dir / "nope"); }), HasSubstr("dataset folder does not exist"));
   write_text(dir / "rgb.txt", "1.0 rgb/a.png\n");
-  EXPECT_THAT(config_error_of([&] { TumDatasetSource s(dir); }), StartsWith((dir / "camera.pbtxt").string() + ": camera file missing"));
+  EXPECT_THAT(config_error_of([&] { TumDatasetSource s(dir); }),
+              StartsWith((dir / "camera.pbtxt").string() + ": camera file missing"));
 }
 
 TEST(TumDataset, WriterRejectsWrongFrames) {

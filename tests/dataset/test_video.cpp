@@ -1,12 +1,11 @@
 // VideoSource: frames of a video file written with cv::VideoWriter come back in order, gray,
 // with increasing timestamps at the file's frame rate.
+#include <filesystem>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-
-#include <filesystem>
 
 #include "parallax/base/errors.hpp"
 #include "parallax/dataset/video_source.hpp"

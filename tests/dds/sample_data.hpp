@@ -1,11 +1,12 @@
 #pragma once
 /// Deterministic domain samples for the DDS tests, the two-process test and bench/dds
 /// (fixed seeds; every field non-trivial so a dropped or swapped field shows).
+#include <unistd.h>
+
 #include <cstdint>
 #include <random>
 #include <string>
 #include <type_traits>
-#include <unistd.h>
 
 #include <opencv2/core.hpp>
 
@@ -16,7 +17,9 @@ namespace parallax::test {
 
 /// A domain id and a topic suffix private to this process, so that parallel ctest runs
 /// (each gtest case is its own process) never see each other's samples.
-inline int isolated_domain_id() { return 100 + static_cast<int>(::getpid() % 120); }
+inline int isolated_domain_id() {
+  return 100 + static_cast<int>(::getpid() % 120);
+}
 inline std::string isolated_suffix() {
   std::string s("_");  // (not "_" + ...: GCC 12 -Wrestrict false positive)
   s += std::to_string(::getpid());
@@ -96,11 +99,13 @@ inline cv::Mat make_image(std::uint64_t seed, int w = 640, int h = 480) {
   cv::Mat img(h, w, CV_8UC1);
   std::mt19937_64 rng(seed);
   for (int r = 0; r < h; ++r)
-    for (int c = 0; c < w; ++c) img.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>((r + 2 * c + (rng() & 15)) & 0xff);
+    for (int c = 0; c < w; ++c)
+      img.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>((r + 2 * c + (rng() & 15)) & 0xff);
   return img;
 }
 
-inline HumanKeyframe make_human_keyframe(std::uint64_t seed, AgentId human = 9, KeyframeSeq seq = 4, int w = 640, int h = 480) {
+inline HumanKeyframe make_human_keyframe(std::uint64_t seed, AgentId human = 9, KeyframeSeq seq = 4, int w = 640,
+                                         int h = 480) {
   std::mt19937_64 rng(seed);
   HumanKeyframe kf;
   kf.human_id = human;
@@ -197,7 +202,13 @@ inline std::uint64_t checksum(const RobotKeyframe& kf) {
   Checksum c;
   c.add(kf.robot_id).add(kf.seq).add(kf.stamp).add_intrinsics(kf.intrinsics).add_pose(kf.pose);
   for (const auto& f : kf.features) {
-    c.add(f.id).add_eigen(f.uv).add(f.descriptor).add(f.has_descriptor_half).add(f.descriptor_half).add(f.anchor).add(f.parametrization);
+    c.add(f.id)
+        .add_eigen(f.uv)
+        .add(f.descriptor)
+        .add(f.has_descriptor_half)
+        .add(f.descriptor_half)
+        .add(f.anchor)
+        .add(f.parametrization);
     if (f.parametrization == FeatureParametrization::kInverseDepth)
       c.add_eigen(f.inverse_depth).add_eigen(f.inverse_depth_cov);
     else

@@ -1,16 +1,16 @@
 // Converters wire <-> domain: bit-exact round trips and every malformed case rejected with
 // a reason naming the field.
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstring>
 #include <limits>
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "parallax/dds/convert.hpp"
 #include "sample_data.hpp"
+
+#include "parallax/dds/convert.hpp"
 
 namespace parallax::dds {
 namespace {
@@ -392,7 +392,8 @@ TEST_F(MalformedLandmarkUpdate, NaNInViewPose) {
 
 TEST_F(MalformedLandmarkUpdate, InvalidStatus) {
   set_raw(msg->matches._buffer[2].status, kMatchStatusCount);
-  EXPECT_THAT(rejection(*msg), HasSubstr("matches[2].status: invalid match status " + std::to_string(kMatchStatusCount)));
+  EXPECT_THAT(rejection(*msg),
+              HasSubstr("matches[2].status: invalid match status " + std::to_string(kMatchStatusCount)));
 }
 
 TEST_F(MalformedLandmarkUpdate, MatchesLengthExceedsMaximum) {

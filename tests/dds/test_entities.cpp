@@ -1,8 +1,5 @@
 // Entities, QoS profiles, partitions, status reporting, shutdown and configuration errors,
 // on a domain id and topic names private to this process (see sample_data.hpp).
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include <signal.h>
 
 #include <chrono>
@@ -14,13 +11,16 @@
 #include <thread>
 
 #include <dds/ddsi/ddsi_serdata.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "sample_data.hpp"
 
 #include "parallax/base/errors.hpp"
 #include "parallax/dds/config.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
-#include "sample_data.hpp"
 
 namespace parallax::dds {
 namespace {
@@ -30,9 +30,13 @@ using ::testing::HasSubstr;
 
 const std::string kLoopback = std::string(PARALLAX_SOURCE_DIR) + "/deploy/cyclonedds/loopback.xml";
 
-void use_loopback() { ASSERT_EQ(setenv("CYCLONEDDS_URI", ("file://" + kLoopback).c_str(), 1), 0); }
+void use_loopback() {
+  ASSERT_EQ(setenv("CYCLONEDDS_URI", ("file://" + kLoopback).c_str(), 1), 0);
+}
 
-std::string topic(const char* base) { return base + test::isolated_suffix(); }
+std::string topic(const char* base) {
+  return base + test::isolated_suffix();
+}
 
 Owned<parallax_AgentStatus> status_msg(std::int64_t seq, AgentId id = 5) {
   auto s = test::make_status();
@@ -95,7 +99,8 @@ TEST(Config, MissingFileIsAConfigErrorNamingIt) {
 }
 
 TEST(Config, InvalidXmlIsAConfigErrorNamingIt) {
-  const std::string path = std::string(PARALLAX_TEST_OUTPUT_DIR) + "/invalid_cyclone" + test::isolated_suffix() + ".xml";
+  const std::string path =
+      std::string(PARALLAX_TEST_OUTPUT_DIR) + "/invalid_cyclone" + test::isolated_suffix() + ".xml";
   {
     std::ofstream f(path);
     f << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
@@ -170,7 +175,8 @@ TEST_F(DdsEntities, WriterByteCountEqualsReceivedSerializedSize) {
   //   + patch_side 4 + sift_size 8 + appearance (empty): DHEADER 4 + length 4.
   std::uint32_t expected = 4 + 4 + 4 + 8 + 8 + 84 + 344 + 4 + 4 + 16 + 4 + 8 + 8;
   for (uint32_t i = 0; i < msg->features._length; ++i)
-    expected += 8 + 16 + 32 + 1 + 32 + 1 + 2 + 4 + (msg->features._buffer[i].state._d == parallax_PARAM_INVERSE_DEPTH ? 336 : 96);
+    expected += 8 + 16 + 32 + 1 + 32 + 1 + 2 + 4 +
+                (msg->features._buffer[i].state._d == parallax_PARAM_INVERSE_DEPTH ? 336 : 96);
   EXPECT_EQ(received, expected);
 }
 

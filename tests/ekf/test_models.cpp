@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "jacobian_check.hpp"
+
 #include "parallax/ekf/models.hpp"
 #include "parallax/geometry/so3.hpp"
 
@@ -11,7 +12,9 @@ namespace {
 using Eigen::VectorXd;
 using test::jacobian_matches;
 
-Quat q_of(const VectorXd& v, int o) { return Quat(v(o), v(o + 1), v(o + 2), v(o + 3)); }
+Quat q_of(const VectorXd& v, int o) {
+  return Quat(v(o), v(o + 1), v(o + 2), v(o + 3));
+}
 
 geometry::Camera distorted_camera() {
   geometry::CameraIntrinsics k;

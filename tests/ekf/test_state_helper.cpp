@@ -1,7 +1,7 @@
 // StateHelper against dense reference formulas on a small random state.
-#include <gtest/gtest.h>
-
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "parallax/ekf/state_helper.hpp"
 #include "parallax/geometry/so3.hpp"
@@ -17,7 +17,9 @@ Eigen::MatrixXd random_spd(int n, std::mt19937& rng, double scale) {
   return scale * (A * A.transpose() / n + 0.1 * Eigen::MatrixXd::Identity(n, n));
 }
 
-geometry::Camera camera() { return geometry::Camera(geometry::CameraIntrinsics{}); }
+geometry::Camera camera() {
+  return geometry::Camera(geometry::CameraIntrinsics{});
+}
 
 // A state with 3 inverse-depth features and 1 XYZ feature, correlated.
 State make_state(std::mt19937& rng) {

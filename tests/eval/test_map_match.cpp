@@ -1,11 +1,11 @@
 // Landmark position/depth errors, depth-σ convergence, and match precision/recall, on real
 // map.csv / landmarks.csv / convergence.csv / matches.csv files with known errors.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "parallax/base/errors.hpp"
 #include "parallax/eval/map_metrics.hpp"
@@ -43,13 +43,13 @@ TEST(MapMetrics, PositionErrorsRawAndAligned) {
       expected_aligned.push_back(e.norm());
       expected_raw.push_back((est - gt).norm());
       o << k << "," << est.x() << "," << est.y() << "," << est.z() << ",0.01,0.001,0,0.02,0,0.03,"
-        << (k % 2 ? "xyz" : "inverse_depth") << "," << 3 * k << "," << k % 3 << "," << gt.x() << "," << gt.y()
-        << "," << gt.z() << "\n";
+        << (k % 2 ? "xyz" : "inverse_depth") << "," << 3 * k << "," << k % 3 << "," << gt.x() << "," << gt.y() << ","
+        << gt.z() << "\n";
     }
-    o << "10,1,2,3,0.01,0,0,0.01,0,0.01,xyz,4,0,nan,nan,nan\n";        // no truth: counted, not scored
-    o << "11,1,2,3,-0.5,0,0,0.01,0,0.01,xyz,4,0,1,2,3\n";              // negative variance: rejected
-    o << "12,1,2,oops,0.01,0,0,0.01,0,0.01,xyz,4,0,1,2,3\n";           // not a number: rejected
-    o << "13,1,2,3,0.01,0,0";                                            // truncated
+    o << "10,1,2,3,0.01,0,0,0.01,0,0.01,xyz,4,0,nan,nan,nan\n";  // no truth: counted, not scored
+    o << "11,1,2,3,-0.5,0,0,0.01,0,0.01,xyz,4,0,1,2,3\n";        // negative variance: rejected
+    o << "12,1,2,oops,0.01,0,0,0.01,0,0.01,xyz,4,0,1,2,3\n";     // not a number: rejected
+    o << "13,1,2,3,0.01,0,0";                                    // truncated
   }
   const MapFile m = read_map_csv(d / "map.csv");
   ASSERT_EQ(m.landmarks.size(), 11u);
@@ -98,11 +98,9 @@ TEST(MapMetrics, PairedDepthErrorsCompareTheSameLandmarks) {
   };
   const std::vector<LandmarkRecord> solo = {
       rec(0, 100.002, 120, 9.0, 2.0),  // 0.002 px away, listed first: not a twin of coop[0]
-      rec(0, 100, 120, 2.5, 2.0),
-      rec(3, 200, 120, 5.0, 4.0),
+      rec(0, 100, 120, 2.5, 2.0),     rec(3, 200, 120, 5.0, 4.0),
       rec(4, 250, 130, 3.0, 3.0),  // another frame: not the same landmark
-      rec(5, 300, 200, 9.0, 8.0),
-      rec(7, 10, 10, 1.5, 1.0),
+      rec(5, 300, 200, 9.0, 8.0),     rec(7, 10, 10, 1.5, 1.0),
   };
   const PairedDepthErrors p = paired_depth_errors(coop, solo);
   EXPECT_EQ(p.pairs, 3u);
@@ -154,18 +152,18 @@ TEST(MapMetrics, DepthErrorsAndConvergence) {
         o << id << "," << age << "," << s << "," << -s / 2 << "\n";
       }
     }
-    o << "4,-3,1,1\n";      // bad age
-    o << "4,x,1,1\n";       // not an integer
+    o << "4,-3,1,1\n";  // bad age
+    o << "4,x,1,1\n";   // not an integer
   }
   const ConvergenceFile c = read_convergence_csv(d / "convergence.csv");
   EXPECT_EQ(c.rejected.size(), 2u);
   const ConvergenceCurve curve = convergence_curve(c.samples);
   ASSERT_EQ(curve.age.size(), 10u);
-  EXPECT_NEAR(curve.median_sigma[0], 2.0, 1e-9);          // median of 1, 2, 3
+  EXPECT_NEAR(curve.median_sigma[0], 2.0, 1e-9);  // median of 1, 2, 3
   EXPECT_NEAR(curve.median_abs_error[0], 1.0, 1e-9);
   EXPECT_EQ(curve.count[4], 3u);
   EXPECT_EQ(curve.count[5], 2u);
-  EXPECT_NEAR(curve.median_sigma[9], 1.5 / 10.0, 1e-6);   // median of 0.1, 0.2
+  EXPECT_NEAR(curve.median_sigma[9], 1.5 / 10.0, 1e-6);  // median of 0.1, 0.2
   EXPECT_EQ(convergence_curve(c.samples, 3).age.size(), 5u);
 }
 
@@ -186,7 +184,8 @@ TEST(MapMetrics, MissingFileOrColumnIsConfigError) {
   EXPECT_THROW(read_convergence_csv(d / "convergence.csv"), ConfigError);
 }
 
-const char* kMatchHeader = "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,gt_x,gt_y,gt_z";
+const char* kMatchHeader =
+    "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,gt_x,gt_y,gt_z";
 
 TEST(MatchMetrics, PixelCriterionCounts) {
   const fs::path d = out_dir("matches_px");
@@ -242,11 +241,11 @@ TEST(MatchMetrics, ThreeDCriterionWithoutPixelTruth) {
   {
     std::ofstream o(d / "matches.csv");
     o << kMatchHeader << "\n";
-    o << "1,0,9,0,10,initialized,1,1,20,5,1.00,2,3,1,2,3\n";      // 0 m
-    o << "1,0,9,0,11,initialized,1,1,20,5,1.08,2,3,1,2,3\n";      // 0.08 m
-    o << "1,0,9,0,12,initialized,1,1,20,5,1.5,2,3,1,2,3\n";       // 0.5 m: wrong
-    o << "1,0,9,0,13,initialized,1,1,20,5,1,2,3,nan,nan,nan\n";   // no truth: not judged
-    o << "1,0,9,0,14,low_parallax,1,1,20,0.5,1,2,3,1,2,3\n";      // searched, possible
+    o << "1,0,9,0,10,initialized,1,1,20,5,1.00,2,3,1,2,3\n";               // 0 m
+    o << "1,0,9,0,11,initialized,1,1,20,5,1.08,2,3,1,2,3\n";               // 0.08 m
+    o << "1,0,9,0,12,initialized,1,1,20,5,1.5,2,3,1,2,3\n";                // 0.5 m: wrong
+    o << "1,0,9,0,13,initialized,1,1,20,5,1,2,3,nan,nan,nan\n";            // no truth: not judged
+    o << "1,0,9,0,14,low_parallax,1,1,20,0.5,1,2,3,1,2,3\n";               // searched, possible
     o << "1,0,9,0,15,outside_image2,nan,nan,nan,nan,nan,nan,nan,1,2,3\n";  // not searched
   }
   const MatchFile f = read_matches_csv(d / "matches.csv");
@@ -278,9 +277,9 @@ TEST(MatchMetrics, JoinsTruthFromLandmarksAndSecondCamera) {
     o << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z\n";
     o << "1,3,7,2,100,initialized," << uv[0].x() + 1.0 << "," << uv[0].y() << ",20,5,0,0,0\n";  // 1 px: correct
     o << "1,3,7,2,101,initialized," << uv[1].x() << "," << uv[1].y() + 2.5 << ",20,5,0,0,0\n";  // 2.5 px: wrong
-    o << "1,3,7,2,102,no_match,nan,nan,90,nan,nan,nan,nan\n";                                    // missed
-    o << "1,3,7,2,103,outside_common_region,nan,nan,nan,nan,nan,nan,nan\n";                      // truth behind
-    o << "1,3,7,2,104,initialized,10,10,20,5,0,0,0\n";                                           // no truth known
+    o << "1,3,7,2,102,no_match,nan,nan,90,nan,nan,nan,nan\n";                                   // missed
+    o << "1,3,7,2,103,outside_common_region,nan,nan,nan,nan,nan,nan,nan\n";                     // truth behind
+    o << "1,3,7,2,104,initialized,10,10,20,5,0,0,0\n";                                          // no truth known
   }
   MatchFile f = read_matches_csv(d / "matches.csv");
   ASSERT_EQ(f.rows.size(), 5u);

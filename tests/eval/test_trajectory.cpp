@@ -1,12 +1,12 @@
 // TUM I/O, association, Umeyama alignment, ATE, RPE and statistics, on real files written
 // from a known ground truth, a known similarity transform and known noise.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "parallax/base/errors.hpp"
 #include "parallax/eval/stats.hpp"
@@ -77,7 +77,7 @@ TEST(Stats, MatchNumpyDefinitions) {
   EXPECT_EQ(s.skipped, 1u);
   EXPECT_DOUBLE_EQ(s.mean, 5.5);
   EXPECT_DOUBLE_EQ(s.median, 5.5);
-  EXPECT_NEAR(s.p90, 9.1, 1e-12);   // np.percentile(range(1, 11), 90)
+  EXPECT_NEAR(s.p90, 9.1, 1e-12);  // np.percentile(range(1, 11), 90)
   EXPECT_NEAR(s.p99, 9.91, 1e-12);
   EXPECT_NEAR(s.rmse, std::sqrt(38.5), 1e-12);
   EXPECT_NEAR(s.std, std::sqrt(8.25), 1e-12);  // population std
@@ -128,12 +128,12 @@ TEST(Tum, RejectsMalformedLinesWithLineNumbers) {
     o << "# timestamp tx ty tz qx qy qz qw\n"
       << "1.0 0 0 0 0 0 0 1\n"
       << "2.0 1 0 0 0 0 0 1\n"
-      << "1.5 1 0 0 0 0 0 1\n"          // line 4: goes back in time
-      << "3.0 1 0 zero 0 0 0 1\n"       // line 5: not a number
-      << "4.0 1 0 0 0 0 0 0\n"          // line 6: zero quaternion
+      << "1.5 1 0 0 0 0 0 1\n"     // line 4: goes back in time
+      << "3.0 1 0 zero 0 0 0 1\n"  // line 5: not a number
+      << "4.0 1 0 0 0 0 0 0\n"     // line 6: zero quaternion
       << "\n"
-      << "5.0,2,0,0,0,0,0,1\n"          // line 8: commas are accepted
-      << "6.0 3 0 0 0 0";               // line 9: truncated
+      << "5.0,2,0,0,0,0,0,1\n"  // line 8: commas are accepted
+      << "6.0 3 0 0 0 0";       // line 9: truncated
   }
   const TumFile f = read_tum(d / "t.txt");
   ASSERT_EQ(f.trajectory.size(), 3u);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "jacobian_check.hpp"
+
 #include "parallax/geometry/camera.hpp"
 
 namespace parallax::geometry {

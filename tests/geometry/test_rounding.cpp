@@ -1,9 +1,9 @@
 // round_half_away / round_to_int are std::round / std::lround without the libm call: they must
 // agree exactly, at halves, on both sides of them and for negative values.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "parallax/geometry/rounding.hpp"
 

@@ -1,8 +1,9 @@
-#include <gtest/gtest.h>
-
 #include <random>
 
+#include <gtest/gtest.h>
+
 #include "jacobian_check.hpp"
+
 #include "parallax/geometry/se3.hpp"
 
 namespace parallax::geometry {
@@ -38,7 +39,9 @@ TEST(So3, ExpMatchesAngleAxis) {
 TEST(So3, LeftJacobianAgainstNumeric) {
   const Vec3 phi(0.4, 0.1, -0.7);
   // exp(φ + δ) exp(φ)⁻¹ ≈ exp(J_l δ)
-  auto f = [&](const Eigen::VectorXd& d) -> Eigen::VectorXd { return so3_log(so3_exp(phi + Vec3(d)) * so3_exp(phi).transpose()); };
+  auto f = [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {
+    return so3_log(so3_exp(phi + Vec3(d)) * so3_exp(phi).transpose());
+  };
   EXPECT_TRUE(test::jacobian_matches(f, Eigen::VectorXd::Zero(3), so3_left_jacobian(phi)));
   EXPECT_LT((so3_left_jacobian(phi) * so3_left_jacobian_inverse(phi) - Mat3::Identity()).norm(), 1e-12);
 }

@@ -3,12 +3,12 @@
 // one on a domain, and waits for the initializer's
 // landmark update to the valid one. Exit 0 iff that update arrives (the service kept serving
 // after the malformed samples), 1 otherwise, 2 on usage errors.
-#include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cmath>
 #include <iostream>
 #include <thread>
+
+#include <CLI/CLI.hpp>
 
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"

@@ -1,19 +1,20 @@
 // Multi-process integration tests of the distributed system: real parallax-robot,
 // parallax-human and parallax-initializer processes over loopback Cyclone DDS
 // (deploy/cyclonedds/loopback.xml), each test on its own domain id, every child reaped.
-#include <gtest/gtest.h>
-
-#include <opencv2/imgcodecs.hpp>
 #include <signal.h>
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "process_group.hpp"
 
 #include "parallax/eval/map_metrics.hpp"
-#include "process_group.hpp"
 
 namespace parallax {
 namespace {
@@ -29,7 +30,9 @@ const fs::path kSource = PARALLAX_SOURCE_DIR;
 /// tests as parallel processes, and ids derived from the pid could collide (seen in CI: two
 /// runs on one domain, refused as duplicate agent ids). 2…9 is below the 100…219 the DDS
 /// tests derive from their pid.
-int test_domain(int k) { return 1 + k; }
+int test_domain(int k) {
+  return 1 + k;
+}
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "integration" / name;
@@ -52,8 +55,12 @@ int run(const std::vector<std::string>& argv, const fs::path& log, std::chrono::
   g.spawn(ChildSpec{"cmd", argv, log.string()});
   int code = -1;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (g.poll(std::chrono::milliseconds(100), [&](std::size_t, const std::string& l) { if (lines) lines->push_back(l); },
-                [&](std::size_t, int c) { code = c; })) {
+  while (g.poll(
+      std::chrono::milliseconds(100),
+      [&](std::size_t, const std::string& l) {
+        if (lines) lines->push_back(l);
+      },
+      [&](std::size_t, int c) { code = c; })) {
     if (std::chrono::steady_clock::now() > deadline) {
       g.terminate_all();
       ADD_FAILURE() << argv[0] << " timed out after " << timeout.count() << " s (log " << log << ")";
@@ -82,9 +89,10 @@ RobotResult robot_result(const fs::path& dir) {
 /// `parallax run SCENARIO --solo --deterministic`; returns the run folder.
 fs::path launch(const std::string& scenario, const std::string& name, int domain) {
   const fs::path out = fresh_dir(name);
-  const int code = run({(kBin / "parallax").string(), "run", (kSource / "deploy/scenarios" / scenario).string(), "--solo",
-                        "--deterministic", "--domain", std::to_string(domain), "--out", (out / "run").string()},
-                       out / "launcher.log", std::chrono::seconds(600));
+  const int code =
+      run({(kBin / "parallax").string(), "run", (kSource / "deploy/scenarios" / scenario).string(), "--solo",
+           "--deterministic", "--domain", std::to_string(domain), "--out", (out / "run").string()},
+          out / "launcher.log", std::chrono::seconds(600));
   EXPECT_EQ(code, 0) << "parallax run failed; see " << out;
   return out / "run";
 }
@@ -105,8 +113,8 @@ std::vector<Pair> robot_pairs(const fs::path& run_dir) {
     p.id = a["id"].get<int>();
     p.coop = robot_result(run_dir / p.dir);
     p.solo = robot_result(run_dir / (p.dir + "-solo"));
-    std::cout << p.dir << ": mean landmark depth error coop " << p.coop.mean_depth_error << " m ("
-              << p.coop.landmarks << " landmarks), solo " << p.solo.mean_depth_error << " m (" << p.solo.landmarks
+    std::cout << p.dir << ": mean landmark depth error coop " << p.coop.mean_depth_error << " m (" << p.coop.landmarks
+              << " landmarks), solo " << p.solo.mean_depth_error << " m (" << p.solo.landmarks
               << "); cooperative features applied " << p.coop.metrics["coop_features_applied"] << "\n";
     pairs.push_back(std::move(p));
   }
@@ -190,8 +198,8 @@ TEST(Agents, MalformedKeyframesAreRejectedAndCountedAndServiceGoesOn) {
   const int domain = test_domain(3);
   ProcessGroup g;
   g.spawn(ChildSpec{"initializer",
-                    {(kBin / "parallax-initializer").string(), "--id", "900", "--domain", std::to_string(domain), "--out",
-                     (out / "initializer").string()},
+                    {(kBin / "parallax-initializer").string(), "--id", "900", "--domain", std::to_string(domain),
+                     "--out", (out / "initializer").string()},
                     (out / "initializer.log").string()});
   const int code = run({(kBin / "inject_keyframe").string(), "--domain", std::to_string(domain), "--robot-id", "77"},
                        out / "inject.log", std::chrono::seconds(60));
@@ -210,19 +218,26 @@ TEST(Agents, InitializerRestartMidRunRobotGoesSoloThenResumes) {
   const int domain = test_domain(4);
   const std::string scenario = (kSource / "deploy/scenarios/office.pbtxt").string();
   auto init_argv = [&] {
-    return std::vector<std::string>{(kBin / "parallax-initializer").string(), "--id", "900", "--domain",
-                                    std::to_string(domain), "--out", (out / "initializer").string()};
+    return std::vector<std::string>{(kBin / "parallax-initializer").string(),
+                                    "--id",
+                                    "900",
+                                    "--domain",
+                                    std::to_string(domain),
+                                    "--out",
+                                    (out / "initializer").string()};
   };
   ProcessGroup g;
-  g.spawn(ChildSpec{"human", {(kBin / "parallax-human").string(), "--id", "101", "--scenario", scenario, "--domain",
-                              std::to_string(domain), "--realtime", "--out", (out / "human").string()},
+  g.spawn(ChildSpec{"human",
+                    {(kBin / "parallax-human").string(), "--id", "101", "--scenario", scenario, "--domain",
+                     std::to_string(domain), "--realtime", "--out", (out / "human").string()},
                     (out / "human.log").string()});
   std::size_t init_index = g.spawn(ChildSpec{"initializer", init_argv(), (out / "initializer-1.log").string()});
   std::this_thread::sleep_for(std::chrono::seconds(2));
-  const std::size_t robot = g.spawn(ChildSpec{"robot", {(kBin / "parallax-robot").string(), "--id", "1", "--scenario", scenario,
-                                                         "--domain", std::to_string(domain), "--realtime", "--frames", "450",
-                                                         "--status-stdout", "--out", (out / "robot").string()},
-                                              (out / "robot.log").string()});
+  const std::size_t robot = g.spawn(ChildSpec{
+      "robot",
+      {(kBin / "parallax-robot").string(), "--id", "1", "--scenario", scenario, "--domain", std::to_string(domain),
+       "--realtime", "--frames", "450", "--status-stdout", "--out", (out / "robot").string()},
+      (out / "robot.log").string()});
   long long frames = 0;
   int robot_code = -1;
   bool killed = false, restarted = false;
@@ -263,15 +278,16 @@ TEST(Agents, InitializerRestartMidRunRobotGoesSoloThenResumes) {
   EXPECT_GT(before, 0) << "no cooperation before the kill";
   EXPECT_GT(after, 0) << "cooperation did not resume after the restart";
   EXPECT_EQ(m["frames"].get<long long>(), 450);
-  std::cout << "updates before kill (frame " << killed_at << "): " << before << ", after restart (frame " << restarted_at
-            << "): " << after << "\n";
+  std::cout << "updates before kill (frame " << killed_at << "): " << before << ", after restart (frame "
+            << restarted_at << "): " << after << "\n";
 }
 
 TEST(Agents, AgentIdUsedTwiceIsRefused) {
   const fs::path out = fresh_dir("duplicate_id");
   const int domain = test_domain(5);
   ProcessGroup g;
-  g.spawn(ChildSpec{"first", {(kBin / "parallax-initializer").string(), "--id", "5", "--domain", std::to_string(domain)},
+  g.spawn(ChildSpec{"first",
+                    {(kBin / "parallax-initializer").string(), "--id", "5", "--domain", std::to_string(domain)},
                     (out / "first.log").string()});
   std::this_thread::sleep_for(std::chrono::seconds(2));
   const int code = run({(kBin / "parallax-initializer").string(), "--id", "5", "--domain", std::to_string(domain)},

@@ -9,16 +9,17 @@
 // the tests that judge it through a run folder guarded by a lock file (the first test to take
 // the lock runs it, the others wait and read it; a folder made by other binaries or another
 // scenario file is run again).
-#include <gtest/gtest.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <nlohmann/json.hpp>
 #include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/file.h>
 
 #include "process_group.hpp"
 
@@ -49,7 +50,8 @@ std::string run_key(const std::string& scenario, const std::string& config) {
   for (const char* b : {"parallax", "parallax-robot", "parallax-human", "parallax-initializer"}) {
     k << b << ':' << fs::last_write_time(kBin / b).time_since_epoch().count() << ';';
   }
-  k << std::hash<std::string>{}(file_text(kSource / "deploy/scenarios" / scenario)) << ';' << std::hash<std::string>{}(config);
+  k << std::hash<std::string>{}(file_text(kSource / "deploy/scenarios" / scenario)) << ';'
+    << std::hash<std::string>{}(config);
   return k.str();
 }
 
@@ -68,8 +70,14 @@ fs::path shared_run(const std::string& scenario, const std::string& name, int do
   if (file_text(dir / "done") != key) {
     fs::remove_all(dir);
     fs::create_directories(dir);
-    std::vector<std::string> argv{(kBin / "parallax").string(), "run", (kSource / "deploy/scenarios" / scenario).string(),
-                                  "--solo", "--deterministic", "--domain", std::to_string(domain), "--out",
+    std::vector<std::string> argv{(kBin / "parallax").string(),
+                                  "run",
+                                  (kSource / "deploy/scenarios" / scenario).string(),
+                                  "--solo",
+                                  "--deterministic",
+                                  "--domain",
+                                  std::to_string(domain),
+                                  "--out",
                                   (dir / "run").string()};
     if (!config.empty()) {
       std::ofstream(dir / "agents.pbtxt") << config;
@@ -79,7 +87,9 @@ fs::path shared_run(const std::string& scenario, const std::string& name, int do
     g.spawn(ChildSpec{"parallax run", argv, (dir / "launcher.log").string()});
     int code = -1;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(900);
-    while (g.poll(std::chrono::milliseconds(200), [](std::size_t, const std::string&) {}, [&](std::size_t, int c) { code = c; })) {
+    while (g.poll(
+        std::chrono::milliseconds(200), [](std::size_t, const std::string&) {},
+        [&](std::size_t, int c) { code = c; })) {
       if (std::chrono::steady_clock::now() > deadline) {
         g.terminate_all();
         break;
@@ -124,7 +134,8 @@ void expect_never_worse(const fs::path& run, std::size_t robots) {
     std::cout << "robot " << id << ": paired depth error coop " << dc << " m, solo " << ds << " m ("
               << integer(c, "paired_landmarks") << " pairs); trajectory error coop " << ac << " m, solo " << as
               << " m; updates applied " << integer(c, "coop_updates_applied") << ", reverted "
-              << integer(c, "coop_updates_reverted") << ", corrupted matches " << integer(c, "corrupted_matches") << "\n";
+              << integer(c, "coop_updates_reverted") << ", corrupted matches " << integer(c, "corrupted_matches")
+              << "\n";
     ASSERT_TRUE(std::isfinite(dc) && std::isfinite(ds) && std::isfinite(ac) && std::isfinite(as)) << c.dump();
     EXPECT_LE(dc, 1.05 * ds) << "robot " << id << ": cooperation made the landmarks' depth worse";
     EXPECT_LE(ac, 1.05 * as) << "robot " << id << ": cooperation made the trajectory worse";
@@ -135,8 +146,8 @@ void expect_never_worse(const fs::path& run, std::size_t robots) {
 void expect_precision(const fs::path& run) {
   const auto m = read_json(run / "report.json")["matches"]["all"];
   const double p = num(m, "precision"), r = num(m, "recall");
-  std::cout << "live matches: precision " << 100 * p << " % (" << integer(m, "correct") << " of " << integer(m, "judged")
-            << "), recall " << 100 * r << " % (criterion " << m.value("criterion", "") << ")\n";
+  std::cout << "live matches: precision " << 100 * p << " % (" << integer(m, "correct") << " of "
+            << integer(m, "judged") << "), recall " << 100 * r << " % (criterion " << m.value("criterion", "") << ")\n";
   ASSERT_GT(integer(m, "judged"), 0) << "no judged match";
   EXPECT_EQ(m.value("criterion", ""), "pixel");
   EXPECT_GE(p, 0.95);
@@ -157,8 +168,8 @@ void expect_consistent(const fs::path& run, bool both_inside = false) {
     const std::string dir = a["dir"].get<std::string>();
     const double coop = num(read_json(run / dir / "metrics.json"), "mean_nees_position");
     const double solo = num(read_json(run / (dir + "-solo") / "metrics.json"), "mean_nees_position");
-    std::cout << dir << ": mean position NEES coop " << coop << ", solo " << solo << " (95 % interval [" << kNeesLow << ", "
-              << kNeesHigh << "])\n";
+    std::cout << dir << ": mean position NEES coop " << coop << ", solo " << solo << " (95 % interval [" << kNeesLow
+              << ", " << kNeesHigh << "])\n";
     ASSERT_TRUE(std::isfinite(coop) && std::isfinite(solo)) << dir;
     EXPECT_GE(coop, kNeesLow) << dir;
     if (both_inside || solo <= kNeesHigh) {
@@ -172,7 +183,9 @@ void expect_consistent(const fs::path& run, bool both_inside = false) {
   }
 }
 
-int domain(int k) { return 20 + k; }  // 20–39: apart from the other integration tests (2–9) and the pid-derived 100–219
+int domain(int k) {
+  return 20 + k;
+}  // 20–39: apart from the other integration tests (2–9) and the pid-derived 100–219
 
 const std::string kCorrupt = "initializer { corrupt_fraction: 0.2 }\n";
 
@@ -202,7 +215,9 @@ TEST(Cooperation, DISABLED_FourRobotsNeverWorse) {
   expect_never_worse(run, 4);
 }
 
-TEST(Cooperation, FourRobotsPrecise) { expect_precision(shared_run("four_robots.pbtxt", "four_robots", domain(3))); }
+TEST(Cooperation, FourRobotsPrecise) {
+  expect_precision(shared_run("four_robots.pbtxt", "four_robots", domain(3)));
+}
 
 // NOT met yet (docs/results.md, "Cooperation"): robot-3's mean position NEES is 44.8 with
 // cooperation vs 42.5 solo (1.054×; both far outside [0.216, 9.35]); the cause is that of
@@ -224,7 +239,9 @@ TEST(Cooperation, CorridorNeverWorse) {
   expect_consistent(run);
 }
 
-TEST(Cooperation, CorridorPrecise) { expect_precision(shared_run("corridor.pbtxt", "corridor", domain(5))); }
+TEST(Cooperation, CorridorPrecise) {
+  expect_precision(shared_run("corridor.pbtxt", "corridor", domain(5)));
+}
 
 TEST(Cooperation, NoTargetNeverWorse) {
   const auto run = shared_run("no_target.pbtxt", "no_target", domain(6));
@@ -282,8 +299,8 @@ void expect_corridor_parallax(bool final_map) {
   }
   const double fc = num(c, "coop_final_map_depth_error_m"), fs_ = num(c, "solo_final_map_depth_error_m");
   std::cout << "paired depth error at age 10: coop " << coop10 << " m, solo " << solo10 << " m (" << solo10 / coop10
-            << "x); final map: coop " << fc << " m, solo " << fs_ << " m (" << fs_ / fc << "x, " << integer(c, "final_map_pairs")
-            << " pairs)\n";
+            << "x); final map: coop " << fc << " m, solo " << fs_ << " m (" << fs_ / fc << "x, "
+            << integer(c, "final_map_pairs") << " pairs)\n";
   if (final_map) {
     EXPECT_LE(2.0 * fc, fs_);
   } else {
@@ -291,11 +308,15 @@ void expect_corridor_parallax(bool final_map) {
   }
 }
 
-TEST(Cooperation, CorridorFinalMapTwiceBetter) { expect_corridor_parallax(true); }
+TEST(Cooperation, CorridorFinalMapTwiceBetter) {
+  expect_corridor_parallax(true);
+}
 // NOT met yet (docs/results.md, "Cooperation"): at age 10 frames most of the corridor robot's
 // features have not received their update yet (a keyframe every 10 frames, the update 5
 // frames later, about a third of them matched), so the age-10 gain is ~1.2×.
-TEST(Cooperation, DISABLED_CorridorTenFramesOldThreeTimesBetter) { expect_corridor_parallax(false); }
+TEST(Cooperation, DISABLED_CorridorTenFramesOldThreeTimesBetter) {
+  expect_corridor_parallax(false);
+}
 
 // --- robust: 20 % of the matches corrupted by the initializer's fault injection --------------
 

@@ -2,16 +2,17 @@
 // (seed = seq) and human keyframes with raw 640×480 images (seed = 1000 + seq), then waits
 // until every sample is acknowledged. --hold keeps it alive (status writer asserting
 // liveliness) until SIGTERM, for the test that kills it.
-#include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "sample_data.hpp"
 
 #include "parallax/base/errors.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
-#include "sample_data.hpp"
 
 using namespace parallax;
 using namespace std::chrono_literals;

@@ -2,12 +2,9 @@
 // × 200 features and 200 human keyframes with raw 640×480 images (~300 KB each); this
 // process receives every one and checks it bit for bit (checksum of the decoded sample
 // against the same deterministic sample built here). The child is always reaped.
-#include <gtest/gtest.h>
-
-#include <signal.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
-#include <sys/wait.h>
 
 #include <atomic>
 #include <chrono>
@@ -21,10 +18,14 @@
 #include <thread>
 #include <vector>
 
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include "sample_data.hpp"
+
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
-#include "sample_data.hpp"
 
 extern char** environ;
 
@@ -97,9 +98,17 @@ struct Fixture {
           if (e.kind == StatusKind::kLivelinessChanged && e.change < 0) lost_writer = e.handle;
         }) {}
   std::vector<std::string> argv(int robots, int features, int humans, bool hold) const {
-    std::vector<std::string> a = {PARALLAX_DDS_TEST_PUBLISHER, "--domain", std::to_string(domain), "--suffix", suffix,
-                                  "--robots", std::to_string(robots), "--features", std::to_string(features),
-                                  "--humans", std::to_string(humans)};
+    std::vector<std::string> a = {PARALLAX_DDS_TEST_PUBLISHER,
+                                  "--domain",
+                                  std::to_string(domain),
+                                  "--suffix",
+                                  suffix,
+                                  "--robots",
+                                  std::to_string(robots),
+                                  "--features",
+                                  std::to_string(features),
+                                  "--humans",
+                                  std::to_string(humans)};
     if (hold) a.push_back("--hold");
     return a;
   }
@@ -152,10 +161,10 @@ TEST(TwoProcess, EveryKeyframeArrivesIntact) {
     for (auto& s : f.rr.take()) {
       if (!s.info.valid_data) continue;
       const auto d = from_msg(*s.data);
-      const bool ok = d.ok() && d.value().seq >= 0 && d.value().seq < kRobots &&
-                      test::checksum(d.value()) ==
-                          test::checksum(test::make_robot_keyframe(static_cast<std::uint64_t>(d.value().seq), kFeatures, 3,
-                                                                   d.value().seq));
+      const bool ok =
+          d.ok() && d.value().seq >= 0 && d.value().seq < kRobots &&
+          test::checksum(d.value()) == test::checksum(test::make_robot_keyframe(
+                                           static_cast<std::uint64_t>(d.value().seq), kFeatures, 3, d.value().seq));
       if (ok && robot_seqs.insert(d.value().seq).second) continue;
       ++robot_bad;
       if (first_problem.empty()) first_problem = d.ok() ? "robot keyframe checksum/duplicate" : d.reason();
@@ -163,10 +172,10 @@ TEST(TwoProcess, EveryKeyframeArrivesIntact) {
     for (auto& s : f.rh.take()) {
       if (!s.info.valid_data) continue;
       const auto d = from_msg(*s.data);
-      const bool ok = d.ok() && d.value().seq >= 0 && d.value().seq < kHumans &&
-                      test::checksum(d.value()) ==
-                          test::checksum(test::make_human_keyframe(1000 + static_cast<std::uint64_t>(d.value().seq), 9,
-                                                                   d.value().seq));
+      const bool ok =
+          d.ok() && d.value().seq >= 0 && d.value().seq < kHumans &&
+          test::checksum(d.value()) == test::checksum(test::make_human_keyframe(
+                                           1000 + static_cast<std::uint64_t>(d.value().seq), 9, d.value().seq));
       if (ok && human_seqs.insert(d.value().seq).second) continue;
       ++human_bad;
       if (first_problem.empty()) first_problem = d.ok() ? "human keyframe checksum/duplicate" : d.reason();
@@ -230,7 +239,8 @@ TEST(TwoProcess, BadDdsConfigurationExitsTwoNamingTheFile) {
   {
     std::ofstream f(out + ".xml");
     f << "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
-         "<AllowMulticast>false</AllowMulticast><MaxMessageSizeTypo>1</MaxMessageSizeTypo></General></Domain></CycloneDDS>\n";
+         "<AllowMulticast>false</AllowMulticast><MaxMessageSizeTypo>1</MaxMessageSizeTypo></General></Domain></"
+         "CycloneDDS>\n";
   }
   EXPECT_EQ(run_publisher_with_config("file://" + out + ".xml", out + ".err"), 2);
   EXPECT_NE(slurp(out + ".err").find(out + ".xml"), std::string::npos) << slurp(out + ".err");

@@ -1,13 +1,14 @@
+#include <filesystem>
+#include <fstream>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
+#include "proto_defaults.hpp"
 
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/agent_config_proto.hpp"
 #include "parallax/base/errors.hpp"
-#include "proto_defaults.hpp"
 
 namespace parallax::agent {
 namespace {
@@ -52,9 +53,10 @@ TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
 }
 
 TEST(AgentConfig, ValuesAreRead) {
-  const auto p = write_tmp("ok.pbtxt", "robot { keyframe_every_frames: 4 keyframe_image_every: 0 keyframe_anchors: 0 }\n"
-                                       "human { keyframe_period_s: 0.25 encoding: JPEG }\n"
-                                       "initializer { max_views: 1 remember_alignment: false }\n");
+  const auto p = write_tmp("ok.pbtxt",
+                           "robot { keyframe_every_frames: 4 keyframe_image_every: 0 keyframe_anchors: 0 }\n"
+                           "human { keyframe_period_s: 0.25 encoding: JPEG }\n"
+                           "initializer { max_views: 1 remember_alignment: false }\n");
   const AgentConfig c = load_agent_config(p);
   EXPECT_EQ(c.robot.keyframe_every_frames, 4);
   EXPECT_EQ(c.robot.keyframe_image_every, 0);

@@ -1,13 +1,14 @@
-#include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <thread>
+
+#include <gtest/gtest.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
 
 #include "launch.hpp"
 #include "process_group.hpp"
@@ -39,8 +40,9 @@ TEST(ProcessGroup, ReadsLinesAndExitCodes) {
   std::vector<std::string> lines;
   int code = -1;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (g.poll(std::chrono::milliseconds(50), [&](std::size_t, const std::string& l) { lines.push_back(l); },
-                [&](std::size_t, int c) { code = c; }) &&
+  while (g.poll(
+             std::chrono::milliseconds(50), [&](std::size_t, const std::string& l) { lines.push_back(l); },
+             [&](std::size_t, int c) { code = c; }) &&
          std::chrono::steady_clock::now() < deadline) {
   }
   ASSERT_EQ(lines.size(), 2u);
@@ -120,7 +122,8 @@ TEST(ProgressDisplay, PlainModePrintsOnlyChangedLines) {
   {
     ProgressDisplay d(mem, 0);
     d.add_agent("robot-1");
-    d.update("robot-1", {{"role", "robot"}, {"state", "running"}, {"frames", 10}, {"total_frames", 600}, {"features", 31}});
+    d.update("robot-1",
+             {{"role", "robot"}, {"state", "running"}, {"frames", 10}, {"total_frames", 600}, {"features", 31}});
     d.render(true);
     d.render(true);  // unchanged: nothing more
     d.update("robot-1", {{"frames", 20}});

@@ -54,7 +54,9 @@ eval::Trajectory human_truth(int frames) {
   return t;
 }
 
-void write_json(const fs::path& p, const nlohmann::json& j) { std::ofstream(p) << j.dump(2) << "\n"; }
+void write_json(const fs::path& p, const nlohmann::json& j) {
+  std::ofstream(p) << j.dump(2) << "\n";
+}
 
 }  // namespace
 
@@ -125,7 +127,8 @@ void write_run_folder(const RunFixture& f) {
       map.precision(10);
       lms.precision(10);
       map << "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z\n";
-      lms << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth,gt_x,gt_y,gt_z\n";
+      lms << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth,gt_"
+             "x,gt_y,gt_z\n";
       conv << "id,age,depth_sigma,depth_error\n";
       for (int i = 0; i < f.landmarks_per_robot; ++i) {
         const Vec3& g = lm[static_cast<std::size_t>(i)];
@@ -137,9 +140,8 @@ void write_run_folder(const RunFixture& f) {
         const double s_scale = solo ? f.solo_scale : 1.0;
         Mat3 C = (sigma * sigma) * (0.3 * Mat3::Identity() + 4.0 * ray * ray.transpose()) * s_scale * s_scale;
         map << 1000 * id + i << "," << p.x() << "," << p.y() << "," << p.z() << "," << C(0, 0) << "," << C(0, 1) << ","
-            << C(0, 2) << "," << C(1, 1) << "," << C(1, 2) << "," << C(2, 2) << ","
-            << (i % 3 ? "inverse_depth" : "xyz") << "," << i << "," << (solo ? 0 : 1 + i % 4) << "," << g.x() << ","
-            << g.y() << "," << g.z() << "\n";
+            << C(0, 2) << "," << C(1, 1) << "," << C(1, 2) << "," << C(2, 2) << "," << (i % 3 ? "inverse_depth" : "xyz")
+            << "," << i << "," << (solo ? 0 : 1 + i % 4) << "," << g.x() << "," << g.y() << "," << g.z() << "\n";
         const double gd = lm_depth[static_cast<std::size_t>(i)];
         const double depth = solo ? f.solo_scale * gd * (1.0 + 0.1 * n01(rng))
                                   : gd * (1.0 + (i % 2 ? f.coop_depth_rel_error : -f.coop_depth_rel_error));
@@ -159,21 +161,27 @@ void write_run_folder(const RunFixture& f) {
         frames << i << "," << 10.0 + 0.1 * i << ",25,24,22,21,1,1," << (!solo && i % 10 == 5 ? 3 : 0) << ","
                << 8.0 + (i % 10) * 0.5 << "\n";
       }
-      nlohmann::json m = {{"agent", name},
-                          {"role", "robot"},
-                          {"mode", solo ? "solo" : "coop"},
-                          {"frames", f.frames},
-                          {"keyframes_sent", solo ? 0 : f.frames / 10},
-                          {"updates_applied", solo ? 0 : f.frames / 10 - 2},
-                          {"updates_ignored", solo ? 0 : 2},
-                          {"messages_rejected", 0},
-                          {"duration_s", 30.0},
-                          {"bytes_sent", solo ? nlohmann::json::object() : nlohmann::json{{"keyframes", 3'000'000}, {"status", 6'000}}},
-                          {"bytes_received", solo ? nlohmann::json::object() : nlohmann::json{{"updates", 120'000}}},
-                          {"latency_ms", nlohmann::json::array()}};
+      nlohmann::json m = {
+          {"agent", name},
+          {"role", "robot"},
+          {"mode", solo ? "solo" : "coop"},
+          {"frames", f.frames},
+          {"keyframes_sent", solo ? 0 : f.frames / 10},
+          {"updates_applied", solo ? 0 : f.frames / 10 - 2},
+          {"updates_ignored", solo ? 0 : 2},
+          {"messages_rejected", 0},
+          {"duration_s", 30.0},
+          {"bytes_sent", solo ? nlohmann::json::object() : nlohmann::json{{"keyframes", 3'000'000}, {"status", 6'000}}},
+          {"bytes_received", solo ? nlohmann::json::object() : nlohmann::json{{"updates", 120'000}}},
+          {"latency_ms", nlohmann::json::array()}};
       for (int i = 0; i < 20 && !solo; ++i) m["latency_ms"].push_back(10.0 + i);
       write_json(d / "metrics.json", m);
-      agents.push_back({{"name", name}, {"role", "robot"}, {"id", id}, {"mode", solo ? "solo" : "coop"}, {"dir", name}, {"exit_code", 0}});
+      agents.push_back({{"name", name},
+                        {"role", "robot"},
+                        {"id", id},
+                        {"mode", solo ? "solo" : "coop"},
+                        {"dir", name},
+                        {"exit_code", 0}});
     }
     // Matches of this robot's keyframe 3 against human keyframe `id`.
     const KeyframeSeq hseq = human_kf[static_cast<std::size_t>(id)].first;
@@ -239,7 +247,8 @@ void write_run_folder(const RunFixture& f) {
                         {"bytes_received", {{"keyframes", 6'000'000}, {"human_keyframes", 9'000'000}}},
                         {"latency_ms", {12.0, 14.0, 15.0, 18.0, 40.0}}};
     write_json(f.dir / "initializer" / "metrics.json", m);
-    agents.push_back({{"name", "initializer"}, {"role", "initializer"}, {"id", 100}, {"dir", "initializer"}, {"exit_code", 0}});
+    agents.push_back(
+        {{"name", "initializer"}, {"role", "initializer"}, {"id", 100}, {"dir", "initializer"}, {"exit_code", 0}});
   }
   if (f.with_match_png) {
     cv::Mat img(120, 320, CV_8UC3, cv::Scalar(40, 40, 40));

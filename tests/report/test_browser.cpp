@@ -1,16 +1,17 @@
 // Opens report.html in a real headless browser (Debian's chromium): no console errors, the
 // page script ran and counted the expected series in every plot, and a screenshot is
 // written to PARALLAX_TEST_OUTPUT_DIR/report.png.
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 
-#include "parallax/report/report.hpp"
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
 #include "run_fixture.hpp"
+
+#include "parallax/report/report.hpp"
 
 namespace parallax::report {
 namespace {
@@ -58,14 +59,18 @@ TEST(Browser, ReportRendersWithoutConsoleErrors) {
   // versions: "CONSOLE(330)]"); any of them — log, warning, error — fails the test.
   const std::regex console_re(R"(CONSOLE[:(]\d+\)?\][^\n]*)");
   std::string console;
-  for (auto it = std::sregex_iterator(l.begin(), l.end(), console_re); it != std::sregex_iterator(); ++it) console += it->str() + "\n";
+  for (auto it = std::sregex_iterator(l.begin(), l.end(), console_re); it != std::sregex_iterator(); ++it)
+    console += it->str() + "\n";
   EXPECT_TRUE(console.empty()) << "console output:\n" << console;
   EXPECT_EQ(l.find("Uncaught"), std::string::npos) << l;
 
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(d, m, std::regex(R"re(<div id="report-status" data-ready="1"[^>]*data-series="([^"]*)")re")) ||
-              std::regex_search(d, m, std::regex(R"re(<div id="report-status"[^>]*data-series="([^"]*)"[^>]*data-ready="1")re")))
-      << "the page script did not mark the report ready:\n" << d.substr(d.find("report-status") == std::string::npos ? 0 : d.find("report-status"), 300);
+  ASSERT_TRUE(
+      std::regex_search(d, m, std::regex(R"re(<div id="report-status" data-ready="1"[^>]*data-series="([^"]*)")re")) ||
+      std::regex_search(d, m,
+                        std::regex(R"re(<div id="report-status"[^>]*data-series="([^"]*)"[^>]*data-ready="1")re")))
+      << "the page script did not mark the report ready:\n"
+      << d.substr(d.find("report-status") == std::string::npos ? 0 : d.find("report-status"), 300);
   const std::string counts_json = std::regex_replace(m[1].str(), std::regex("&quot;"), "\"");
   const auto counts = nlohmann::json::parse(counts_json);
   const int robot_agents = 2 * f.robots;

@@ -1,24 +1,27 @@
 // The run report on generated run folders: numbers in report.json against the known truth,
 // the HTML page's series, bad input (missing/truncated files, non-run folders).
-#include <gtest/gtest.h>
-#include <google/protobuf/util/json_util.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
 
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include "run_fixture.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/proto/report.pb.h"
 #include "parallax/report/report.hpp"
-#include "run_fixture.hpp"
 
 namespace parallax::report {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path out_dir(const std::string& name) { return fs::path(PARALLAX_TEST_OUTPUT_DIR) / "report" / name; }
+fs::path out_dir(const std::string& name) {
+  return fs::path(PARALLAX_TEST_OUTPUT_DIR) / "report" / name;
+}
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -61,7 +64,9 @@ std::map<std::string, int> series_in_html(const std::string& html) {
     const std::size_t end = html.find("</svg>", start);
     const std::string body = html.substr(start, end - start);
     int n = 0;
-    for (std::size_t p = body.find("<g class=\"series\""); p != std::string::npos; p = body.find("<g class=\"series\"", p + 1)) ++n;
+    for (std::size_t p = body.find("<g class=\"series\""); p != std::string::npos;
+         p = body.find("<g class=\"series\"", p + 1))
+      ++n;
     out[(*it)[1]] = n;
   }
   return out;
@@ -96,13 +101,15 @@ TEST(Report, CompleteGeneratedRun) {
   // Cooperative robot: estimate = truth + N(0, σ²I) → ATE RMSE ≈ √3 σ; Sim(3) scale ≈ 1.
   const proto::Agent& c1 = agent(r, "robot-1");
   EXPECT_EQ(ate(c1, "none").pairs(), static_cast<unsigned>(f.frames));
-  EXPECT_NEAR(ate(c1, "none").translation_m().rmse(), std::sqrt(3.0) * f.coop_noise_m, 0.15 * std::sqrt(3.0) * f.coop_noise_m);
+  EXPECT_NEAR(ate(c1, "none").translation_m().rmse(), std::sqrt(3.0) * f.coop_noise_m,
+              0.15 * std::sqrt(3.0) * f.coop_noise_m);
   EXPECT_LT(ate(c1, "sim3").scale_error(), 0.01);
   // Solo robot: in a frame scaled by 0.7 → Sim(3) finds s = 1/0.7, and the aligned error is the noise.
   const proto::Agent& s1 = agent(r, "robot-1-solo");
   EXPECT_NEAR(ate(s1, "sim3").scale(), 1.0 / f.solo_scale, 0.01);
   EXPECT_NEAR(ate(s1, "sim3").scale_error(), 1.0 / f.solo_scale - 1.0, 0.01);
-  EXPECT_NEAR(ate(s1, "sim3").translation_m().rmse(), std::sqrt(3.0) * f.solo_noise_m, 0.15 * std::sqrt(3.0) * f.solo_noise_m);
+  EXPECT_NEAR(ate(s1, "sim3").translation_m().rmse(), std::sqrt(3.0) * f.solo_noise_m,
+              0.15 * std::sqrt(3.0) * f.solo_noise_m);
   EXPECT_GT(ate(s1, "none").translation_m().rmse(), 0.5);
   EXPECT_TRUE(s1.rpe().valid());
   // Coop landmarks: depth = gt·(1 ± 4 %), so the mean relative depth error is exactly 0.04.
@@ -180,7 +187,8 @@ TEST(Report, MissingAndTruncatedFilesAreListedAndTheRestRenders) {
   {
     const std::string t = slurp(f.dir / "robot-1" / "trajectory.txt");
     // Cut 30 characters into the line after the middle: "<stamp> <tx> <ty…" has 3 fields.
-    std::ofstream(f.dir / "robot-1" / "trajectory.txt", std::ios::binary) << t.substr(0, t.find('\n', t.size() / 2) + 31);
+    std::ofstream(f.dir / "robot-1" / "trajectory.txt", std::ios::binary)
+        << t.substr(0, t.find('\n', t.size() / 2) + 31);
   }
   {
     const std::string j = slurp(f.dir / "initializer" / "metrics.json");
@@ -190,8 +198,9 @@ TEST(Report, MissingAndTruncatedFilesAreListedAndTheRestRenders) {
   fs::remove_all(f.dir / "robot-2");
   {
     const std::string run = slurp(f.dir / "run.json");
-    std::ofstream(f.dir / "run.json") << std::regex_replace(run, std::regex(R"re("exit_code": 0,\s*"id": 1,\s*"mode": "solo")re"),
-                                                              "\"exit_code\": 3, \"id\": 1, \"mode\": \"solo\"");
+    std::ofstream(f.dir / "run.json") << std::regex_replace(
+        run, std::regex(R"re("exit_code": 0,\s*"id": 1,\s*"mode": "solo")re"),
+        "\"exit_code\": 3, \"id\": 1, \"mode\": \"solo\"");
   }
   const fs::path out = out_dir("damaged_out");
   fs::remove_all(out);
@@ -285,7 +294,8 @@ TEST(Report, CliExitCodes) {
   test::write_run_folder(f);
   const fs::path out = out_dir("cli_run_out");
   fs::remove_all(out);
-  rc = std::system((exe.string() + " eval " + f.dir.string() + " --out " + out.string() + " > " + log + " 2>&1").c_str());
+  rc = std::system(
+      (exe.string() + " eval " + f.dir.string() + " --out " + out.string() + " > " + log + " 2>&1").c_str());
   ASSERT_TRUE(WIFEXITED(rc));
   EXPECT_EQ(WEXITSTATUS(rc), 0) << slurp(log);
   EXPECT_TRUE(fs::exists(out / "report.html"));

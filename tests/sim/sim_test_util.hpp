@@ -11,7 +11,7 @@
 namespace parallax::sim::test {
 
 struct Hit {
-  double z = 0.0;   ///< depth along the camera z axis
+  double z = 0.0;  ///< depth along the camera z axis
   int polygon = -1;
 };
 

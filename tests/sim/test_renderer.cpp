@@ -1,18 +1,18 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <filesystem>
 #include <numbers>
 #include <random>
 
+#include <gtest/gtest.h>
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "sim_test_util.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/geometry/so3.hpp"
 #include "parallax/sim/renderer.hpp"
-#include "sim_test_util.hpp"
 
 namespace parallax::sim {
 namespace {
@@ -116,8 +116,7 @@ TEST(Renderer, PointOnPlaneRendersWhereCameraProjects) {
       ASSERT_GT(sw, 1000.0);
       const Vec2 centroid(su / sw, sv / sw);
       EXPECT_LT((centroid - uv).norm(), 0.5) << "model " << geometry::to_string(K.model) << " trial " << trial
-                                              << " projected " << uv.transpose() << " rendered "
-                                              << centroid.transpose();
+                                             << " projected " << uv.transpose() << " rendered " << centroid.transpose();
     }
   }
 }
@@ -156,9 +155,15 @@ void check_depth_against_ray_cast(const CameraIntrinsics& K) {
   EXPECT_GT(checked, 2000);
 }
 
-TEST(Renderer, DepthIsExactPinhole) { check_depth_against_ray_cast(pinhole()); }
-TEST(Renderer, DepthIsExactRadTan) { check_depth_against_ray_cast(radtan()); }
-TEST(Renderer, DepthIsExactCivera) { check_depth_against_ray_cast(civera()); }
+TEST(Renderer, DepthIsExactPinhole) {
+  check_depth_against_ray_cast(pinhole());
+}
+TEST(Renderer, DepthIsExactRadTan) {
+  check_depth_against_ray_cast(radtan());
+}
+TEST(Renderer, DepthIsExactCivera) {
+  check_depth_against_ray_cast(civera());
+}
 
 // A white box in front of a black wall: every pixel is white iff its ray hits the box first.
 TEST(Renderer, BoxOccludesWall) {
@@ -189,9 +194,9 @@ TEST(Renderer, BoxOccludesWall) {
   const SE3 beside_box = look_at(c_beside, c_beside + R_box * Vec3(1.0, 0.3, 0.0));
   for (const CameraIntrinsics& K : {pinhole(), radtan()}) {
     const RayMap rays(K);
-    for (const SE3& T : {look_at(Vec3(0.0, -0.3, 0.5), Vec3(3.0, 0.2, 0.6)),
-                         look_at(Vec3(0.4, 0.9, 1.4), Vec3(1.5, 0.2, 0.3)),
-                         beside_box}) {  // the box's −y face extends behind the camera
+    for (const SE3& T :
+         {look_at(Vec3(0.0, -0.3, 0.5), Vec3(3.0, 0.2, 0.6)), look_at(Vec3(0.4, 0.9, 1.4), Vec3(1.5, 0.2, 0.3)),
+          beside_box}) {  // the box's −y face extends behind the camera
       const RenderOutput out = r.render(rays, T);
       int box_px = 0, wall_px = 0, mismatches = 0;
       for (int v = 0; v < K.height; v += 2) {
@@ -249,9 +254,9 @@ TEST(Renderer, NoFlatRegionsAtPatchScale) {
   w.boxes.push_back(make_box("crate", 1.2, 0.6, 0.6, 0.5, 0.7, 0.4, 22));
   const Renderer r(w);
   const RayMap rays(pinhole());
-  for (const SE3& T : {look_at(Vec3(-3.0, 0.0, 0.3), Vec3(3.5, 0.0, 0.3)),     // far wall ~6.5 m
-                       look_at(Vec3(2.9, 1.5, 0.3), Vec3(3.5, 1.5, 0.3)),      // wall at 0.6 m
-                       look_at(Vec3(0.0, 1.0, 0.3), Vec3(0.0, 2.5, 0.0)),      // floor ahead, pitched down
+  for (const SE3& T : {look_at(Vec3(-3.0, 0.0, 0.3), Vec3(3.5, 0.0, 0.3)),      // far wall ~6.5 m
+                       look_at(Vec3(2.9, 1.5, 0.3), Vec3(3.5, 1.5, 0.3)),       // wall at 0.6 m
+                       look_at(Vec3(0.0, 1.0, 0.3), Vec3(0.0, 2.5, 0.0)),       // floor ahead, pitched down
                        look_at(Vec3(0.4, -0.3, 0.3), Vec3(1.2, 0.6, 0.35))}) {  // box at ~0.9 m
     const RenderOutput out = r.render(rays, T);
     cv::Mat eig;
@@ -283,15 +288,15 @@ TEST(Renderer, MarkerIsDetectedWhereItsCornersProject) {
   std::vector<std::vector<cv::Point2f>> corners;
   auto params = cv::aruco::DetectorParameters::create();
   params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
-  cv::aruco::detectMarkers(out.gray, cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), corners, ids,
-                           params);
+  cv::aruco::detectMarkers(out.gray, cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50), corners, ids, params);
   ASSERT_EQ(ids.size(), 1u);
   EXPECT_EQ(ids[0], 17);
   const auto truth = marker_corners_w(w.markers[0]);
   for (int k = 0; k < 4; ++k) {
     Vec2 uv;
     ASSERT_TRUE(rays.camera.project(T.inverse() * truth[static_cast<std::size_t>(k)], uv));
-    EXPECT_LT((uv - Vec2(corners[0][static_cast<std::size_t>(k)].x, corners[0][static_cast<std::size_t>(k)].y)).norm(), 0.5)
+    EXPECT_LT((uv - Vec2(corners[0][static_cast<std::size_t>(k)].x, corners[0][static_cast<std::size_t>(k)].y)).norm(),
+              0.5)
         << "corner " << k;
   }
 }
@@ -339,8 +344,9 @@ TEST(Renderer, MissingTextureFileNamesTheFile) {
     EXPECT_NE(std::string(e.what()).find("poster"), std::string::npos) << e.what();
   }
   const std::string check = check_texture_files(w);
-  EXPECT_EQ(check, "world.walls[0] ('poster').texture.image_path: cannot read image file "
-                   "'/nonexistent/dir/poster.png' (missing, unreadable or not an image)");
+  EXPECT_EQ(check,
+            "world.walls[0] ('poster').texture.image_path: cannot read image file "
+            "'/nonexistent/dir/poster.png' (missing, unreadable or not an image)");
   w.walls[0].texture.image_path = std::string(PARALLAX_SOURCE_DIR) + "/CMakeLists.txt";  // exists, not an image
   EXPECT_NE(check_texture_files(w).find("CMakeLists.txt"), std::string::npos);
 }

@@ -1,7 +1,6 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 
+#include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
 #include "parallax/geometry/so3.hpp"
@@ -102,7 +101,7 @@ TEST(Scenario, AgentSimulatorFramesAreReproducible) {
   Scenario s2 = s;
   s2.seed = 100;
   const Frame f3 = AgentSimulator(s2, 0, renderer).frame(3);
-  EXPECT_GT(cv::norm(f1.gray, f3.gray, cv::NORM_L1), 0.0);  // other noise
+  EXPECT_GT(cv::norm(f1.gray, f3.gray, cv::NORM_L1), 0.0);     // other noise
   EXPECT_EQ(cv::norm(f1.depth, f3.depth, cv::NORM_INF), 0.0);  // same geometry
   // Frame pose equals the trajectory's.
   EXPECT_LT((f1.T_w_c.translation() - true_pose(s.agents[0], 3).translation()).norm(), 1e-12);

@@ -1,7 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <numbers>
+
+#include <gtest/gtest.h>
 
 #include "parallax/geometry/so3.hpp"
 #include "parallax/sim/trajectory.hpp"
@@ -39,7 +39,8 @@ std::vector<Case> robot_cases() {
   double kmax = 0.0;
   for (int i = 0; i < 100000; ++i) {
     const double th = 2 * std::numbers::pi * i / 100000.0, a = 2.0, b = 1.5;
-    const double x1 = a * std::cos(th), y1 = b * std::cos(2 * th), x2 = -a * std::sin(th), y2 = -2 * b * std::sin(2 * th);
+    const double x1 = a * std::cos(th), y1 = b * std::cos(2 * th), x2 = -a * std::sin(th),
+                 y2 = -2 * b * std::sin(2 * th);
     kmax = std::max(kmax, std::abs(x1 * y2 - y1 * x2) / std::pow(x1 * x1 + y1 * y1, 1.5));
   }
   out.push_back({"figure_eight", eight, kmax});
@@ -117,8 +118,7 @@ TEST(Trajectory, BackAndForthRunsBetweenEndpointsAtMeanSpeed) {
   EXPECT_LT((traj.position_w(2 * run).head<2>() - s.start_xy).norm(), 1e-9);
   EXPECT_NEAR(traj.velocity_w(0.5 * run).norm(), 0.6 * std::numbers::pi / 2, 1e-6);  // peak speed
   // Facing from start toward end throughout.
-  for (double t = 0; t < 2 * run; t += 0.37)
-    EXPECT_NEAR(traj.T_w_c(t).rotation().col(2).x(), 1.0, 1e-12);
+  for (double t = 0; t < 2 * run; t += 0.37) EXPECT_NEAR(traj.T_w_c(t).rotation().col(2).x(), 1.0, 1e-12);
 }
 
 TEST(Trajectory, HumanLooksAtTargetFromHeadHeightWithBoundedHeadMotion) {

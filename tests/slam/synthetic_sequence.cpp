@@ -2,11 +2,10 @@
 
 #include <chrono>
 #include <cmath>
-#include <numbers>
+#include <filesystem>
 #include <map>
 #include <mutex>
-
-#include <filesystem>
+#include <numbers>
 
 #if PARALLAX_EKF_TEST_HAVE_CONFIG
 #include "parallax/config/scenario.hpp"

@@ -7,10 +7,10 @@
 
 #include <opencv2/core/mat.hpp>
 
-#include "parallax/slam/landmark_ledger.hpp"
-#include "parallax/slam/mono_slam.hpp"
 #include "parallax/sim/renderer.hpp"
 #include "parallax/sim/scenario.hpp"
+#include "parallax/slam/landmark_ledger.hpp"
+#include "parallax/slam/mono_slam.hpp"
 
 namespace parallax::slam::test {
 
@@ -32,10 +32,10 @@ struct SyntheticSequence {
 const SyntheticSequence& office_sequence(int frames);
 
 struct RunOptions {
-  std::uint64_t seed = 1;      ///< image noise + RANSAC
+  std::uint64_t seed = 1;  ///< image noise + RANSAC
   bool known_target = true;
   EkfOptions ekf;
-  int frames = -1;             ///< -1: all
+  int frames = -1;  ///< -1: all
 };
 
 struct RunResult {
@@ -47,7 +47,7 @@ struct RunResult {
   double mean_nees = 0.0;
   double mean_features_in_view = 0.0;
   double seconds = 0.0;
-  double ekf_ms_per_frame = 0.0;      ///< mean FrameStats::time_ms
+  double ekf_ms_per_frame = 0.0;                                    ///< mean FrameStats::time_ms
   double predict_ms = 0, search_ms = 0, update_ms = 0, map_ms = 0;  ///< means
   double max_position_error = 0.0;
   SlamCounters counters;

@@ -1,8 +1,8 @@
 // Ground truth of a landmark's depth is only defined where its patch sees one surface.
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <numbers>
+
+#include <gtest/gtest.h>
 
 #include "parallax/slam/recorder.hpp"
 
@@ -33,12 +33,12 @@ TEST(RecorderTruth, SteeplySlantedPlaneIsOneSurface) {
 }
 
 TEST(RecorderTruth, OcclusionBoundaryInsideThePatchIsDetected) {
-  cv::Mat d(480, 640, CV_32FC1, cv::Scalar(4.5f));               // wall
-  d(cv::Rect(0, 0, 640, 200)).setTo(cv::Scalar(2.2f));           // desk edge above row 200
-  EXPECT_TRUE(spans_depth_discontinuity(d, 320, 203, 5));        // edge 3 px away: inside an 11×11 patch
+  cv::Mat d(480, 640, CV_32FC1, cv::Scalar(4.5f));         // wall
+  d(cv::Rect(0, 0, 640, 200)).setTo(cv::Scalar(2.2f));     // desk edge above row 200
+  EXPECT_TRUE(spans_depth_discontinuity(d, 320, 203, 5));  // edge 3 px away: inside an 11×11 patch
   EXPECT_TRUE(spans_depth_discontinuity(d, 320, 196, 5));
-  EXPECT_FALSE(spans_depth_discontinuity(d, 320, 206, 5));       // 6 px below: patch all wall
-  EXPECT_FALSE(spans_depth_discontinuity(d, 320, 193, 5));       // 7 px above: patch all desk
+  EXPECT_FALSE(spans_depth_discontinuity(d, 320, 206, 5));  // 6 px below: patch all wall
+  EXPECT_FALSE(spans_depth_discontinuity(d, 320, 193, 5));  // 7 px above: patch all desk
   // Two surfaces 4 % apart are within the tolerance of one slanted surface.
   d(cv::Rect(0, 0, 640, 200)).setTo(cv::Scalar(4.5f * 0.96f));
   EXPECT_FALSE(spans_depth_discontinuity(d, 320, 203, 5));

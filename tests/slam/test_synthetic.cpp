@@ -1,19 +1,19 @@
 // The EKF on the synthetic office world (deploy/scenarios/office.pbtxt's robot), fixed seeds.
-#include <gtest/gtest.h>
-
 #include <filesystem>
 #include <fstream>
 #include <random>
 
+#include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "synthetic_sequence.hpp"
+
 #include "parallax/coop/initializer.hpp"
-#include "parallax/slam/keyframe.hpp"
-#include "parallax/slam/recorder.hpp"
 #include "parallax/geometry/so3.hpp"
 #include "parallax/sim/renderer.hpp"
+#include "parallax/slam/keyframe.hpp"
+#include "parallax/slam/recorder.hpp"
 #include "parallax/vision/brief.hpp"
-#include "synthetic_sequence.hpp"
 
 namespace parallax::slam::test {
 namespace {
@@ -22,7 +22,8 @@ namespace {
 constexpr double kChi2_15_lo = 6.262, kChi2_15_hi = 27.488;
 
 /// The EKF after the first n frames of seq (default RunOptions: seed 1, known target).
-std::unique_ptr<MonoSlam> run_first_frames(const SyntheticSequence& seq, int n, std::vector<LandmarkRecord>* landmarks = nullptr,
+std::unique_ptr<MonoSlam> run_first_frames(const SyntheticSequence& seq, int n,
+                                           std::vector<LandmarkRecord>* landmarks = nullptr,
                                            const EkfOptions& ekf = EkfOptions{}) {
   MonoSlam* raw = nullptr;
   RunOptions o;
@@ -49,12 +50,13 @@ void five_seeds(bool known, SeedRuns& out) {
     o.seed = seed;
     o.known_target = known;
     const RunResult r = run_sequence(seq, o);
-    std::printf("  %s seed %llu: rmse %.4f m (%.2f %% of %.2f m)%s, mean NEES %.2f, max err %.3f m, %.1f features in view, "
-                "%.2f ms/frame (predict %.2f, search %.2f, update %.2f, map %.2f)\n",
-                known ? "known target, SE(3)" : "no target,    Sim(3)", static_cast<unsigned long long>(seed), r.rmse,
-                100 * r.rmse / seq.distance, seq.distance, known ? "" : (" scale " + std::to_string(r.scale)).c_str(),
-                r.mean_nees, r.max_position_error, r.mean_features_in_view, r.ekf_ms_per_frame, r.predict_ms,
-                r.search_ms, r.update_ms, r.map_ms);
+    std::printf(
+        "  %s seed %llu: rmse %.4f m (%.2f %% of %.2f m)%s, mean NEES %.2f, max err %.3f m, %.1f features in view, "
+        "%.2f ms/frame (predict %.2f, search %.2f, update %.2f, map %.2f)\n",
+        known ? "known target, SE(3)" : "no target,    Sim(3)", static_cast<unsigned long long>(seed), r.rmse,
+        100 * r.rmse / seq.distance, seq.distance, known ? "" : (" scale " + std::to_string(r.scale)).c_str(),
+        r.mean_nees, r.max_position_error, r.mean_features_in_view, r.ekf_ms_per_frame, r.predict_ms, r.search_ms,
+        r.update_ms, r.map_ms);
     EXPECT_FALSE(r.diverged) << "seed " << seed;
     ASSERT_EQ(r.estimate.size(), seq.clean.size()) << "seed " << seed;
     EXPECT_LE(r.rmse, 0.02 * seq.distance) << "seed " << seed << (known ? " (SE(3))" : " (Sim(3))");
@@ -120,8 +122,7 @@ CoopCase true_second_view_update(const SyntheticSequence& seq, const MonoSlam& s
   // Second camera: the robot's true pose at the last frame moved 1.2 m to its right and turned
   // 15° back towards the scene; its reported pose carries 1 cm / 0.3° noise with that covariance.
   const geometry::SE3& T_r = seq.T_w_c[last];
-  const geometry::SE3 T_c2_true(T_r.quaternion() * geometry::quat_exp(Vec3(0, -0.26, 0)),
-                                T_r * Vec3(1.2, 0.0, 0.0));
+  const geometry::SE3 T_c2_true(T_r.quaternion() * geometry::quat_exp(Vec3(0, -0.26, 0)), T_r * Vec3(1.2, 0.0, 0.0));
   std::mt19937 rng(17);
   std::normal_distribution<double> n01(0, 1);
   const double sp = 0.01, sr = 0.005;
@@ -191,8 +192,9 @@ TEST(Office, CooperativeUpdateReducesDepthErrorAndSigma) {
     with_information += slam->has_cooperative_information(b.id) && slam->on_probation(b.id);
   }
   const double k = 1.0 / before.size();
-  std::printf("cooperative update of %zu features: mean error %.3f → %.3f m, mean σ %.3f → %.3f m (applied %d, gated %d)\n",
-              before.size(), k * err0, k * err1, k * sig0, k * sig1, cs.applied, cs.gated);
+  std::printf(
+      "cooperative update of %zu features: mean error %.3f → %.3f m, mean σ %.3f → %.3f m (applied %d, gated %d)\n",
+      before.size(), k * err0, k * err1, k * sig0, k * sig1, cs.applied, cs.gated);
   EXPECT_LT(err1, 0.5 * err0);
   EXPECT_LT(sig1, 0.5 * sig0);
   EXPECT_TRUE(s.is_finite());
@@ -382,14 +384,16 @@ TEST(Office, KeyframeAndRunFolder) {
     while (std::getline(f, line)) ++n;
     return n;
   };
-  EXPECT_EQ(header("map.csv"), "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z");
+  EXPECT_EQ(header("map.csv"),
+            "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z");
   EXPECT_EQ(header("landmarks.csv"),
             "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth,"
             "gt_x,gt_y,gt_z,coop_reverts");
   EXPECT_EQ(header("convergence.csv"), "id,age,depth_sigma,depth_error");
-  EXPECT_EQ(header("frames.csv"),
-            "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,coop_reverted,"
-            "nees_position");
+  EXPECT_EQ(
+      header("frames.csv"),
+      "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,coop_reverted,"
+      "nees_position");
   EXPECT_EQ(lines("frames.csv"), 7);
   EXPECT_EQ(lines("trajectory.txt"), 7);
   EXPECT_EQ(lines("groundtruth.txt"), 7);
@@ -408,4 +412,3 @@ TEST(Office, KeyframeAndRunFolder) {
 
 }  // namespace
 }  // namespace parallax::slam::test
-

@@ -2,15 +2,15 @@
 // One source of truth for configuration: a converter fills a message from a default-constructed
 // options struct, and every field of that message must then hold its schema default. A default
 // changed on one side only (the .proto or the C++ struct) fails the test, naming the field.
-#include <google/protobuf/descriptor.h>
-#include <google/protobuf/message.h>
-
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/message.h>
 
 namespace parallax::test {
 

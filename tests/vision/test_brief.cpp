@@ -1,12 +1,11 @@
 // Steered BRIEF: determinism, pair distribution, rotation invariance, Hamming distance.
-#include <gtest/gtest.h>
-
+#include <algorithm>
 #include <bit>
 #include <cmath>
-#include <algorithm>
 #include <numbers>
 #include <random>
 
+#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include "parallax/vision/brief.hpp"
@@ -24,7 +23,8 @@ cv::Mat textured(int w, int h, std::uint32_t seed) {
   cv::Mat img(h, w, CV_8UC1, cv::Scalar(128));
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> ux(0, w - 1), uy(0, h - 1), ur(2, 12), ug(0, 255);
-  for (int i = 0; i < 1500; ++i) cv::circle(img, {ux(rng), uy(rng)}, ur(rng), cv::Scalar(ug(rng)), cv::FILLED, cv::LINE_AA);
+  for (int i = 0; i < 1500; ++i)
+    cv::circle(img, {ux(rng), uy(rng)}, ur(rng), cv::Scalar(ug(rng)), cv::FILLED, cv::LINE_AA);
   cv::GaussianBlur(img, img, cv::Size(0, 0), 1.0);
   return img;
 }
@@ -49,7 +49,7 @@ TEST(Brief, PairsAreDeterministicClippedAndGaussian) {
   }
   const double mean = sum / n, var = sum2 / n - mean * mean;
   const double expected_var = o.patch_size * o.patch_size / 25.0;  // 38.4 (clipping at ±15 is 2.4σ)
-  EXPECT_NEAR(mean, 0.0, 0.6);                       // 4σ of the mean of 1024 samples
+  EXPECT_NEAR(mean, 0.0, 0.6);                                     // 4σ of the mean of 1024 samples
   EXPECT_NEAR(var, expected_var, 0.15 * expected_var);
   o.seed = 7;
   Brief c(o);
@@ -181,13 +181,13 @@ TEST(Brief, BatchOfRowNeighboursEqualsOnePixelAtATime) {
   const cv::Mat s = brief.smooth(textured(320, 240, 9));
   std::mt19937 rng(3);
   std::vector<Vec2> uvs;
-  for (int x = 40; x < 90; ++x) uvs.emplace_back(x, 120);             // a dense run
-  for (int x = 40; x < 120; x += 2) uvs.emplace_back(x, 60);          // every other pixel
+  for (int x = 40; x < 90; ++x) uvs.emplace_back(x, 120);     // a dense run
+  for (int x = 40; x < 120; x += 2) uvs.emplace_back(x, 60);  // every other pixel
   for (int x = 100; x < 140; x += 3) uvs.emplace_back(x, 61);
-  uvs.emplace_back(55, 120);                                          // repeated pixel
+  uvs.emplace_back(55, 120);  // repeated pixel
   uvs.emplace_back(55, 120);
-  for (int x = 320 - 40; x < 320; ++x) uvs.emplace_back(x, 150);      // runs into the border
-  for (int y = 0; y < 240; y += 7) uvs.emplace_back(30, y);           // a column, both borders
+  for (int x = 320 - 40; x < 320; ++x) uvs.emplace_back(x, 150);  // runs into the border
+  for (int y = 0; y < 240; y += 7) uvs.emplace_back(30, y);       // a column, both borders
   std::uniform_int_distribution<int> ux(0, 319), uy(0, 239);
   for (int i = 0; i < 300; ++i) uvs.emplace_back(ux(rng), uy(rng));
   std::shuffle(uvs.begin(), uvs.end(), rng);

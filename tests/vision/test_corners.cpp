@@ -1,6 +1,5 @@
 // Shi–Tomasi corners with an exclusion mask.
 #include <gtest/gtest.h>
-
 #include <opencv2/imgproc.hpp>
 
 #include "parallax/vision/corners.hpp"

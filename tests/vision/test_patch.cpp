@@ -1,11 +1,10 @@
 // Patch extraction, warping and NCC search inside an innovation ellipse.
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
 
+#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include "parallax/vision/patch.hpp"

@@ -56,7 +56,8 @@ AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::stri
   cfg.initializer.service.max_views = i.max_views();
   cfg.initializer.service.time_window_s = i.time_window_s();
   cfg.initializer.service.remember_alignment = i.remember_alignment();
-  require(i.corrupt_fraction() >= 0 && i.corrupt_fraction() <= 1, path, "initializer.corrupt_fraction", "must be in [0, 1]");
+  require(i.corrupt_fraction() >= 0 && i.corrupt_fraction() <= 1, path, "initializer.corrupt_fraction",
+          "must be in [0, 1]");
   require(i.corrupt_min_px() >= 0, path, "initializer.corrupt_min_px", "must be ≥ 0");
   cfg.initializer.service.corruption.fraction = i.corrupt_fraction();
   cfg.initializer.service.corruption.seed = i.corrupt_seed();

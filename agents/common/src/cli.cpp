@@ -17,9 +17,11 @@ void add_common_options(CLI::App& app, CommonArgs& a, bool with_source) {
     app.add_option("--frames", a.frames, "Use only the first N frames (0: all)")->check(CLI::NonNegativeNumber);
   }
   app.add_option("--domain", a.domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
-  app.add_option("--config", a.config, "Agent configuration (protobuf text, idl/agent.proto)")->check(CLI::ExistingFile);
+  app.add_option("--config", a.config, "Agent configuration (protobuf text, idl/agent.proto)")
+      ->check(CLI::ExistingFile);
   app.add_option("--out", a.out, "Output folder (trajectory, map, metrics)");
-  app.add_flag("--status-stdout", a.status_stdout, "Print one JSON status line per update on stdout (for the launcher)");
+  app.add_flag("--status-stdout", a.status_stdout,
+               "Print one JSON status line per update on stdout (for the launcher)");
   app.add_flag("--deterministic", a.deterministic, "Deterministic mode (bounded waits so that results repeat)");
   app.add_flag("--realtime", a.realtime, "Pace frames at the sequence's frame rate");
   app.add_option("--log-level", a.log_level, "trace, debug, info, warn, error, off")->capture_default_str();

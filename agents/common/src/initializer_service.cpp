@@ -6,8 +6,7 @@
 
 namespace parallax::initializer {
 
-InitializerService::InitializerService(ServiceOptions options)
-    : options_(std::move(options)) {
+InitializerService::InitializerService(ServiceOptions options) : options_(std::move(options)) {
   if (auto err = options_.coop.validate(); !err.empty()) throw std::invalid_argument("coop." + err);
   if (options_.history_per_human < 1) throw std::invalid_argument("history_per_human must be ≥ 1");
   if (options_.max_views < 1) throw std::invalid_argument("max_views must be ≥ 1");
@@ -60,7 +59,9 @@ void InitializerService::evict_causal() {
   }
 }
 
-void InitializerService::drop_human(AgentId human_id) { history_.erase(human_id); }
+void InitializerService::drop_human(AgentId human_id) {
+  history_.erase(human_id);
+}
 
 std::optional<TimestampNs> InitializerService::latest_stamp(AgentId human_id) const {
   auto it = history_.find(human_id);
@@ -90,7 +91,8 @@ const HumanKeyframe* InitializerService::find(AgentId human_id, KeyframeSeq seq)
   return nullptr;
 }
 
-std::optional<PoseWithCovariance> InitializerService::alignment(AgentId human_id, KeyframeSeq seq, AgentId robot_id) const {
+std::optional<PoseWithCovariance> InitializerService::alignment(AgentId human_id, KeyframeSeq seq,
+                                                                AgentId robot_id) const {
   const auto it = history_.find(human_id);
   if (it == history_.end()) return std::nullopt;
   for (const auto& held : it->second) {
@@ -102,8 +104,8 @@ std::optional<PoseWithCovariance> InitializerService::alignment(AgentId human_id
   return std::nullopt;
 }
 
-LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns, coop::CoopDiagnostics* diagnostics,
-                                           std::vector<FeatureId>* corrupted) {
+LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs now_ns,
+                                           coop::CoopDiagnostics* diagnostics, std::vector<FeatureId>* corrupted) {
   if (corrupted) corrupted->clear();
   ++counters_.robot_keyframes;
   const auto t0 = std::chrono::steady_clock::now();
@@ -141,7 +143,8 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
     return a.kf->human_id < b.kf->human_id;
   });
   if (static_cast<int>(candidates.size()) > options_.max_views) candidates.resize(options_.max_views);
-  counters_.last_selection_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  counters_.last_selection_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   LandmarkUpdate update;
   if (candidates.empty()) {

@@ -7,8 +7,8 @@
 #include "parallax/dataset/known_pose.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
-#include "parallax/slam/known_points.hpp"
 #include "parallax/sim/scenario.hpp"
+#include "parallax/slam/known_points.hpp"
 
 namespace parallax::agent {
 

@@ -21,10 +21,12 @@ const char* to_string(AgentRole role) {
 }
 
 TimestampNs wall_now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
-StatusReporter::StatusReporter(dds::Participant* participant, AgentRole role, AgentId id, std::string name, bool to_stdout)
+StatusReporter::StatusReporter(dds::Participant* participant, AgentRole role, AgentId id, std::string name,
+                               bool to_stdout)
     : participant_(participant), name_(std::move(name)), to_stdout_(to_stdout) {
   status_.agent_id = id;
   status_.role = role;
@@ -49,9 +51,8 @@ void StatusReporter::claim_id(std::chrono::milliseconds discovery) {
       if (!decoded.ok() || decoded.value().agent_id != status_.agent_id) continue;
       if (decoded.value().state == "finished" || decoded.value().state == "failed") continue;
       throw ConfigError("agent id " + std::to_string(status_.agent_id) + " is already used on DDS domain " +
-                        std::to_string(participant_->domain_id()) + " by a live " +
-                        to_string(decoded.value().role) + " (state '" + decoded.value().state +
-                        "'); agent ids must be unique per domain");
+                        std::to_string(participant_->domain_id()) + " by a live " + to_string(decoded.value().role) +
+                        " (state '" + decoded.value().state + "'); agent ids must be unique per domain");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }

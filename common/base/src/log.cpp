@@ -1,9 +1,9 @@
 #include "parallax/base/log.hpp"
 
+#include <mutex>
+
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
-
-#include <mutex>
 
 #include "parallax/base/errors.hpp"
 

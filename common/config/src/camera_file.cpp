@@ -1,10 +1,11 @@
-#include <Eigen/Eigenvalues>
+#include "parallax/config/camera_file.hpp"
 
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 
-#include "parallax/config/camera_file.hpp"
+#include <Eigen/Eigenvalues>
+
 #include "parallax/config/proto_convert.hpp"
 #include "parallax/config/text_proto.hpp"
 #include "parallax/config/validate.hpp"
@@ -22,7 +23,9 @@ void require_finite(double v, const F& file, const F& field) {
 
 }  // namespace
 
-Vec3 from_proto(const proto::Vector3& v) { return {v.x(), v.y(), v.z()}; }
+Vec3 from_proto(const proto::Vector3& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 void to_proto(const Vec3& v, proto::Vector3& out) {
   out.set_x(v.x());
@@ -48,7 +51,8 @@ geometry::SE3 pose_from_proto(const proto::Pose& p, const F& file, const F& fiel
       field_error(file, path_field(field, "matrix"),
                   "is not orthonormal (max |R^T R - I| = " + fmt_value(ortho) + ", tolerance 1e-6)");
     }
-    if (R.determinant() < 0) field_error(file, path_field(field, "matrix"), "has determinant -1 (a reflection, not a rotation)");
+    if (R.determinant() < 0)
+      field_error(file, path_field(field, "matrix"), "has determinant -1 (a reflection, not a rotation)");
     return {R, t};
   }
   const proto::Quaternion& q = p.rotation();  // default instance = identity
@@ -74,26 +78,31 @@ void to_proto(const geometry::SE3& T, proto::Pose& out) {
 Mat6 covariance_from_proto(const proto::PoseCovariance& c, const F& file, const F& field) {
   const bool has_sigma = c.sigma_size() > 0;
   const bool has_matrix = c.matrix_size() > 0;
-  if (has_sigma == has_matrix) field_error(file, field, "needs exactly one of 'sigma' (6 values) or 'matrix' (36 values)");
+  if (has_sigma == has_matrix)
+    field_error(file, field, "needs exactly one of 'sigma' (6 values) or 'matrix' (36 values)");
   Mat6 P = Mat6::Zero();
   if (has_sigma) {
     const F sf = path_field(field, "sigma");
-    if (c.sigma_size() != 6) field_error(file, sf, "must have 6 values (x y z, rx ry rz), got " + std::to_string(c.sigma_size()));
+    if (c.sigma_size() != 6)
+      field_error(file, sf, "must have 6 values (x y z, rx ry rz), got " + std::to_string(c.sigma_size()));
     for (int i = 0; i < 6; ++i) {
       const double s = c.sigma(i);
-      if (!(std::isfinite(s) && s >= 0)) field_error(file, path_index(sf, i), "must be a finite standard deviation >= 0 (got " + fmt_value(s) + ")");
+      if (!(std::isfinite(s) && s >= 0))
+        field_error(file, path_index(sf, i), "must be a finite standard deviation >= 0 (got " + fmt_value(s) + ")");
       P(i, i) = s * s;
     }
     return P;
   }
   const F mf = path_field(field, "matrix");
-  if (c.matrix_size() != 36) field_error(file, mf, "must have 36 values (row-major 6x6), got " + std::to_string(c.matrix_size()));
+  if (c.matrix_size() != 36)
+    field_error(file, mf, "must have 36 values (row-major 6x6), got " + std::to_string(c.matrix_size()));
   for (int i = 0; i < 36; ++i) {
     require_finite(c.matrix(i), file, path_index(mf, i));
     P(i / 6, i % 6) = c.matrix(i);
   }
   const double asym = (P - P.transpose()).cwiseAbs().maxCoeff();
-  if (asym > 1e-9 * std::max(1.0, P.cwiseAbs().maxCoeff())) field_error(file, mf, "is not symmetric (max |P - P^T| = " + fmt_value(asym) + ")");
+  if (asym > 1e-9 * std::max(1.0, P.cwiseAbs().maxCoeff()))
+    field_error(file, mf, "is not symmetric (max |P - P^T| = " + fmt_value(asym) + ")");
   Eigen::SelfAdjointEigenSolver<Mat6> es(P);
   const double min_ev = es.eigenvalues().minCoeff();
   if (min_ev < -1e-12 * std::max(1.0, es.eigenvalues().maxCoeff())) {
@@ -118,14 +127,17 @@ geometry::CameraIntrinsics intrinsics_from_proto(const proto::Intrinsics& k, con
   out.width = k.width();
   out.height = k.height();
   if (out.width <= 0) field_error(file, path_field(kf, "width"), "must be > 0 (got " + std::to_string(out.width) + ")");
-  if (out.height <= 0) field_error(file, path_field(kf, "height"), "must be > 0 (got " + std::to_string(out.height) + ")");
+  if (out.height <= 0)
+    field_error(file, path_field(kf, "height"), "must be > 0 (got " + std::to_string(out.height) + ")");
   const struct {
     const char* name;
     bool has;
     double value;
     bool positive;
-  } fields[] = {{"fx", k.has_fx(), k.fx(), true}, {"fy", k.has_fy(), k.fy(), true},
-                {"cx", k.has_cx(), k.cx(), false}, {"cy", k.has_cy(), k.cy(), false}};
+  } fields[] = {{"fx", k.has_fx(), k.fx(), true},
+                {"fy", k.has_fy(), k.fy(), true},
+                {"cx", k.has_cx(), k.cx(), false},
+                {"cy", k.has_cy(), k.cy(), false}};
   for (const auto& f : fields) {
     const F path = path_field(kf, f.name);
     if (!f.has) field_error(file, path, "is required");
@@ -154,7 +166,8 @@ geometry::CameraIntrinsics intrinsics_from_proto(const proto::Intrinsics& k, con
       case proto::Distortion::CIVERA_RADIAL:
         out.model = geometry::DistortionModel::kCiveraRadial;
         for (int i = 2; i < 5; ++i) {
-          if (coeffs[i] != 0) field_error(file, path_field(df, names[i]), "is not a coefficient of CIVERA_RADIAL (it takes only k1, k2)");
+          if (coeffs[i] != 0)
+            field_error(file, path_field(df, names[i]), "is not a coefficient of CIVERA_RADIAL (it takes only k1, k2)");
         }
         break;
     }
@@ -193,7 +206,8 @@ CameraSpec camera_from_proto(const proto::CameraFile& c, const F& file) {
   CameraSpec spec;
   spec.name = c.name();
   if (!c.has_intrinsics()) field_error(file, "intrinsics", "is required");
-  spec.intrinsics = intrinsics_from_proto(c.intrinsics(), c.has_distortion() ? &c.distortion() : nullptr, file, "intrinsics", "distortion");
+  spec.intrinsics = intrinsics_from_proto(c.intrinsics(), c.has_distortion() ? &c.distortion() : nullptr, file,
+                                          "intrinsics", "distortion");
   if (c.has_known_pose()) {
     const proto::KnownPose& kp = c.known_pose();
     KnownPoseSpec k;

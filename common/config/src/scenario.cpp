@@ -22,7 +22,9 @@ constexpr std::uint64_t kWallSalt = 0x20000;
 constexpr std::uint64_t kMarkerWallSalt = 0x30000;
 constexpr std::uint64_t kPolygonSalt = 0x40000;
 
-Vec2 from_proto2(const proto::Vector2& v) { return {v.x(), v.y()}; }
+Vec2 from_proto2(const proto::Vector2& v) {
+  return {v.x(), v.y()};
+}
 
 void require_file(const F& file, const F& field, const fs::path& p) {
   std::error_code ec;
@@ -33,7 +35,8 @@ void require_vec_finite(const F& file, const F& field, const Eigen::Ref<const Ei
   if (!v.allFinite()) field_error(file, field, "must be finite");
 }
 
-sim::TextureSpec texture_from_proto(const proto::Texture& t, std::uint64_t default_seed, const F& file, const F& field) {
+sim::TextureSpec texture_from_proto(const proto::Texture& t, std::uint64_t default_seed, const F& file,
+                                    const F& field) {
   sim::TextureSpec out;
   out.seed = t.has_seed() ? t.seed() : default_seed;
   out.metres_per_texel = t.metres_per_texel();
@@ -44,8 +47,10 @@ sim::TextureSpec texture_from_proto(const proto::Texture& t, std::uint64_t defau
   switch (t.kind()) {
     case proto::Texture::PROCEDURAL:
       out.kind = sim::TextureKind::kProcedural;
-      if (t.has_image_path()) field_error(file, field + ".image_path", "is set but kind is PROCEDURAL (set kind: IMAGE_FILE)");
-      if (!(out.contrast > 0 && out.contrast <= 1)) field_error(file, field + ".contrast", "must be in (0, 1] (got " + fmt_value(out.contrast) + ")");
+      if (t.has_image_path())
+        field_error(file, field + ".image_path", "is set but kind is PROCEDURAL (set kind: IMAGE_FILE)");
+      if (!(out.contrast > 0 && out.contrast <= 1))
+        field_error(file, field + ".contrast", "must be in (0, 1] (got " + fmt_value(out.contrast) + ")");
       break;
     case proto::Texture::IMAGE_FILE: {
       out.kind = sim::TextureKind::kImageFile;
@@ -59,7 +64,9 @@ sim::TextureSpec texture_from_proto(const proto::Texture& t, std::uint64_t defau
   return out;
 }
 
-Vec3 vec_or(const proto::Vector3& v, bool has, const Vec3& fallback) { return has ? from_proto(v) : fallback; }
+Vec3 vec_or(const proto::Vector3& v, bool has, const Vec3& fallback) {
+  return has ? from_proto(v) : fallback;
+}
 
 sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& file) {
   sim::World out;
@@ -91,7 +98,8 @@ sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& 
     require_vec_finite(file, f + ".centre_w", box.centre_w);
     box.yaw = b.yaw();
     box.bottom = b.bottom();
-    box.texture = texture_from_proto(b.texture(), sim::mix_seed(seed, kBoxSalt + static_cast<std::uint64_t>(i)), file, f + ".texture");
+    box.texture = texture_from_proto(b.texture(), sim::mix_seed(seed, kBoxSalt + static_cast<std::uint64_t>(i)), file,
+                                     f + ".texture");
     out.boxes.push_back(box);
   }
   for (int i = 0; i < w.walls_size(); ++i) {
@@ -104,7 +112,8 @@ sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& 
     wall.yaw = p.yaw();
     wall.width = p.width();
     wall.height = p.height();
-    wall.texture = texture_from_proto(p.texture(), sim::mix_seed(seed, kWallSalt + static_cast<std::uint64_t>(i)), file, f + ".texture");
+    wall.texture = texture_from_proto(p.texture(), sim::mix_seed(seed, kWallSalt + static_cast<std::uint64_t>(i)), file,
+                                      f + ".texture");
     out.walls.push_back(wall);
   }
   for (int i = 0; i < w.markers_size(); ++i) {
@@ -113,12 +122,14 @@ sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& 
     sim::Marker m;
     m.name = p.has_name() ? p.name() : "marker" + std::to_string(i);
     m.id = p.id();
-    if (m.id < 0 || m.id > 49) field_error(file, f + ".id", "must be in [0, 49] (ArUco DICT_4X4_50), got " + std::to_string(m.id));
+    if (m.id < 0 || m.id > 49)
+      field_error(file, f + ".id", "must be in [0, 49] (ArUco DICT_4X4_50), got " + std::to_string(m.id));
     m.centre_w = from_proto(p.centre_w());
     require_vec_finite(file, f + ".centre_w", m.centre_w);
     m.yaw = p.yaw();
     m.size = p.size();
-    if (!(m.size > 0 && std::isfinite(m.size))) field_error(file, f + ".size", "must be > 0 (got " + fmt_value(m.size) + ")");
+    if (!(m.size > 0 && std::isfinite(m.size)))
+      field_error(file, f + ".size", "must be > 0 (got " + fmt_value(m.size) + ")");
     m.texels = p.texels();
     if (m.texels < 16) field_error(file, f + ".texels", "must be >= 16 (got " + std::to_string(m.texels) + ")");
     out.markers.push_back(m);
@@ -127,20 +138,23 @@ sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& 
     const proto::MarkerWall& p = w.marker_walls(i);
     const F f = path_index("world.marker_walls", i);
     const F name = p.has_name() ? p.name() : "marker_wall" + std::to_string(i);
-    if (!(p.width() > 0 && std::isfinite(p.width()))) field_error(file, f + ".width", "must be > 0 (got " + fmt_value(p.width()) + ")");
-    if (!(p.height() > 0 && std::isfinite(p.height()))) field_error(file, f + ".height", "must be > 0 (got " + fmt_value(p.height()) + ")");
+    if (!(p.width() > 0 && std::isfinite(p.width())))
+      field_error(file, f + ".width", "must be > 0 (got " + fmt_value(p.width()) + ")");
+    if (!(p.height() > 0 && std::isfinite(p.height())))
+      field_error(file, f + ".height", "must be > 0 (got " + fmt_value(p.height()) + ")");
     if (!(p.marker_size() > 0 && p.marker_size() <= std::min(p.width(), p.height()))) {
       field_error(file, f + ".marker_size", "must be > 0 and fit on the wall (got " + fmt_value(p.marker_size()) + ")");
     }
     if (p.marker_id() < 0 || p.marker_id() > 49) {
-      field_error(file, f + ".marker_id", "must be in [0, 49] (ArUco DICT_4X4_50), got " + std::to_string(p.marker_id()));
+      field_error(file, f + ".marker_id",
+                  "must be in [0, 49] (ArUco DICT_4X4_50), got " + std::to_string(p.marker_id()));
     }
     const Vec2 xy = from_proto2(p.base_xy());
     require_vec_finite(file, f + ".base_xy", xy);
-    const sim::TextureSpec tex =
-        texture_from_proto(p.texture(), sim::mix_seed(seed, kMarkerWallSalt + static_cast<std::uint64_t>(i)), file, f + ".texture");
-    sim::make_marker_wall(out, name, xy.x(), xy.y(), p.yaw(), p.width(), p.height(), p.marker_id(), p.marker_size(), tex.seed,
-                          tex.metres_per_texel);
+    const sim::TextureSpec tex = texture_from_proto(
+        p.texture(), sim::mix_seed(seed, kMarkerWallSalt + static_cast<std::uint64_t>(i)), file, f + ".texture");
+    sim::make_marker_wall(out, name, xy.x(), xy.y(), p.yaw(), p.width(), p.height(), p.marker_id(), p.marker_size(),
+                          tex.seed, tex.metres_per_texel);
     out.walls.back().texture = tex;
   }
   for (int i = 0; i < w.polygons_size(); ++i) {
@@ -153,7 +167,8 @@ sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& 
     poly.tex_origin_w = vec_or(p.tex_origin_w(), p.has_tex_origin_w(), poly.vertices_w.front());
     poly.tex_u_w = vec_or(p.tex_u_w(), p.has_tex_u_w(), Vec3::UnitX());
     poly.tex_v_w = vec_or(p.tex_v_w(), p.has_tex_v_w(), Vec3::UnitY());
-    poly.texture = texture_from_proto(p.texture(), sim::mix_seed(seed, kPolygonSalt + static_cast<std::uint64_t>(i)), file, f + ".texture");
+    poly.texture = texture_from_proto(p.texture(), sim::mix_seed(seed, kPolygonSalt + static_cast<std::uint64_t>(i)),
+                                      file, f + ".texture");
     if (auto e = poly.validate(); !e.empty()) throw ConfigError(file, f + " (" + e + ")");
     out.polygons.push_back(poly);
   }
@@ -162,7 +177,8 @@ sim::World world_from_proto(const proto::World& w, std::uint64_t seed, const F& 
 
 sim::TrajectorySpec trajectory_from_proto(const proto::TrajectorySpec& t, AgentRole role, std::uint64_t agent_seed,
                                           const F& file, const F& f) {
-  sim::TrajectorySpec s = role == AgentRole::kHuman ? sim::human_trajectory_defaults() : sim::robot_trajectory_defaults();
+  sim::TrajectorySpec s =
+      role == AgentRole::kHuman ? sim::human_trajectory_defaults() : sim::robot_trajectory_defaults();
   if (t.has_path()) {
     switch (t.path()) {
       case proto::TrajectorySpec::STATIC: s.path = sim::PathKind::kStatic; break;
@@ -181,11 +197,13 @@ sim::TrajectorySpec trajectory_from_proto(const proto::TrajectorySpec& t, AgentR
   if (t.has_start_xy()) s.start_xy = from_proto2(t.start_xy());
   if (t.has_end_xy()) s.end_xy = from_proto2(t.end_xy());
   if (t.has_position_w()) s.position_w = from_proto(t.position_w());
-  if (s.path == sim::PathKind::kStatic && !t.has_position_w()) field_error(file, f + ".position_w", "is required for a STATIC path");
+  if (s.path == sim::PathKind::kStatic && !t.has_position_w())
+    field_error(file, f + ".position_w", "is required for a STATIC path");
   if (t.has_heading()) s.heading = t.heading();
   if (t.has_height()) s.height = t.height();
   if (t.has_speed()) s.speed = t.speed();
-  if (t.has_look()) s.look = t.look() == proto::TrajectorySpec::AT_TARGET ? sim::LookMode::kAtTarget : sim::LookMode::kAlongPath;
+  if (t.has_look())
+    s.look = t.look() == proto::TrajectorySpec::AT_TARGET ? sim::LookMode::kAtTarget : sim::LookMode::kAlongPath;
   if (t.has_target_w()) s.target_w = from_proto(t.target_w());
   if (s.look == sim::LookMode::kAtTarget && !t.has_target_w()) {
     field_error(file, f + ".target_w", "is required when look is AT_TARGET (the default for a human)");
@@ -219,7 +237,8 @@ ScenarioFile convert(const proto::Scenario& p, const F& file) {
   for (int i = 0; i < p.agents_size(); ++i) {
     const proto::ScenarioAgent& a = p.agents(i);
     const F base = path_index("agents", i);
-    if (!a.has_name() || a.name().empty()) field_error(file, base + ".name", "is required (it names the agent's process and dataset folder)");
+    if (!a.has_name() || a.name().empty())
+      field_error(file, base + ".name", "is required (it names the agent's process and dataset folder)");
     const F f = base + " ('" + a.name() + "')";
     sim::AgentSpec spec;
     spec.name = a.name();
@@ -228,8 +247,8 @@ ScenarioFile convert(const proto::Scenario& p, const F& file) {
     if (a.id() < 0) field_error(file, f + ".id", "must be >= 0 (got " + std::to_string(a.id()) + ")");
     spec.id = a.id();
     if (!a.has_intrinsics()) field_error(file, f + ".intrinsics", "is required");
-    spec.intrinsics = intrinsics_from_proto(a.intrinsics(), a.has_distortion() ? &a.distortion() : nullptr, file, f + ".intrinsics",
-                                            f + ".distortion");
+    spec.intrinsics = intrinsics_from_proto(a.intrinsics(), a.has_distortion() ? &a.distortion() : nullptr, file,
+                                            f + ".intrinsics", f + ".distortion");
     spec.seed = a.has_seed() ? a.seed() : static_cast<std::uint64_t>(a.id()) + 1;
     spec.trajectory = trajectory_from_proto(a.trajectory(), spec.role, spec.seed, file, f + ".trajectory");
     spec.frame_rate_hz = a.frame_rate_hz();
@@ -237,7 +256,8 @@ ScenarioFile convert(const proto::Scenario& p, const F& file) {
       field_error(file, f + ".frame_rate_hz", "must be > 0 (got " + fmt_value(spec.frame_rate_hz) + ")");
     }
     if (a.has_frame_count()) {
-      if (a.frame_count() <= 0) field_error(file, f + ".frame_count", "must be > 0 (got " + std::to_string(a.frame_count()) + ")");
+      if (a.frame_count() <= 0)
+        field_error(file, f + ".frame_count", "must be > 0 (got " + std::to_string(a.frame_count()) + ")");
       if (a.has_duration_s()) field_error(file, f + ".duration_s", "give either frame_count or duration_s, not both");
       spec.frame_count = a.frame_count();
     } else if (a.has_duration_s()) {
@@ -269,8 +289,9 @@ ScenarioFile convert(const proto::Scenario& p, const F& file) {
           if (m == nullptr) {
             F names;
             for (const auto& mk : s.world.markers) names += (names.empty() ? "'" : ", '") + mk.name + "'";
-            field_error(file, kf + ".marker", "names no marker of the world ('" + k.marker() + "'; markers: " +
-                                                  (names.empty() ? "none" : names) + ")");
+            field_error(file, kf + ".marker",
+                        "names no marker of the world ('" + k.marker() +
+                            "'; markers: " + (names.empty() ? "none" : names) + ")");
           }
           opt.known_target.kind = KnownTarget::Kind::kMarker;
           opt.known_target.marker = m->name;
@@ -284,7 +305,8 @@ ScenarioFile convert(const proto::Scenario& p, const F& file) {
             require_vec_finite(file, path_index(kf + ".points.points_w", j), q);
             opt.known_target.points_w.push_back(q);
           }
-          if (opt.known_target.points_w.size() < 3) field_error(file, kf + ".points.points_w", "needs at least 3 points");
+          if (opt.known_target.points_w.size() < 3)
+            field_error(file, kf + ".points.points_w", "needs at least 3 points");
           break;
         }
         case proto::KnownTarget::SOURCE_NOT_SET: field_error(file, kf, "needs 'marker' or 'points'");

@@ -8,7 +8,9 @@ void field_error(const std::string& file, const std::string& field, const std::s
   throw ConfigError(file, field + ": " + problem);
 }
 
-std::string path_index(const std::string& prefix, int i) { return prefix + "[" + std::to_string(i) + "]"; }
+std::string path_index(const std::string& prefix, int i) {
+  return prefix + "[" + std::to_string(i) + "]";
+}
 
 std::string path_field(const std::string& prefix, const std::string& name) {
   return prefix.empty() ? name : prefix + "." + name;

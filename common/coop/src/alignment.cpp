@@ -44,8 +44,8 @@ AlignmentFit fit_alignment(const std::vector<AlignmentRow>& rows, const Mat6& S,
   // Prior information; a pose component with (near) zero variance is held fixed.
   const Eigen::SelfAdjointEigenSolver<Mat6> es(0.5 * (S + S.transpose()));
   const double floor = 1e-12 * std::max(es.eigenvalues().maxCoeff(), 1e-300);
-  const Mat6 info_prior = es.eigenvectors() * es.eigenvalues().cwiseMax(floor).cwiseInverse().asDiagonal() *
-                          es.eigenvectors().transpose();
+  const Mat6 info_prior =
+      es.eigenvectors() * es.eigenvalues().cwiseMax(floor).cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
   std::vector<char> inlier(rows.size(), 1);
   Vec6 xi = Vec6::Zero();
   Mat6 A = info_prior;
@@ -81,7 +81,8 @@ AlignmentFit fit_alignment(const std::vector<AlignmentRow>& rows, const Mat6& S,
 
 PoseWithCovariance apply_alignment(const PoseWithCovariance& pose, const AlignmentFit& fit) {
   PoseWithCovariance p;
-  p.T_w_c = geometry::SE3(geometry::so3_exp(fit.xi.tail<3>()) * pose.T_w_c.rotation(), pose.T_w_c.translation() + fit.xi.head<3>());
+  p.T_w_c = geometry::SE3(geometry::so3_exp(fit.xi.tail<3>()) * pose.T_w_c.rotation(),
+                          pose.T_w_c.translation() + fit.xi.head<3>());
   p.cov = fit.cov;
   return p;
 }

@@ -12,10 +12,11 @@ namespace {
 using geometry::round_to_int;
 
 /// Scores the listed pixels (grouped by stretch) and sets their costs.
-void evaluate(const std::vector<Vec2>& pixels, const std::vector<std::size_t>& which, const Stretches& stretches, Scorer& scorer,
-              BandCosts& out, CandidateScratch& s) {
+void evaluate(const std::vector<Vec2>& pixels, const std::vector<std::size_t>& which, const Stretches& stretches,
+              Scorer& scorer, BandCosts& out, CandidateScratch& s) {
   const int n = stretches.size();
-  for (int k = 0; k < n; ++k) s.group[static_cast<std::size_t>(k)].clear(), s.group_idx[static_cast<std::size_t>(k)].clear();
+  for (int k = 0; k < n; ++k)
+    s.group[static_cast<std::size_t>(k)].clear(), s.group_idx[static_cast<std::size_t>(k)].clear();
   for (std::size_t i : which) {
     const int k = stretches.of(pixels[i]);
     out.stretch[i] = k;
@@ -97,7 +98,8 @@ void search_band_costs(const SearchBand& band, const Stretches& stretches, Score
   s.index.assign(cells, -1);
   for (std::size_t i = 0; i < npx; ++i) {
     const auto r = static_cast<std::size_t>(static_cast<int>(pixels[i].y()) - y0);
-    s.index[s.row_start[r] + static_cast<std::size_t>(static_cast<int>(pixels[i].x()) - s.row_lo[r])] = static_cast<int>(i);
+    s.index[s.row_start[r] + static_cast<std::size_t>(static_cast<int>(pixels[i].x()) - s.row_lo[r])] =
+        static_cast<int>(i);
   }
   const double limit = scorer.coarse_keep();
   s.queued.assign(npx, 0);

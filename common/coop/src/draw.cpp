@@ -20,7 +20,9 @@ const cv::Scalar kNoMatchCand(255, 0, 255);     // magenta: best above the thres
 const cv::Scalar kAmbiguousCand(0, 140, 255);   // orange: a second candidate too close
 const cv::Scalar kUnverifiedCand(255, 255, 0);  // cyan: failed the alignment or the back-match
 
-bool drawable(const Vec2& p) { return p.allFinite() && p.cwiseAbs().maxCoeff() < 1e5; }
+bool drawable(const Vec2& p) {
+  return p.allFinite() && p.cwiseAbs().maxCoeff() < 1e5;
+}
 
 cv::Point pt(const Vec2& p, int x_off) {
   return {static_cast<int>(std::lround(p.x())) + x_off, static_cast<int>(std::lround(p.y()))};
@@ -64,8 +66,7 @@ void check_image(const cv::Mat& img, const geometry::CameraIntrinsics& k, const 
 int best_view(const LandmarkUpdate& update) {
   std::vector<int> count(update.views.size(), 0);
   for (const auto& m : update.matches) {
-    if (m.status == MatchStatus::kInitialized && m.view_index >= 0 &&
-        m.view_index < static_cast<int>(count.size())) {
+    if (m.status == MatchStatus::kInitialized && m.view_index >= 0 && m.view_index < static_cast<int>(count.size())) {
       ++count[static_cast<std::size_t>(m.view_index)];
     }
   }
@@ -119,8 +120,10 @@ cv::Mat draw_match(const RobotKeyframe& robot, const HumanKeyframe& second, int 
       if (i < d.features.size() && d.features[i].view_index == view && d.features[i].best_cost >= 0 &&
           drawable(d.features[i].best_px)) {
         const MatchStatus s = d.features[i].status;
-        const cv::Scalar* c = s == MatchStatus::kNoMatch ? &kNoMatchCand : s == MatchStatus::kAmbiguous ? &kAmbiguousCand
-                            : s == MatchStatus::kUnverified ? &kUnverifiedCand : nullptr;
+        const cv::Scalar* c = s == MatchStatus::kNoMatch      ? &kNoMatchCand
+                              : s == MatchStatus::kAmbiguous  ? &kAmbiguousCand
+                              : s == MatchStatus::kUnverified ? &kUnverifiedCand
+                                                              : nullptr;
         if (c) cv::drawMarker(canvas, pt(d.features[i].best_px, w1), *c, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
       }
     }
@@ -128,7 +131,7 @@ cv::Mat draw_match(const RobotKeyframe& robot, const HumanKeyframe& second, int 
   {  // legend of the rejected candidates
     int x = w1 + 6;
     for (const auto& [label, c] : {std::pair{"no match", kNoMatchCand}, std::pair{"ambiguous", kAmbiguousCand},
-                                  std::pair{"unverified", kUnverifiedCand}}) {
+                                   std::pair{"unverified", kUnverifiedCand}}) {
       cv::drawMarker(canvas, cv::Point(x + 4, 10), c, cv::MARKER_TILTED_CROSS, 7, 1, cv::LINE_AA);
       cv::putText(canvas, label, cv::Point(x + 12, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4, c, 1, cv::LINE_AA);
       x += 90;

@@ -24,9 +24,12 @@ std::vector<FeatureId> corrupt_matches(LandmarkUpdate& update, const RobotKeyfra
       continue;
     }
     // One generator per (seed, robot, keyframe, feature): the same choice whatever the order.
-    std::seed_seq seq{static_cast<std::uint32_t>(o.seed), static_cast<std::uint32_t>(o.seed >> 32),
-                      static_cast<std::uint32_t>(update.robot_id), static_cast<std::uint32_t>(update.keyframe_seq),
-                      static_cast<std::uint32_t>(update.keyframe_seq >> 32), static_cast<std::uint32_t>(m.feature_id),
+    std::seed_seq seq{static_cast<std::uint32_t>(o.seed),
+                      static_cast<std::uint32_t>(o.seed >> 32),
+                      static_cast<std::uint32_t>(update.robot_id),
+                      static_cast<std::uint32_t>(update.keyframe_seq),
+                      static_cast<std::uint32_t>(update.keyframe_seq >> 32),
+                      static_cast<std::uint32_t>(m.feature_id),
                       static_cast<std::uint32_t>(m.feature_id >> 32)};
     std::mt19937_64 rng(seq);
     std::uniform_real_distribution<double> u01(0.0, 1.0);

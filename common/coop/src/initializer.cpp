@@ -23,7 +23,9 @@ namespace parallax::coop {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 /// Workers for the per-feature matching: CoopOptions::threads (0: the hardware's, at most 4),
 /// and no more than one per 16 features (a small keyframe is not worth a thread).
@@ -152,7 +154,7 @@ void align_view(const RobotKeyframe& robot, MatcherPool& pool, PreparedView& vie
   vd.align_candidates = 0;  // reused by the final pass unless the view changes
   const AlignmentFit fit = fit_alignment(rows, view.pose.cov, o.pixel_sigma, o.align_min_matches);
   vd.align_inliers = fit.inliers;
-  if (!fit.ok) return;  // no consistent correction: the view stays as reported
+  if (!fit.ok) return;                                    // no consistent correction: the view stays as reported
   unaligned.assign(robot.features.size(), std::nullopt);  // the view changes: match again
   vd.align_candidates = spent;
   view.pose = apply_alignment(view.pose, fit);
@@ -173,7 +175,8 @@ const char* to_string(Steering s) {
 }
 
 std::string CoopOptions::validate() const {
-  if (!(min_parallax_rad > 0.0 && min_parallax_rad < std::numbers::pi)) return "min_parallax must be in (0, 180) degrees";
+  if (!(min_parallax_rad > 0.0 && min_parallax_rad < std::numbers::pi))
+    return "min_parallax must be in (0, 180) degrees";
   if (!(k_sigma > 0.0) || !std::isfinite(k_sigma)) return "k_sigma must be > 0";
   if (!(epsilon_px > 0.0) || !std::isfinite(epsilon_px)) return "epsilon_px must be > 0";
   if (!(pose_band_k >= 0.0) || !std::isfinite(pose_band_k)) return "pose_band_k must be >= 0";
@@ -273,8 +276,8 @@ void describe_keyframe(RobotKeyframe& kf, const DescribeOptions& options, int ma
   kf.features = std::move(kept);
 }
 
-LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views, const CoopOptions& options,
-                          CoopDiagnostics* diagnostics) {
+LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views,
+                          const CoopOptions& options, CoopDiagnostics* diagnostics) {
   return initialize(robot, views, std::vector<std::shared_ptr<const ViewImage>>{}, options, diagnostics);
 }
 
@@ -314,8 +317,9 @@ std::vector<PreparedView> prepare_views(const RobotKeyframe& robot, const geomet
     diag.views.push_back(std::move(vd));
     prepared.push_back(std::move(pv));
   }
-  std::stable_sort(diag.view_order.begin(), diag.view_order.end(),
-                   [&](int a, int b) { return diag.views[static_cast<std::size_t>(a)].score > diag.views[static_cast<std::size_t>(b)].score; });
+  std::stable_sort(diag.view_order.begin(), diag.view_order.end(), [&](int a, int b) {
+    return diag.views[static_cast<std::size_t>(a)].score > diag.views[static_cast<std::size_t>(b)].score;
+  });
   diag.timings.region_ms = ms_since(t0);
   // Each non-empty view's image data, once.
   t0 = Clock::now();
@@ -325,7 +329,8 @@ std::vector<PreparedView> prepare_views(const RobotKeyframe& robot, const geomet
     if (given && *given && !view_image_fits(**given, options, views[vi].image.cols, views[vi].image.rows)) {
       throw std::invalid_argument("initialize: prepared image " + std::to_string(v) + " does not fit its view");
     }
-    prepared[vi].image = given && *given ? *given : std::make_shared<const ViewImage>(prepare_view_image(views[vi].image, options));
+    prepared[vi].image =
+        given && *given ? *given : std::make_shared<const ViewImage>(prepare_view_image(views[vi].image, options));
   }
   diag.timings.smoothing_ms = ms_since(t0);
   return prepared;
@@ -402,7 +407,8 @@ LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKey
       MatchOutcome o;
       o.diag.id = f.id;
       o.match.feature_id = f.id;
-      const bool valid = f.uv.allFinite() && cam1.in_image(f.uv) && feature_ray(f, robot.pose.T_w_c.translation(), options.k_sigma);
+      const bool valid =
+          f.uv.allFinite() && cam1.in_image(f.uv) && feature_ray(f, robot.pose.T_w_c.translation(), options.k_sigma);
       o.status = valid ? MatchStatus::kOutsideCommonRegion : MatchStatus::kInvalidFeature;
       o.diag.status = o.match.status = o.status;
       chosen = std::move(o);

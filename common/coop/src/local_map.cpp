@@ -6,8 +6,8 @@
 
 namespace parallax::coop {
 
-std::optional<Mat2> predict_local_map(const Vec2& uv1, double z, const geometry::Camera& cam1, const geometry::Camera& cam2,
-                                      const geometry::SE3& T_c2_c1) {
+std::optional<Mat2> predict_local_map(const Vec2& uv1, double z, const geometry::Camera& cam1,
+                                      const geometry::Camera& cam2, const geometry::SE3& T_c2_c1) {
   constexpr double kStep = 2.0;  // px
   Vec3 r0, rx, ry;
   if (!(z > 0) || !cam1.unproject(uv1, r0) || !cam1.unproject(uv1 + Vec2(kStep, 0), rx) ||
@@ -28,13 +28,15 @@ std::optional<Mat2> predict_local_map(const Vec2& uv1, double z, const geometry:
 void Stretches::index() {
   for (int k = 0; k < 8; ++k) {
     const bool on = k < size();
-    cx_[static_cast<std::size_t>(k)] = on ? stretches[static_cast<std::size_t>(k)].centre.x() : std::numeric_limits<double>::infinity();
-    cy_[static_cast<std::size_t>(k)] = on ? stretches[static_cast<std::size_t>(k)].centre.y() : std::numeric_limits<double>::infinity();
+    cx_[static_cast<std::size_t>(k)] =
+        on ? stretches[static_cast<std::size_t>(k)].centre.x() : std::numeric_limits<double>::infinity();
+    cy_[static_cast<std::size_t>(k)] =
+        on ? stretches[static_cast<std::size_t>(k)].centre.y() : std::numeric_limits<double>::infinity();
   }
 }
 
-Stretches make_stretches(const SearchBand& band, const Vec2& uv1, const geometry::Camera& cam1, const geometry::SE3& T_w_c1,
-                         const geometry::Camera& cam2, const geometry::SE3& T_w_c2) {
+Stretches make_stretches(const SearchBand& band, const Vec2& uv1, const geometry::Camera& cam1,
+                         const geometry::SE3& T_w_c1, const geometry::Camera& cam2, const geometry::SE3& T_w_c2) {
   Stretches out;
   const std::size_t npx = band.segment.pixels.size();
   const int n = static_cast<int>(std::clamp<std::size_t>(npx / 64, 1, 8));

@@ -13,7 +13,9 @@ namespace parallax::coop {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
 
 /// The image-2 window around uv2 seen in image-1 geometry: T(d1) = I2(uv2 + A·d1).
 bool back_template(const cv::Mat& gray2, const Vec2& uv2, const Mat2& A, int side, WarpedTemplate& t) {
@@ -108,8 +110,8 @@ MatchOutcome FeatureMatcher::run(const KeyframeFeature& f, const PreparedView& v
   }
   search_band_costs(band, stretches, *scorer_, o_.coarse_stride, costs_, scratch_);
   out.diag.candidates = static_cast<int>(costs_.scored);
-  const Uniqueness u = best_and_second(band.segment, costs_.cost, o_.uniqueness_radius_px, o_.uniqueness_basin_px, uscratch_,
-                                       o_.lk.enabled ? o_.lk.candidates : 2);
+  const Uniqueness u = best_and_second(band.segment, costs_.cost, o_.uniqueness_radius_px, o_.uniqueness_basin_px,
+                                       uscratch_, o_.lk.enabled ? o_.lk.candidates : 2);
   if (u.best < 0) {
     timings_.matching_ms += ms_since(t0);
     return finish(MatchStatus::kOutsideImage2);
@@ -135,7 +137,8 @@ MatchStatus FeatureMatcher::accept(const KeyframeFeature& f, const PreparedView&
   if (!o_.lk.enabled) {
     if (u.best_cost > scorer_->max_cost()) return MatchStatus::kNoMatch;
     if (u.second >= 0 && u.best_cost > scorer_->uniqueness_ratio() * u.second_cost) return MatchStatus::kAmbiguous;
-    if (o_.subpixel) uv2 = refine_parabola(*scorer_, costs_.stretch[static_cast<std::size_t>(chosen)], uv2, u.best_cost);
+    if (o_.subpixel)
+      uv2 = refine_parabola(*scorer_, costs_.stretch[static_cast<std::size_t>(chosen)], uv2, u.best_cost);
   } else {
     // Align the best candidates' warped patches; the match is the best aligned one, and it
     // must beat every other candidate (aligned, or at its unaligned cost).
@@ -148,12 +151,14 @@ MatchStatus FeatureMatcher::accept(const KeyframeFeature& f, const PreparedView&
     for (int i : u.ranked) {
       const auto k = static_cast<std::size_t>(costs_.stretch[static_cast<std::size_t>(i)]);
       const std::optional<Mat2>& A = stretches.stretches[k].map;
-      const cv::Mat templ = A ? lk_template(f, *A, o_.lk.window, o_.ncc.min_pixels, o_.ncc.half_scale_below) : cv::Mat();
+      const cv::Mat templ =
+          A ? lk_template(f, *A, o_.lk.window, o_.ncc.min_pixels, o_.ncc.half_scale_below) : cv::Mat();
       Aligned a{i, align_lk(templ, view.image->gray, px[static_cast<std::size_t>(i)], o_.lk), 0.0};
       a.cost = a.lk.converged ? 1.0 - a.lk.ncc : std::numeric_limits<double>::infinity();
       cands.push_back(a);
     }
-    const auto best = std::min_element(cands.begin(), cands.end(), [](const Aligned& a, const Aligned& b) { return a.cost < b.cost; });
+    const auto best = std::min_element(cands.begin(), cands.end(),
+                                       [](const Aligned& a, const Aligned& b) { return a.cost < b.cost; });
     chosen = best->index;
     out.diag.lk_ncc = best->lk.ncc;
     out.diag.best_px = px[static_cast<std::size_t>(chosen)];
@@ -171,7 +176,8 @@ MatchStatus FeatureMatcher::accept(const KeyframeFeature& f, const PreparedView&
     }
     uv2 = best->lk.uv;
   }
-  const std::optional<Mat2>& A = stretches.stretches[static_cast<std::size_t>(costs_.stretch[static_cast<std::size_t>(chosen)])].map;
+  const std::optional<Mat2>& A =
+      stretches.stretches[static_cast<std::size_t>(costs_.stretch[static_cast<std::size_t>(chosen)])].map;
   if (o_.back_match && !robot_image_.empty()) {
     const bool ok = A && back_match(f, view, uv2, *A);
     out.diag.back_match = ok ? 1 : 0;
@@ -185,7 +191,8 @@ MatchStatus FeatureMatcher::accept(const KeyframeFeature& f, const PreparedView&
   return MatchStatus::kInitialized;
 }
 
-bool FeatureMatcher::back_match(const KeyframeFeature& f, const PreparedView& view, const Vec2& uv2, const Mat2& A) const {
+bool FeatureMatcher::back_match(const KeyframeFeature& f, const PreparedView& view, const Vec2& uv2,
+                                const Mat2& A) const {
   const int side = o_.lk.window;
   WarpedTemplate t;
   if (!back_template(view.image->gray, uv2, A, side, t)) return false;

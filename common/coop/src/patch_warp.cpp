@@ -46,7 +46,8 @@ int patch_side_of(const std::vector<std::uint8_t>& p) {
 /// The warped patch of level l (0 full, 1 half, 2 quarter resolution) over the box (2·h + 1)²
 /// (h = box half-size): value and validity (source inside the patch) per box pixel,
 /// row-major; the number of valid pixels.
-int warp_level(const KeyframeFeature& f, const Mat2& A, int level, int h, std::vector<double>& v, std::vector<char>& ok) {
+int warp_level(const KeyframeFeature& f, const Mat2& A, int level, int h, std::vector<double>& v,
+               std::vector<char>& ok) {
   const std::vector<std::uint8_t>& p = level == 0 ? f.patch : level == 1 ? f.patch_half : f.patch_quarter;
   const int ps = patch_side_of(p);
   const int n = 2 * h + 1;
@@ -86,7 +87,8 @@ bool warp_choose(const KeyframeFeature& f, const Mat2& A, int h, int min_pixels,
   std::array<int, 3> n{};
   int most = 0;
   for (int l = 0; l < 3; ++l) {
-    n[static_cast<std::size_t>(l)] = warp_level(f, A, l, h, vs[static_cast<std::size_t>(l)], oks[static_cast<std::size_t>(l)]);
+    n[static_cast<std::size_t>(l)] =
+        warp_level(f, A, l, h, vs[static_cast<std::size_t>(l)], oks[static_cast<std::size_t>(l)]);
     if (n[static_cast<std::size_t>(l)] > n[static_cast<std::size_t>(most)]) most = l;
   }
   level = preferred;
@@ -219,7 +221,8 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
   for (int i = 0; i < side; ++i) {
     for (int j = 0; j < side; ++j) {
       const int ti = i + 1, tj = j + 1;
-      if (at(ti, tj)[1] == 0 || at(ti, tj + 1)[1] == 0 || at(ti, tj - 1)[1] == 0 || at(ti + 1, tj)[1] == 0 || at(ti - 1, tj)[1] == 0) {
+      if (at(ti, tj)[1] == 0 || at(ti, tj + 1)[1] == 0 || at(ti, tj - 1)[1] == 0 || at(ti + 1, tj)[1] == 0 ||
+          at(ti - 1, tj)[1] == 0) {
         continue;
       }
       const double gx = 0.5 * (at(ti, tj + 1)[0] - at(ti, tj - 1)[0]);

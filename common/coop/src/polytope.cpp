@@ -16,7 +16,9 @@ double plane_scale(const std::vector<HalfSpace>& planes) {
   return s;
 }
 
-bool on_plane(const HalfSpace& p, const Vec3& x, double tol) { return std::abs(p.signed_distance(x)) <= tol; }
+bool on_plane(const HalfSpace& p, const Vec3& x, double tol) {
+  return std::abs(p.signed_distance(x)) <= tol;
+}
 
 }  // namespace
 
@@ -51,7 +53,8 @@ std::vector<Vec3> Polytope::vertices() const {
         if (!(std::abs(det) > 1e-10)) continue;
         const Vec3 x = A.inverse() * Vec3(planes_[i].b, planes_[j].b, planes_[k].b);
         if (!x.allFinite() || !contains(x, tol)) continue;
-        const bool dup = std::any_of(out.begin(), out.end(), [&](const Vec3& v) { return (v - x).norm() <= 1e-7 * scale; });
+        const bool dup =
+            std::any_of(out.begin(), out.end(), [&](const Vec3& v) { return (v - x).norm() <= 1e-7 * scale; });
         if (!dup) out.push_back(x);
       }
     }
@@ -118,7 +121,8 @@ double Polytope::volume(const std::vector<HalfSpace>& planes, const std::vector<
   return vol;
 }
 
-std::vector<std::pair<int, int>> Polytope::edges(const std::vector<HalfSpace>& planes, const std::vector<Vec3>& vertices) {
+std::vector<std::pair<int, int>> Polytope::edges(const std::vector<HalfSpace>& planes,
+                                                 const std::vector<Vec3>& vertices) {
   const double tol = 1e-7 * plane_scale(planes);
   std::vector<std::vector<int>> on(vertices.size());
   for (std::size_t v = 0; v < vertices.size(); ++v) {

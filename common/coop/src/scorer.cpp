@@ -4,9 +4,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "scorers/scorers.hpp"
+
 #include "parallax/coop/patch_warp.hpp"
 #include "parallax/coop/sift.hpp"
-#include "scorers/scorers.hpp"
 
 namespace parallax::coop {
 
@@ -52,7 +53,8 @@ std::string scorer_input_problem(const RobotKeyframe& kf, const CoopOptions& o) 
     if (kf.patch_side == 0) return "patches missing: the matcher needs the robot's patches (robot keyframe_patch_side)";
     if (kf.patch_side < 9) return "patches too small: patch_side " + std::to_string(kf.patch_side) + " < 9";
   }
-  if (o.scorer == ScorerKind::kSift && !(kf.sift_size > 0)) return "sift missing: the matcher needs the robot's SIFT descriptors (robot keyframe_sift)";
+  if (o.scorer == ScorerKind::kSift && !(kf.sift_size > 0))
+    return "sift missing: the matcher needs the robot's SIFT descriptors (robot keyframe_sift)";
   return {};
 }
 

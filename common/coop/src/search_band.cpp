@@ -6,8 +6,9 @@
 
 namespace parallax::coop {
 
-double perpendicular_sigma(const FeatureRay& ray, const RayInterval& in, const Segment& seg, const geometry::Camera& cam2,
-                           const PoseWithCovariance& pose2, const PoseWithCovariance* pose1) {
+double perpendicular_sigma(const FeatureRay& ray, const RayInterval& in, const Segment& seg,
+                           const geometry::Camera& cam2, const PoseWithCovariance& pose2,
+                           const PoseWithCovariance* pose1) {
   const double s_mid = 0.5 * (1.0 / std::max(in.t0, 1e-9) + (std::isfinite(in.t1) ? 1.0 / in.t1 : 0.0));
   const Vec3 P = ray.at(s_mid > 1e-9 ? 1.0 / s_mid : 1e9);
   const Vec3 v = P - pose2.T_w_c.translation();
@@ -54,7 +55,8 @@ MatchStatus make_search_band(const KeyframeFeature& f, const geometry::Camera& c
     const double eps = o.epsilon_px + o.pose_band_k * perpendicular_sigma(*ray, *interval, *seg, view.camera, view.pose,
                                                                           robot_band ? &pose1 : nullptr);
     out.band_px = eps;
-    if (eps > o.epsilon_px) seg = project_segment(*ray, *interval, view.camera, view.pose.T_w_c, eps, border, max_pixels);
+    if (eps > o.epsilon_px)
+      seg = project_segment(*ray, *interval, view.camera, view.pose.T_w_c, eps, border, max_pixels);
   }
   if (!seg) return MatchStatus::kOutsideImage2;
   out.segment = std::move(*seg);

@@ -55,8 +55,7 @@ std::optional<FeatureRay> feature_ray(const KeyframeFeature& f, const Vec3& robo
 
 std::optional<RayInterval> search_interval(const FeatureRay& ray, const Polytope& region, SearchMode mode) {
   switch (mode) {
-    case SearchMode::kPolytope:
-      return region.clip_ray(ray.origin, ray.dir, 0.0, kInf);
+    case SearchMode::kPolytope: return region.clip_ray(ray.origin, ray.dir, 0.0, kInf);
     case SearchMode::kCovariance: {
       if (std::isfinite(ray.t_hi)) return RayInterval{ray.t_lo, ray.t_hi};
       const auto in = region.clip_ray(ray.origin, ray.dir, ray.t_lo, kInf);
@@ -98,7 +97,10 @@ std::optional<RayInterval> parallax_interval(const FeatureRay& ray, const RayInt
     const bool fa_pos = f(a) >= 0;
     for (int it = 0; it < 200 && std::abs(b - a) > 1e-9 * std::max(1.0, std::abs(a)); ++it) {
       const double m = 0.5 * (a + b);
-      if ((f(m) >= 0) == fa_pos) a = m; else b = m;
+      if ((f(m) >= 0) == fa_pos)
+        a = m;
+      else
+        b = m;
     }
     return 0.5 * (a + b);
   };
@@ -109,7 +111,10 @@ std::optional<RayInterval> parallax_interval(const FeatureRay& ray, const RayInt
     const bool now = f(ts[i]) >= 0;
     if (now != inside) {
       const double tc = refine(ts[i - 1], ts[i]);
-      if (inside) pieces.push_back({start, tc}); else start = tc;
+      if (inside)
+        pieces.push_back({start, tc});
+      else
+        start = tc;
       inside = now;
     }
   }
@@ -118,7 +123,8 @@ std::optional<RayInterval> parallax_interval(const FeatureRay& ray, const RayInt
   for (const auto& p : pieces) {
     if (ray.t_hat >= p.t0 && ray.t_hat <= p.t1) return p;
   }
-  return *std::max_element(pieces.begin(), pieces.end(), [](const auto& a, const auto& b) { return a.length() < b.length(); });
+  return *std::max_element(pieces.begin(), pieces.end(),
+                           [](const auto& a, const auto& b) { return a.length() < b.length(); });
 }
 
 void discretise_line(const Vec2& a, const Vec2& b, double eps, int width, int height, double border,
@@ -174,7 +180,11 @@ std::optional<Segment> project_segment(const FeatureRay& ray, const RayInterval&
   // t0 = 0 with A.z ≥ z_min (origin in front): s = 1e12 is the origin itself to rounding.
 
   Segment seg;
-  struct Node { double s; Vec2 uv; bool ok; };
+  struct Node {
+    double s;
+    Vec2 uv;
+    bool ok;
+  };
   Node n_near{s_near, {}, false}, n_far{s_far, {}, false};
   n_near.ok = proj(s_near, n_near.uv);
   n_far.ok = proj(s_far, n_far.uv);

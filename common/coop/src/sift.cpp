@@ -6,7 +6,9 @@
 
 namespace parallax::coop {
 
-cv::Ptr<cv::SIFT> make_sift() { return cv::SIFT::create(0, 3, 0.04, 10, 1.6, CV_8U); }
+cv::Ptr<cv::SIFT> make_sift() {
+  return cv::SIFT::create(0, 3, 0.04, 10, 1.6, CV_8U);
+}
 
 SiftKeypointShape sift_shape(double robot_size, const Mat2& A) {
   SiftKeypointShape s;

@@ -48,7 +48,8 @@ Uniqueness best_and_second(const Segment& seg, const std::vector<double>& cost, 
   const auto& f = s.filtered;
   const int cap = basin_px > 0 ? basin_px : std::numeric_limits<int>::max();
   auto up = [&](int from, int to) {
-    return f[static_cast<std::size_t>(to)] >= f[static_cast<std::size_t>(from)] && f[static_cast<std::size_t>(to)] != kEmpty;
+    return f[static_cast<std::size_t>(to)] >= f[static_cast<std::size_t>(from)] &&
+           f[static_cast<std::size_t>(to)] != kEmpty;
   };
   // Candidates one by one: each excludes its basin (bins [lo, hi]) and ±radius around it.
   std::vector<std::pair<int, int>> basins;
@@ -82,7 +83,8 @@ Uniqueness best_and_second(const Segment& seg, const std::vector<double>& cost, 
     u.second = chosen[1];
     u.second_cost = cost[static_cast<std::size_t>(u.second)];
   }
-  u.ranked.assign(chosen.begin(), chosen.begin() + std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(chosen.size()), std::max(candidates, 1)));
+  u.ranked.assign(chosen.begin(), chosen.begin() + std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(chosen.size()),
+                                                                            std::max(candidates, 1)));
   return u;
 }
 

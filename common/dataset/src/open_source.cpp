@@ -13,7 +13,8 @@ namespace parallax::dataset {
 std::unique_ptr<FrameSource> open_frame_source(const std::string& what, const SourceOptions& o) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (what.empty()) throw ConfigError("--source", "is empty (a scenario .pbtxt, a dataset folder, a video file or a camera index)");
+  if (what.empty())
+    throw ConfigError("--source", "is empty (a scenario .pbtxt, a dataset folder, a video file or a camera index)");
   if (fs::path(what).extension() == ".pbtxt") {
     const config::ScenarioFile s = config::load_scenario(what);
     int index = -1;

@@ -5,14 +5,15 @@
 namespace parallax::dataset {
 namespace {
 
-std::shared_ptr<const sim::Renderer> renderer_or_new(const config::ScenarioFile& s, std::shared_ptr<const sim::Renderer> r) {
+std::shared_ptr<const sim::Renderer> renderer_or_new(const config::ScenarioFile& s,
+                                                     std::shared_ptr<const sim::Renderer> r) {
   return r ? std::move(r) : std::make_shared<const sim::Renderer>(s.scenario.world);
 }
 
 }  // namespace
 
-SyntheticSource::SyntheticSource(const config::ScenarioFile& scenario, int agent_index, std::shared_ptr<const sim::Renderer> renderer,
-                                 int max_frames)
+SyntheticSource::SyntheticSource(const config::ScenarioFile& scenario, int agent_index,
+                                 std::shared_ptr<const sim::Renderer> renderer, int max_frames)
     : scenario_name_(scenario.scenario.name),
       // A human's camera file names its reported-pose file; the path only matters when the
       // frames are written out (TumDatasetWriter resolves it inside the dataset folder).
@@ -22,7 +23,8 @@ SyntheticSource::SyntheticSource(const config::ScenarioFile& scenario, int agent
   if (max_frames >= 0) count_ = std::min(count_, max_frames);
 }
 
-std::unique_ptr<SyntheticSource> SyntheticSource::open(const std::string& scenario_path, const std::string& agent_name, int max_frames) {
+std::unique_ptr<SyntheticSource> SyntheticSource::open(const std::string& scenario_path, const std::string& agent_name,
+                                                       int max_frames) {
   const config::ScenarioFile s = config::load_scenario(scenario_path);
   return std::make_unique<SyntheticSource>(s, s.require_agent(agent_name), nullptr, max_frames);
 }
@@ -45,8 +47,9 @@ std::optional<Frame> SyntheticSource::next() {
 }
 
 std::string SyntheticSource::describe() const {
-  return "synthetic camera '" + sim_.agent().name + "' of scenario '" + scenario_name_ + "' (" + std::to_string(count_) + " frames, " +
-         std::to_string(camera_.intrinsics.width) + "x" + std::to_string(camera_.intrinsics.height) + ")";
+  return "synthetic camera '" + sim_.agent().name + "' of scenario '" + scenario_name_ + "' (" +
+         std::to_string(count_) + " frames, " + std::to_string(camera_.intrinsics.width) + "x" +
+         std::to_string(camera_.intrinsics.height) + ")";
 }
 
 }  // namespace parallax::dataset

@@ -105,7 +105,8 @@ std::string format_stamp(TimestampNs t) {
   const bool negative = t < 0;
   const std::uint64_t a = negative ? static_cast<std::uint64_t>(-(t + 1)) + 1 : static_cast<std::uint64_t>(t);
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%s%llu.%09llu", negative ? "-" : "", static_cast<unsigned long long>(a / 1'000'000'000ULL),
+  std::snprintf(buf, sizeof buf, "%s%llu.%09llu", negative ? "-" : "",
+                static_cast<unsigned long long>(a / 1'000'000'000ULL),
                 static_cast<unsigned long long>(a % 1'000'000'000ULL));
   return buf;
 }
@@ -119,8 +120,9 @@ std::vector<ListEntry> read_file_list(const fs::path& path) {
     const auto t = parse_stamp(f[0]);
     if (!t) line_error(path, line, "bad timestamp '" + std::string(f[0]) + "' (seconds, at most 9 decimals)");
     if (!out.empty() && *t <= out.back().stamp) {
-      line_error(path, line, "timestamp " + std::string(f[0]) + " is not after the previous one (line " +
-                                 std::to_string(out.back().line) + ")");
+      line_error(path, line,
+                 "timestamp " + std::string(f[0]) + " is not after the previous one (line " +
+                     std::to_string(out.back().line) + ")");
     }
     out.push_back({*t, std::string(f[1]), line});
   });
@@ -138,7 +140,8 @@ std::vector<StampedPose> read_trajectory(const fs::path& path) {
   int prev_line = 0;
   for_each_record(path, [&](const std::vector<std::string_view>& f, int line) {
     if (f.size() != 8) {
-      line_error(path, line, "expected 'timestamp tx ty tz qx qy qz qw' (8 fields), got " + std::to_string(f.size()) + " fields");
+      line_error(path, line,
+                 "expected 'timestamp tx ty tz qx qy qz qw' (8 fields), got " + std::to_string(f.size()) + " fields");
     }
     const auto t = parse_stamp(f[0]);
     if (!t) line_error(path, line, "bad timestamp '" + std::string(f[0]) + "' (seconds, at most 9 decimals)");
@@ -146,7 +149,9 @@ std::vector<StampedPose> read_trajectory(const fs::path& path) {
     static const char* names[7] = {"tx", "ty", "tz", "qx", "qy", "qz", "qw"};
     for (int i = 0; i < 7; ++i) {
       if (!parse_double(f[static_cast<std::size_t>(i) + 1], v[i])) {
-        line_error(path, line, std::string("bad ") + names[i] + " '" + std::string(f[static_cast<std::size_t>(i) + 1]) + "' (not a finite number)");
+        line_error(path, line,
+                   std::string("bad ") + names[i] + " '" + std::string(f[static_cast<std::size_t>(i) + 1]) +
+                       "' (not a finite number)");
       }
     }
     const Quat q(v[6], v[3], v[4], v[5]);
@@ -155,8 +160,9 @@ std::vector<StampedPose> read_trajectory(const fs::path& path) {
       line_error(path, line, "quaternion (qx qy qz qw) has norm " + shortest(n) + ", not a unit quaternion");
     }
     if (!out.empty() && *t <= out.back().stamp) {
-      line_error(path, line, "timestamp " + std::string(f[0]) + " is not after the previous one (line " +
-                                 std::to_string(prev_line) + ")");
+      line_error(
+          path, line,
+          "timestamp " + std::string(f[0]) + " is not after the previous one (line " + std::to_string(prev_line) + ")");
     }
     prev_line = line;
     out.push_back({*t, geometry::SE3(q, Vec3(v[0], v[1], v[2]))});
@@ -183,13 +189,15 @@ void write_trajectory(const fs::path& path, const std::vector<StampedPose>& pose
 
 Trajectory::Trajectory(std::vector<StampedPose> poses) : poses_(std::move(poses)) {
   for (std::size_t i = 1; i < poses_.size(); ++i) {
-    if (poses_[i].stamp <= poses_[i - 1].stamp) throw std::invalid_argument("Trajectory: stamps must be strictly increasing");
+    if (poses_[i].stamp <= poses_[i - 1].stamp)
+      throw std::invalid_argument("Trajectory: stamps must be strictly increasing");
   }
 }
 
 std::optional<geometry::SE3> Trajectory::lookup(TimestampNs t, const LookupOptions& opt) const {
   if (poses_.empty()) return std::nullopt;
-  const auto it = std::lower_bound(poses_.begin(), poses_.end(), t, [](const StampedPose& p, TimestampNs s) { return p.stamp < s; });
+  const auto it = std::lower_bound(poses_.begin(), poses_.end(), t,
+                                   [](const StampedPose& p, TimestampNs s) { return p.stamp < s; });
   if (it != poses_.end() && it->stamp == t) return it->T_w_c;
   if (it != poses_.begin() && it != poses_.end()) {
     const StampedPose& a = *(it - 1);

@@ -1,11 +1,11 @@
 #include "parallax/dataset/tum_dataset.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
@@ -17,7 +17,9 @@ namespace fs = std::filesystem;
 
 constexpr TimestampNs kDepthAssociationNs = 20'000'000;  // 0.02 s, as TUM's associate.py
 
-std::string at_line(const fs::path& list, int line) { return list.string() + ":" + std::to_string(line); }
+std::string at_line(const fs::path& list, int line) {
+  return list.string() + ":" + std::to_string(line);
+}
 
 }  // namespace
 
@@ -49,7 +51,8 @@ cv::Mat read_depth_image(const fs::path& path) {
   } else if (raw.depth() == CV_32F) {
     out = raw;
   } else {
-    throw std::runtime_error("depth image '" + path.string() + "' is neither 16-bit (TUM scale 5000/m) nor 32-bit float (m)");
+    throw std::runtime_error("depth image '" + path.string() +
+                             "' is neither 16-bit (TUM scale 5000/m) nor 32-bit float (m)");
   }
   return out;
 }
@@ -81,8 +84,9 @@ TumDatasetSource::TumDatasetSource(const fs::path& dir, const Options& options) 
   if (!fs::is_directory(dir_, ec)) throw ConfigError(dir_.string(), "dataset folder does not exist");
   const fs::path camera_file = options_.camera_file.empty() ? dir_ / "camera.pbtxt" : options_.camera_file;
   if (!fs::exists(camera_file, ec)) {
-    throw ConfigError(camera_file.string(),
-                      "camera file missing (a TUM folder needs camera.pbtxt with the intrinsics, or pass one explicitly)");
+    throw ConfigError(
+        camera_file.string(),
+        "camera file missing (a TUM folder needs camera.pbtxt with the intrinsics, or pass one explicitly)");
   }
   camera_ = config::load_camera_file(camera_file.string());
   rgb_ = read_file_list(dir_ / "rgb.txt");
@@ -106,15 +110,17 @@ std::optional<Frame> TumDatasetSource::next() {
   const auto& k = camera_.intrinsics;
   if (f.gray.cols != k.width || f.gray.rows != k.height) {
     throw ConfigError(at_line(dir_ / "rgb.txt", e.line),
-                      "image '" + image.string() + "' is " + std::to_string(f.gray.cols) + "x" + std::to_string(f.gray.rows) +
-                          " but the camera file says " + std::to_string(k.width) + "x" + std::to_string(k.height));
+                      "image '" + image.string() + "' is " + std::to_string(f.gray.cols) + "x" +
+                          std::to_string(f.gray.rows) + " but the camera file says " + std::to_string(k.width) + "x" +
+                          std::to_string(k.height));
   }
   if (!depth_.empty()) {
     const auto it = std::lower_bound(depth_.begin(), depth_.end(), e.stamp,
                                      [](const ListEntry& d, TimestampNs s) { return d.stamp < s; });
     const ListEntry* best = nullptr;
     if (it != depth_.end()) best = &*it;
-    if (it != depth_.begin() && (best == nullptr || e.stamp - (it - 1)->stamp < best->stamp - e.stamp)) best = &*(it - 1);
+    if (it != depth_.begin() && (best == nullptr || e.stamp - (it - 1)->stamp < best->stamp - e.stamp))
+      best = &*(it - 1);
     if (best != nullptr && std::abs(best->stamp - e.stamp) <= kDepthAssociationNs) {
       try {
         f.depth = read_depth_image(dir_ / best->path);
@@ -141,8 +147,10 @@ std::string TumDatasetSource::describe() const {
 TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec& camera_in, const Options& options)
     : dir_(dir), options_(options), width_(camera_in.intrinsics.width), height_(camera_in.intrinsics.height) {
   config::CameraSpec camera = camera_in;
-  const bool write_known = camera.known_pose && camera.known_pose->source == config::KnownPoseSpec::Source::kGroundtruth;
-  if (write_known && camera.known_pose->groundtruth.is_relative()) camera.known_pose->groundtruth = dir_ / camera.known_pose->groundtruth;
+  const bool write_known =
+      camera.known_pose && camera.known_pose->source == config::KnownPoseSpec::Source::kGroundtruth;
+  if (write_known && camera.known_pose->groundtruth.is_relative())
+    camera.known_pose->groundtruth = dir_ / camera.known_pose->groundtruth;
   std::error_code ec;
   fs::create_directories(dir_ / "rgb", ec);
   if (ec) throw std::runtime_error((dir_ / "rgb").string() + ": cannot create folder: " + ec.message());
@@ -157,7 +165,8 @@ TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec
     out << header;
   };
   open(rgb_, "rgb.txt", "# gray images (Parallax, TUM RGB-D convention)\n# timestamp filename\n");
-  open(gt_, "groundtruth.txt", "# ground truth T_w_c (Parallax, TUM RGB-D convention)\n# timestamp tx ty tz qx qy qz qw\n");
+  open(gt_, "groundtruth.txt",
+       "# ground truth T_w_c (Parallax, TUM RGB-D convention)\n# timestamp tx ty tz qx qy qz qw\n");
   if (write_known) {
     const fs::path kp = camera.known_pose->groundtruth;
     known_.open(kp, std::ios::trunc);
@@ -192,17 +201,18 @@ void TumDatasetWriter::write(const Frame& frame) {
   }
   const std::string stamp = format_stamp(frame.stamp);
   const std::string rgb_name = "rgb/" + stamp + ".png";
-  if (!cv::imwrite((dir_ / rgb_name).string(), frame.gray)) throw std::runtime_error((dir_ / rgb_name).string() + ": cannot write image");
+  if (!cv::imwrite((dir_ / rgb_name).string(), frame.gray))
+    throw std::runtime_error((dir_ / rgb_name).string() + ": cannot write image");
   rgb_ << stamp << ' ' << rgb_name << '\n';
   if (options_.write_depth && !frame.depth.empty()) {
-    const std::string depth_name =
-        "depth/" + stamp + (options_.depth_format == DepthFormat::kPng16 ? ".png" : ".tiff");
+    const std::string depth_name = "depth/" + stamp + (options_.depth_format == DepthFormat::kPng16 ? ".png" : ".tiff");
     write_depth_image(dir_ / depth_name, frame.depth, options_.depth_format);
     depth_ << stamp << ' ' << depth_name << '\n';
   }
   if (frame.T_w_c) gt_ << format_pose_line({frame.stamp, *frame.T_w_c}) << '\n';
   if (known_.is_open() && frame.known_pose) known_ << format_pose_line({frame.stamp, frame.known_pose->T_w_c}) << '\n';
-  if (!rgb_ || !gt_ || (options_.write_depth && !depth_) || (known_.is_open() && !known_)) throw std::runtime_error(dir_.string() + ": write error in list files");
+  if (!rgb_ || !gt_ || (options_.write_depth && !depth_) || (known_.is_open() && !known_))
+    throw std::runtime_error(dir_.string() + ": write error in list files");
   last_stamp_ = frame.stamp;
   ++count_;
 }

@@ -1,9 +1,9 @@
 #include "parallax/dataset/video_source.hpp"
 
+#include <cmath>
+
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-
-#include <cmath>
 
 #include "parallax/base/errors.hpp"
 
@@ -20,7 +20,8 @@ VideoSource::VideoSource(const std::string& what, const config::CameraSpec& came
     : what_(what), camera_(camera), cap_(std::make_unique<cv::VideoCapture>()), live_(is_index(what)) {
   const bool opened = live_ ? cap_->open(std::stoi(what)) : cap_->open(what);
   if (!opened || !cap_->isOpened()) {
-    throw ConfigError(what, live_ ? "cannot open live camera with this index" : "cannot open video file (missing, unreadable or unsupported codec)");
+    throw ConfigError(what, live_ ? "cannot open live camera with this index"
+                                  : "cannot open video file (missing, unreadable or unsupported codec)");
   }
   if (live_) {
     cap_->set(cv::CAP_PROP_FRAME_WIDTH, camera_.intrinsics.width);
@@ -56,8 +57,8 @@ std::optional<Frame> VideoSource::next() {
   const auto& k = camera_.intrinsics;
   if (f.gray.cols != k.width || f.gray.rows != k.height) {
     throw ConfigError(what_, "frame " + std::to_string(f.index) + " is " + std::to_string(f.gray.cols) + "x" +
-                                 std::to_string(f.gray.rows) + " but the camera file says " + std::to_string(k.width) + "x" +
-                                 std::to_string(k.height));
+                                 std::to_string(f.gray.rows) + " but the camera file says " + std::to_string(k.width) +
+                                 "x" + std::to_string(k.height));
   }
   if (live_) {
     f.stamp = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0_).count();
@@ -77,8 +78,8 @@ std::optional<Frame> VideoSource::next() {
 }
 
 std::string VideoSource::describe() const {
-  return std::string(live_ ? "live camera " : "video file ") + what_ + " (" + std::to_string(camera_.intrinsics.width) + "x" +
-         std::to_string(camera_.intrinsics.height) + ", " + std::to_string(fps_) + " fps)";
+  return std::string(live_ ? "live camera " : "video file ") + what_ + " (" + std::to_string(camera_.intrinsics.width) +
+         "x" + std::to_string(camera_.intrinsics.height) + ", " + std::to_string(fps_) + " fps)";
 }
 
 }  // namespace parallax::dataset

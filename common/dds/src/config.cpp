@@ -1,8 +1,8 @@
 #include "parallax/dds/config.hpp"
 
 #include <cstdlib>
-#include <fstream>
 #include <filesystem>
+#include <fstream>
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
@@ -17,7 +17,9 @@ std::string trim(const std::string& s) {
 }
 }  // namespace
 
-std::string default_config_path() { return PARALLAX_DEFAULT_DDS_CONFIG; }
+std::string default_config_path() {
+  return PARALLAX_DEFAULT_DDS_CONFIG;
+}
 
 std::vector<std::string> config_files_in_uri(const std::string& uri) {
   std::vector<std::string> files;

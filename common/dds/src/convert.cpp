@@ -5,10 +5,10 @@
 #pragma GCC diagnostic ignored "-Wrestrict"
 #endif
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -30,7 +30,9 @@ namespace {
 struct Rejected {
   std::string reason;
 };
-[[noreturn]] void reject(std::string reason) { throw Rejected{std::move(reason)}; }
+[[noreturn]] void reject(std::string reason) {
+  throw Rejected{std::move(reason)};
+}
 
 /// Path of a field ("features[3].inverse_depth"), built on the stack and formatted only
 /// when a sample is rejected (validation of 200 features must not allocate per field).
@@ -50,7 +52,9 @@ struct Where {
     return s;
   }
 };
-Where root(const char* name) { return {nullptr, name, -1}; }
+Where root(const char* name) {
+  return {nullptr, name, -1};
+}
 
 /// The integer stored in a wire enum. A remote (or buggy) writer can put any 32-bit value
 /// there; loading it as the C enum type would be undefined behaviour in C++ for values
@@ -86,7 +90,8 @@ void check_seq(const Seq& seq, const Where& field) {
 
 void check_finite(const double* a, int n, const Where& field) {
   for (int i = 0; i < n; ++i)
-    if (!std::isfinite(a[i])) reject(field.str() + "[" + std::to_string(i) + "] is not finite (" + std::to_string(a[i]) + ")");
+    if (!std::isfinite(a[i]))
+      reject(field.str() + "[" + std::to_string(i) + "] is not finite (" + std::to_string(a[i]) + ")");
 }
 
 void check_finite(double v, const Where& field) {
@@ -125,7 +130,8 @@ void check_covariance_cheap(const double* a, const Where& field) {
   const double scale = std::max(1.0, P.cwiseAbs().maxCoeff());
   constexpr double tol = 1e-9;
   for (int r = 0; r < N; ++r) {
-    if (P(r, r) < -tol * scale) reject(field.str() + ": negative variance at (" + std::to_string(r) + "," + std::to_string(r) + ")");
+    if (P(r, r) < -tol * scale)
+      reject(field.str() + ": negative variance at (" + std::to_string(r) + "," + std::to_string(r) + ")");
     for (int c = r + 1; c < N; ++c) {
       if (std::abs(P(r, c) - P(c, r)) > tol * scale)
         reject(field.str() + ": not symmetric at (" + std::to_string(r) + "," + std::to_string(c) + ")");
@@ -210,7 +216,8 @@ void put_image(const cv::Mat& img, const ImageOptions& opt, parallax_Image& m) {
     alloc_seq(m.data, 0);
     return;
   }
-  if (img.type() != CV_8UC1) throw std::invalid_argument("image must be CV_8UC1, got type " + std::to_string(img.type()));
+  if (img.type() != CV_8UC1)
+    throw std::invalid_argument("image must be CV_8UC1, got type " + std::to_string(img.type()));
   m.width = img.cols;
   m.height = img.rows;
   switch (opt.encoding) {
@@ -252,8 +259,9 @@ cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, 
   switch (raw_enum(m.encoding)) {
     case parallax_ENCODING_RAW: {
       if (m.data._length != expected)
-        reject(field.str() + ".data: " + std::to_string(m.data._length) + " bytes for a RAW " + std::to_string(m.width) +
-               "x" + std::to_string(m.height) + " image (expected " + std::to_string(expected) + ")");
+        reject(field.str() + ".data: " + std::to_string(m.data._length) + " bytes for a RAW " +
+               std::to_string(m.width) + "x" + std::to_string(m.height) + " image (expected " +
+               std::to_string(expected) + ")");
       cv::Mat img(m.height, m.width, CV_8UC1);
       std::memcpy(img.data, m.data._buffer, expected);
       return img;
@@ -271,10 +279,11 @@ cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, 
       }
       if (img.empty()) reject(field.str() + ".data: " + name + " does not decode");
       if (img.type() != CV_8UC1)
-        reject(field.str() + ".data: " + name + " decodes to type " + std::to_string(img.type()) + ", not 8-bit single channel");
+        reject(field.str() + ".data: " + name + " decodes to type " + std::to_string(img.type()) +
+               ", not 8-bit single channel");
       if (img.cols != m.width || img.rows != m.height)
-        reject(field.str() + ".data: " + name + " decodes to " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
-               ", header says " + std::to_string(m.width) + "x" + std::to_string(m.height));
+        reject(field.str() + ".data: " + name + " decodes to " + std::to_string(img.cols) + "x" +
+               std::to_string(img.rows) + ", header says " + std::to_string(m.width) + "x" + std::to_string(m.height));
       return img;
     }
     default: reject(field.str() + ".encoding: invalid image encoding " + std::to_string(raw_enum(m.encoding)));
@@ -328,8 +337,7 @@ KeyframeFeature get_feature(const parallax_KeyframeFeature& m, const Where& fiel
       f.p_w = get_vec<3>(m.state._u.point.p_w);
       f.p_w_cov = get_mat<3>(m.state._u.point.cov);
       break;
-    default:
-      reject(field.str() + ".state: invalid parametrization " + std::to_string(raw_enum(m.state._d)));
+    default: reject(field.str() + ".state: invalid parametrization " + std::to_string(raw_enum(m.state._d)));
   }
   return f;
 }
@@ -371,15 +379,16 @@ void get_appearance(const parallax_RobotKeyframe& m, RobotKeyframe& kf) {
   const Where app = root("appearance");
   check_seq(m.appearance, app);
   if (m.patch_side != 0 && (m.patch_side < 5 || m.patch_side > kMaxPatchSide || m.patch_side % 2 == 0))
-    reject("patch_side: " + std::to_string(m.patch_side) + " is not 0 or an odd side in [5, " + std::to_string(kMaxPatchSide) + "]");
+    reject("patch_side: " + std::to_string(m.patch_side) + " is not 0 or an odd side in [5, " +
+           std::to_string(kMaxPatchSide) + "]");
   check_finite(m.sift_size, root("sift_size"));
   if (m.sift_size < 0.0) reject("sift_size: negative (" + std::to_string(m.sift_size) + ")");
   kf.patch_side = m.patch_side;
   kf.sift_size = m.sift_size;
   if (m.appearance._length == 0) return;
   if (m.appearance._length != kf.features.size())
-    reject(app.str() + ": " + std::to_string(m.appearance._length) + " entries for " + std::to_string(kf.features.size()) +
-           " features (must be 0 or one per feature)");
+    reject(app.str() + ": " + std::to_string(m.appearance._length) + " entries for " +
+           std::to_string(kf.features.size()) + " features (must be 0 or one per feature)");
   const std::size_t patch_bytes = static_cast<std::size_t>(m.patch_side) * static_cast<std::size_t>(m.patch_side);
   for (uint32_t i = 0; i < m.appearance._length; ++i) {
     const parallax_FeatureAppearance& a = m.appearance._buffer[i];
@@ -449,7 +458,8 @@ LandmarkMatch get_match(const parallax_LandmarkMatch& m, std::size_t n_views, co
     reject(field.str() + ".status: invalid match status " + std::to_string(status));
   a.status = static_cast<MatchStatus>(status);
   if (m.view_index < -1 || m.view_index >= static_cast<std::int64_t>(n_views))
-    reject(field.str() + ".view_index: " + std::to_string(m.view_index) + " outside [-1, " + std::to_string(n_views) + ")");
+    reject(field.str() + ".view_index: " + std::to_string(m.view_index) + " outside [-1, " + std::to_string(n_views) +
+           ")");
   if (a.status == MatchStatus::kInitialized && m.view_index < 0)
     reject(field.str() + ": initialized without a second view (view_index -1)");
   a.view_index = m.view_index;
@@ -467,7 +477,8 @@ LandmarkMatch get_match(const parallax_LandmarkMatch& m, std::size_t n_views, co
 }
 
 static_assert(static_cast<int>(parallax_MATCH_INITIALIZED) == static_cast<int>(MatchStatus::kInitialized));
-static_assert(static_cast<int>(parallax_MATCH_OUTSIDE_COMMON_REGION) == static_cast<int>(MatchStatus::kOutsideCommonRegion));
+static_assert(static_cast<int>(parallax_MATCH_OUTSIDE_COMMON_REGION) ==
+              static_cast<int>(MatchStatus::kOutsideCommonRegion));
 static_assert(static_cast<int>(parallax_MATCH_OUTSIDE_IMAGE2) == static_cast<int>(MatchStatus::kOutsideImage2));
 static_assert(static_cast<int>(parallax_MATCH_NO_MATCH) == static_cast<int>(MatchStatus::kNoMatch));
 static_assert(static_cast<int>(parallax_MATCH_AMBIGUOUS) == static_cast<int>(MatchStatus::kAmbiguous));
@@ -542,8 +553,10 @@ Decoded<RobotKeyframe> from_msg(const parallax_RobotKeyframe& m) {
     check_seq(m.features, root("features"));
     kf.features.reserve(m.features._length);
     const Where features = root("features");
-    for (uint32_t i = 0; i < m.features._length; ++i) kf.features.push_back(get_feature(m.features._buffer[i], features.at(i)));
-    check_unique_ids(kf.features, [](const KeyframeFeature& f) { return f.id; }, "features", "id");
+    for (uint32_t i = 0; i < m.features._length; ++i)
+      kf.features.push_back(get_feature(m.features._buffer[i], features.at(i)));
+    check_unique_ids(
+        kf.features, [](const KeyframeFeature& f) { return f.id; }, "features", "id");
     kf.image = get_image(m.image, false, kf.intrinsics.width, kf.intrinsics.height, root("image"));
     get_appearance(m, kf);
     return kf;
@@ -609,7 +622,8 @@ Decoded<LandmarkUpdate> from_msg(const parallax_LandmarkUpdate& m) {
     const Where matches = root("matches");
     for (uint32_t i = 0; i < m.matches._length; ++i)
       u.matches.push_back(get_match(m.matches._buffer[i], u.views.size(), matches.at(i)));
-    check_unique_ids(u.matches, [](const LandmarkMatch& a) { return a.feature_id; }, "matches", "feature_id");
+    check_unique_ids(
+        u.matches, [](const LandmarkMatch& a) { return a.feature_id; }, "matches", "feature_id");
     return u;
   });
 }

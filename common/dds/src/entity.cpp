@@ -56,15 +56,18 @@ Qos partition_qos(const std::vector<std::string>& partitions) {
 }
 }  // namespace
 
-Participant::Participant(dds_domainid_t domain, const Qos* qos) : Entity(create_participant(domain, qos)), domain_(domain) {}
+Participant::Participant(dds_domainid_t domain, const Qos* qos)
+    : Entity(create_participant(domain, qos)), domain_(domain) {}
 
 Publisher::Publisher(const Participant& p, const std::vector<std::string>& partitions)
-    : Entity(check(dds_create_publisher(p.handle(), partitions.empty() ? nullptr : partition_qos(partitions).get(), nullptr),
-                   "dds_create_publisher")) {}
+    : Entity(check(
+          dds_create_publisher(p.handle(), partitions.empty() ? nullptr : partition_qos(partitions).get(), nullptr),
+          "dds_create_publisher")) {}
 
 Subscriber::Subscriber(const Participant& p, const std::vector<std::string>& partitions)
-    : Entity(check(dds_create_subscriber(p.handle(), partitions.empty() ? nullptr : partition_qos(partitions).get(), nullptr),
-                   "dds_create_subscriber")) {}
+    : Entity(check(
+          dds_create_subscriber(p.handle(), partitions.empty() ? nullptr : partition_qos(partitions).get(), nullptr),
+          "dds_create_subscriber")) {}
 
 static_assert(sizeof(dds_instance_handle_t) == sizeof(std::uint64_t) && sizeof(dds_attach_t) == sizeof(std::intptr_t));
 
@@ -119,7 +122,9 @@ void EndpointState::notify(const StatusEvent& e) {
 }
 
 namespace {
-EndpointState* st(void* arg) { return static_cast<EndpointState*>(arg); }
+EndpointState* st(void* arg) {
+  return static_cast<EndpointState*>(arg);
+}
 
 void on_publication_matched(dds_entity_t, const dds_publication_matched_status_t s, void* arg) {
   {
@@ -225,9 +230,8 @@ InstanceHandle instance_handle_of(dds_entity_t entity) {
 
 bool wait_matched(const EndpointState& s, bool writer, int n, Duration timeout) {
   std::unique_lock lock(const_cast<EndpointState&>(s).mu);
-  return const_cast<EndpointState&>(s).cv.wait_for(lock, timeout, [&] {
-    return (writer ? s.writer.matched_readers : s.reader.matched_writers) >= n;
-  });
+  return const_cast<EndpointState&>(s).cv.wait_for(
+      lock, timeout, [&] { return (writer ? s.writer.matched_readers : s.reader.matched_writers) >= n; });
 }
 
 // ---------------------------------------------------------------------------------------
@@ -246,7 +250,9 @@ CdrSizer::CdrSizer(const dds_topic_descriptor_t* desc) : impl_(std::make_unique<
   dds_ostream_init(&impl_->os, 0, dds_stream_minimum_xcdr_version(desc->m_ops));
 }
 
-CdrSizer::~CdrSizer() { dds_ostream_fini(&impl_->os); }
+CdrSizer::~CdrSizer() {
+  dds_ostream_fini(&impl_->os);
+}
 
 std::uint32_t CdrSizer::size(const void* sample) {
   std::lock_guard lock(impl_->mu);
@@ -264,7 +270,9 @@ std::uint32_t CdrSizer::size(const void* sample) {
 GuardCondition::GuardCondition()
     : Entity(check(dds_create_guardcondition(DDS_CYCLONEDDS_HANDLE), "dds_create_guardcondition")) {}
 
-void GuardCondition::trigger() { check(dds_set_guardcondition(handle(), true), "dds_set_guardcondition"); }
+void GuardCondition::trigger() {
+  check(dds_set_guardcondition(handle(), true), "dds_set_guardcondition");
+}
 
 void GuardCondition::reset() {
   bool was = false;

@@ -4,7 +4,9 @@
 
 namespace parallax::dds {
 
-dds_duration_t to_dds(Duration d) { return d == Duration::max() ? DDS_INFINITY : static_cast<dds_duration_t>(d.count()); }
+dds_duration_t to_dds(Duration d) {
+  return d == Duration::max() ? DDS_INFINITY : static_cast<dds_duration_t>(d.count());
+}
 
 Qos::Qos() : q_(dds_create_qos()) {
   if (!q_) throw std::bad_alloc();
@@ -12,12 +14,16 @@ Qos::Qos() : q_(dds_create_qos()) {
 Qos::~Qos() {
   if (q_) dds_delete_qos(q_);
 }
-Qos::Qos(const Qos& o) : Qos() { dds_copy_qos(q_, o.q_); }
+Qos::Qos(const Qos& o) : Qos() {
+  dds_copy_qos(q_, o.q_);
+}
 Qos& Qos::operator=(const Qos& o) {
   if (this != &o) dds_copy_qos(q_, o.q_);
   return *this;
 }
-Qos::Qos(Qos&& o) noexcept : q_(o.q_) { o.q_ = nullptr; }
+Qos::Qos(Qos&& o) noexcept : q_(o.q_) {
+  o.q_ = nullptr;
+}
 Qos& Qos::operator=(Qos&& o) noexcept {
   if (this != &o) {
     if (q_) dds_delete_qos(q_);

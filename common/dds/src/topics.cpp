@@ -2,11 +2,17 @@
 
 namespace parallax::dds {
 
-std::string robot_partition(int robot_id) { return "parallax.robot." + std::to_string(robot_id); }
+std::string robot_partition(int robot_id) {
+  return "parallax.robot." + std::to_string(robot_id);
+}
 
-Qos robot_keyframe_qos() { return Qos::reliable_keep_last(8).liveliness_automatic(kAgentLease); }
+Qos robot_keyframe_qos() {
+  return Qos::reliable_keep_last(8).liveliness_automatic(kAgentLease);
+}
 
-Qos human_keyframe_qos() { return Qos::transient_local(4).liveliness_automatic(kAgentLease); }
+Qos human_keyframe_qos() {
+  return Qos::transient_local(4).liveliness_automatic(kAgentLease);
+}
 
 Qos landmark_update_qos() {
   // Bounded keep-all: up to 64 unread updates per robot, 64 robots.

@@ -7,8 +7,12 @@
 namespace parallax::ekf {
 
 namespace {
-inline Vec4 wxyz(const Quat& q) { return Vec4(q.w(), q.x(), q.y(), q.z()); }
-inline Quat conj(const Quat& q) { return Quat(q.w(), -q.x(), -q.y(), -q.z()); }
+inline Vec4 wxyz(const Quat& q) {
+  return Vec4(q.w(), q.x(), q.y(), q.z());
+}
+inline Quat conj(const Quat& q) {
+  return Quat(q.w(), -q.x(), -q.y(), -q.z());
+}
 const Eigen::Matrix4d kConjugate = Eigen::Vector4d(1, -1, -1, -1).asDiagonal();
 
 /// ∂(R(q)ᵀ d)/∂q for the bilinear R.
@@ -21,7 +25,7 @@ Mat3 rotation_bilinear(const Quat& q) {
   const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
   Mat3 R;
   R << w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y),  //
-      2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x),     //
+      2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x),   //
       2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z;
   return R;
 }
@@ -153,8 +157,8 @@ double linearity_index(const Vec6& y, double sigma_rho, const Vec3& r) {
   return 4.0 * sigma_d * std::abs(cos_alpha) / d;
 }
 
-bool init_inverse_depth(const geometry::Camera& cam, const Vec3& r, const Quat& q, const Vec2& uv, double rho0,
-                        Vec6& y, Mat6x7* J_x, Eigen::Matrix<double, 6, 2>* J_uv) {
+bool init_inverse_depth(const geometry::Camera& cam, const Vec3& r, const Quat& q, const Vec2& uv, double rho0, Vec6& y,
+                        Mat6x7* J_x, Eigen::Matrix<double, 6, 2>* J_uv) {
   Vec3 ray_c;
   Mat32 J_ray;
   if (!cam.unproject(uv, ray_c, J_uv ? &J_ray : nullptr)) return false;
@@ -185,8 +189,8 @@ bool init_inverse_depth(const geometry::Camera& cam, const Vec3& r, const Quat& 
   return true;
 }
 
-bool project_inverse_depth_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c2, const Vec6& y,
-                                  Vec2& uv, Mat26* J_y, Mat26* J_pose) {
+bool project_inverse_depth_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c2, const Vec6& y, Vec2& uv,
+                                  Mat26* J_y, Mat26* J_pose) {
   const double rho = y(5);
   Vec3 dm_dt, dm_dp;
   const Vec3 m = ray_direction(y(3), y(4), &dm_dt, &dm_dp);
@@ -206,8 +210,8 @@ bool project_inverse_depth_second(const geometry::Camera& cam2, const geometry::
   return true;
 }
 
-bool project_xyz_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c2, const Vec3& p, Vec2& uv,
-                        Mat23* J_y, Mat26* J_pose) {
+bool project_xyz_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c2, const Vec3& p, Vec2& uv, Mat23* J_y,
+                        Mat26* J_pose) {
   const Vec3 d = p - T_w_c2.translation();
   const Mat3 Rt = T_w_c2.rotation().transpose();
   Mat23 J_p;

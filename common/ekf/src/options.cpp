@@ -18,7 +18,8 @@ std::string EkfOptions::validate() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0; };
   auto nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
   if (!nonneg(sigma_a_per_frame)) return bad("sigma_a_per_frame", "must be finite and >= 0", sigma_a_per_frame);
-  if (!nonneg(sigma_alpha_per_frame)) return bad("sigma_alpha_per_frame", "must be finite and >= 0", sigma_alpha_per_frame);
+  if (!nonneg(sigma_alpha_per_frame))
+    return bad("sigma_alpha_per_frame", "must be finite and >= 0", sigma_alpha_per_frame);
   if (!pos(frame_rate_hz)) return bad("frame_rate_hz", "must be > 0", frame_rate_hz);
   if (!nonneg(init_sigma_v)) return bad("init_sigma_v", "must be >= 0", init_sigma_v);
   if (!nonneg(init_sigma_w)) return bad("init_sigma_w", "must be >= 0", init_sigma_w);
@@ -35,7 +36,8 @@ std::string EkfOptions::validate() const {
   if (max_features_in_state < 0) return bad("max_features_in_state", "must be >= 0", max_features_in_state);
   if (max_new_per_frame < 0) return bad("max_new_per_frame", "must be >= 0", max_new_per_frame);
   if (delete_min_predicted < 0) return bad("delete_min_predicted", "must be >= 0", delete_min_predicted);
-  if (!(delete_min_ratio >= 0 && delete_min_ratio <= 1)) return bad("delete_min_ratio", "must be in [0, 1]", delete_min_ratio);
+  if (!(delete_min_ratio >= 0 && delete_min_ratio <= 1))
+    return bad("delete_min_ratio", "must be in [0, 1]", delete_min_ratio);
   if (!(corner_quality > 0 && corner_quality < 1)) return bad("corner_quality", "must be in (0, 1)", corner_quality);
   if (!nonneg(min_corner_eigen)) return bad("min_corner_eigen", "must be >= 0", min_corner_eigen);
   if (corner_grid < 1) return bad("corner_grid", "must be >= 1", corner_grid);
@@ -54,7 +56,8 @@ std::string EkfOptions::validate() const {
   if (coop_max_reverts < 0) return bad("coop_max_reverts", "must be >= 0", coop_max_reverts);
   if (!pos(coop_probation_chi2)) return bad("coop_probation_chi2", "must be > 0", coop_probation_chi2);
   if (!pos(coop_probation_teeth)) return bad("coop_probation_teeth", "must be > 0", coop_probation_teeth);
-  if (!(coop_min_gain >= 0) || !std::isfinite(coop_min_gain)) return bad("coop_min_gain", "must be >= 0", coop_min_gain);
+  if (!(coop_min_gain >= 0) || !std::isfinite(coop_min_gain))
+    return bad("coop_min_gain", "must be >= 0", coop_min_gain);
   return "";
 }
 

@@ -65,8 +65,8 @@ namespace {
 constexpr double kMinRemovableShare = 0.1;
 
 /// H = J_p·∂p/∂y at the feature's current estimate and ν = z − h(y).
-bool current_linearization(const State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin,
-                           Eigen::Matrix<double, 2, Eigen::Dynamic>& H, Vec2& nu) {
+bool current_linearization(const State& s, int feature, const SecondViewMeasurement& m,
+                           const SecondViewLinearization& lin, Eigen::Matrix<double, 2, Eigen::Dynamic>& H, Vec2& nu) {
   const StateHelper::FeatureModel model = second_view_model(s, feature, m);
   const Eigen::VectorXd y = s.feature_mean(feature);
   Eigen::Matrix<double, 2, Eigen::Dynamic> H_now(2, y.size());
@@ -86,8 +86,8 @@ bool current_linearization(const State& s, int feature, const SecondViewMeasurem
 
 }  // namespace
 
-double second_view_delayed_chi2(const State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin,
-                                double* teeth) {
+double second_view_delayed_chi2(const State& s, int feature, const SecondViewMeasurement& m,
+                                const SecondViewLinearization& lin, double* teeth) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   if (feature < 0 || feature >= s.feature_count()) return nan;
   Eigen::Matrix<double, 2, Eigen::Dynamic> H;
@@ -105,8 +105,8 @@ double second_view_delayed_chi2(const State& s, int feature, const SecondViewMea
     const Eigen::LLT<Mat2> llt(H * Pyy * H.transpose() + m.R);
     return llt.info() == Eigen::Success ? nu.dot(llt.solve(nu)) : nan;
   }
-  const Eigen::MatrixXd PHt = Pyy * H.transpose();                       // k × 2
-  const Eigen::VectorXd dy = -PHt * neg.solve(nu);                        // y₋ − y (S₋⁻¹ = −(−S₋)⁻¹)
+  const Eigen::MatrixXd PHt = Pyy * H.transpose();  // k × 2
+  const Eigen::VectorXd dy = -PHt * neg.solve(nu);  // y₋ − y (S₋⁻¹ = −(−S₋)⁻¹)
   const Eigen::MatrixXd P_minus = Pyy + PHt * neg.solve(PHt.transpose());
   const Vec2 nu_minus = nu - H * dy;
   const Mat2 Pzz = H * P_minus * H.transpose();

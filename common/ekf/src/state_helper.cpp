@@ -1,8 +1,9 @@
 #include "parallax/ekf/state_helper.hpp"
 
-#include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
+
+#include <Eigen/Cholesky>
 
 namespace parallax::ekf {
 

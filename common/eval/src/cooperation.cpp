@@ -49,7 +49,8 @@ double median(std::vector<double> v) {
 CooperationComparison compare_cooperation(const std::vector<LandmarkRecord>& coop,
                                           const std::vector<ConvergenceSample>& coop_convergence,
                                           const std::vector<LandmarkRecord>& solo,
-                                          const std::vector<ConvergenceSample>& solo_convergence, const std::vector<int>& ages) {
+                                          const std::vector<ConvergenceSample>& solo_convergence,
+                                          const std::vector<int>& ages) {
   CooperationComparison c;
   c.all = paired_depth_errors(coop, solo);
   std::multimap<Key, const LandmarkRecord*> in_solo;

@@ -51,8 +51,7 @@ CsvTable CsvTable::read(const std::string& path, const std::vector<std::string>&
     auto fields = split(line);
     if (fields.size() != t.header_.size()) {
       t.rejected_.push_back({line_no, "expected " + std::to_string(t.header_.size()) + " fields, found " +
-                                          std::to_string(fields.size()) +
-                                          (in.eof() ? " (truncated last line?)" : "")});
+                                          std::to_string(fields.size()) + (in.eof() ? " (truncated last line?)" : "")});
       continue;
     }
     t.rows_.push_back(std::move(fields));

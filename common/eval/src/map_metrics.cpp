@@ -1,15 +1,18 @@
 #include "parallax/eval/map_metrics.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <tuple>
 
+#include <Eigen/Eigenvalues>
+
 namespace parallax::eval {
 namespace {
 
-std::size_t col(const CsvTable& t, const char* name) { return *t.column(name); }
+std::size_t col(const CsvTable& t, const char* name) {
+  return *t.column(name);
+}
 
 }  // namespace
 
@@ -39,7 +42,8 @@ MapFile read_map_csv(const std::string& path) {
       continue;
     }
     if (!l.cov.allFinite() || Eigen::SelfAdjointEigenSolver<Mat3>(l.cov).eigenvalues().minCoeff() < -1e-12) {
-      out.rejected.push_back({t.line(r), "landmark " + std::to_string(l.id) + ": covariance not positive semi-definite"});
+      out.rejected.push_back(
+          {t.line(r), "landmark " + std::to_string(l.id) + ": covariance not positive semi-definite"});
       continue;
     }
     out.landmarks.push_back(l);

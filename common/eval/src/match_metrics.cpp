@@ -63,7 +63,7 @@ JoinReport join_match_truth(MatchFile& file, const MatchTruth& truth) {
       continue;
     }
     if (file.has_pixel_truth) continue;  // the file carried its own gt_u2, gt_v2
-    if (row.human_id < 0) {  // no second view was tried for this feature: nothing to match
+    if (row.human_id < 0) {              // no second view was tried for this feature: nothing to match
       row.gt_uv2 = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
       continue;
     }
@@ -88,8 +88,8 @@ JoinReport join_match_truth(MatchFile& file, const MatchTruth& truth) {
 }
 
 MatchCounts match_precision_recall(const MatchFile& file, const MatchCriterion& criterion, AgentId robot_id) {
-  static const std::set<std::string> kSearched = {"initialized", "no_match", "ambiguous", "low_parallax",
-                                                  "behind_camera", "unverified"};
+  static const std::set<std::string> kSearched = {"initialized",  "no_match",      "ambiguous",
+                                                  "low_parallax", "behind_camera", "unverified"};
   MatchCounts m;
   const bool pixel = file.has_pixel_truth;
   m.criterion = pixel ? "pixel" : "3d";
@@ -110,12 +110,13 @@ MatchCounts match_precision_recall(const MatchFile& file, const MatchCriterion& 
     if (pixel) {
       has_truth = row.gt_uv2.allFinite();
       if (has_truth) ++m.possible;
-      correct = accepted && has_truth && row.uv2.allFinite() && (row.uv2 - row.gt_uv2).norm() <= criterion.max_pixel_error;
+      correct =
+          accepted && has_truth && row.uv2.allFinite() && (row.uv2 - row.gt_uv2).norm() <= criterion.max_pixel_error;
     } else {
       has_truth = row.p_gt.allFinite();
       if (has_truth && kSearched.count(row.status)) ++m.possible;
-      correct = accepted && has_truth && row.p_w.allFinite() &&
-                (row.p_w - row.p_gt).norm() <= criterion.max_position_error_m;
+      correct =
+          accepted && has_truth && row.p_w.allFinite() && (row.p_w - row.p_gt).norm() <= criterion.max_position_error_m;
     }
     if (accepted) {
       ++m.accepted;

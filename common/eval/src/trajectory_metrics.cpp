@@ -10,7 +10,9 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-double rotation_angle_deg(const Mat3& R) { return geometry::so3_log(R).norm() * kRadToDeg; }
+double rotation_angle_deg(const Mat3& R) {
+  return geometry::so3_log(R).norm() * kRadToDeg;
+}
 
 struct Aligned {
   bool valid = false;
@@ -46,8 +48,8 @@ Aligned associate_and_align(const Trajectory& gt, const Trajectory& est, Alignme
         dst.push_back(gt.poses[a.assoc.ref[k]].translation());
       }
       if (!umeyama(src, dst, alignment == Alignment::kSim3, &a.S)) {
-        a.reason = "alignment degenerate (" + std::to_string(n) +
-                   " pairs; Umeyama needs >= 3 positions spanning a plane)";
+        a.reason =
+            "alignment degenerate (" + std::to_string(n) + " pairs; Umeyama needs >= 3 positions spanning a plane)";
         return a;
       }
       break;

@@ -79,7 +79,8 @@ Camera::Camera(const CameraIntrinsics& intrinsics) : k_(intrinsics) {
     }
   }
   // Every image corner must be undistortable, or the model is unusable for this image.
-  for (const Vec2& corner : {Vec2(0, 0), Vec2(k_.width - 1, 0), Vec2(0, k_.height - 1), Vec2(k_.width - 1, k_.height - 1)}) {
+  for (const Vec2& corner :
+       {Vec2(0, 0), Vec2(k_.width - 1, 0), Vec2(0, k_.height - 1), Vec2(k_.width - 1, k_.height - 1)}) {
     Vec3 ray;
     if (!unproject(corner, ray)) {
       std::ostringstream os;

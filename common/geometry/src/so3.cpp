@@ -40,9 +40,13 @@ Vec3 quat_log(const Quat& q_in) {
   return (theta / s) * v;
 }
 
-Mat3 so3_exp(const Vec3& phi) { return quat_exp(phi).toRotationMatrix(); }
+Mat3 so3_exp(const Vec3& phi) {
+  return quat_exp(phi).toRotationMatrix();
+}
 
-Vec3 so3_log(const Mat3& R) { return quat_log(Quat(R)); }
+Vec3 so3_log(const Mat3& R) {
+  return quat_log(Quat(R));
+}
 
 Mat3 so3_left_jacobian(const Vec3& phi) {
   const double theta = phi.norm();

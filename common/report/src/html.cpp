@@ -3,6 +3,7 @@
 #include <set>
 
 #include "page.hpp"
+
 #include "parallax/base/printf.hpp"
 
 namespace parallax::report {
@@ -56,7 +57,9 @@ std::string num(double v, const char* f = "%.3f") {
   return std::isfinite(v) ? printf_string(f, v) : "—";
 }
 
-std::string td(const std::string& s, bool left = false) { return std::string(left ? "<td class=\"l\">" : "<td>") + s + "</td>"; }
+std::string td(const std::string& s, bool left = false) {
+  return std::string(left ? "<td class=\"l\">" : "<td>") + s + "</td>";
+}
 
 std::string rate(double bps) {
   if (!std::isfinite(bps)) return "—";
@@ -127,8 +130,9 @@ std::string render_html(const Page& page) {
   h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" + escape(title) +
        "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
   h += "<h1>" + escape(title) + "</h1>\n<p class=\"meta\">run <code>" + escape(r.run_dir()) + "</code> · started " +
-       escape(r.started().empty() ? "?" : r.started()) + " · finished " + escape(r.finished().empty() ? "?" : r.finished()) +
-       " · evaluated " + escape(r.generated()) + (r.solo() ? " · with solo baselines" : "") + "</p>\n";
+       escape(r.started().empty() ? "?" : r.started()) + " · finished " +
+       escape(r.finished().empty() ? "?" : r.finished()) + " · evaluated " + escape(r.generated()) +
+       (r.solo() ? " · with solo baselines" : "") + "</p>\n";
 
   // Verdict: did cooperation help?
   if (r.comparisons_size() > 0) {
@@ -153,24 +157,27 @@ std::string render_html(const Page& page) {
       h += "<table class=\"coop\" id=\"coop-robot-" + std::to_string(c.robot_id()) +
            "\"><tr><th class=\"l\">paired landmarks</th><th>pairs</th><th>cooperative [m]</th><th>solo [m]</th></tr>\n";
       for (const auto& e : c.paired_at_age()) {
-        h += "<tr>" + td("depth error at age " + std::to_string(e.age()) + " frames", true) + td(std::to_string(e.pairs())) +
-             td(e.has_coop_m() ? num(e.coop_m()) : "—") + td(e.has_solo_m() ? num(e.solo_m()) : "—") + "</tr>\n";
+        h += "<tr>" + td("depth error at age " + std::to_string(e.age()) + " frames", true) +
+             td(std::to_string(e.pairs())) + td(e.has_coop_m() ? num(e.coop_m()) : "—") +
+             td(e.has_solo_m() ? num(e.solo_m()) : "—") + "</tr>\n";
       }
       h += "<tr>" + td("depth error on the final map", true) + td(std::to_string(c.final_map_pairs())) +
            td(c.has_coop_final_map_depth_error_m() ? num(c.coop_final_map_depth_error_m()) : "—") +
            td(c.has_solo_final_map_depth_error_m() ? num(c.solo_final_map_depth_error_m()) : "—") + "</tr>\n";
-      h += "<tr>" + td("frames until depth σ < 5 % of depth (median)", true) + td(std::to_string(c.paired_landmarks())) +
+      h += "<tr>" + td("frames until depth σ < 5 % of depth (median)", true) +
+           td(std::to_string(c.paired_landmarks())) +
            td(c.has_coop_frames_to_5pct() ? num(c.coop_frames_to_5pct(), "%.0f") : "never") +
            td(c.has_solo_frames_to_5pct() ? num(c.solo_frames_to_5pct(), "%.0f") : "never") + "</tr>\n";
       h += "<tr>" + td("path length / true path length", true) + td("") +
            td(c.has_coop_length_ratio() ? num(c.coop_length_ratio(), "%.3f") : "—") +
            td(c.has_solo_length_ratio() ? num(c.solo_length_ratio(), "%.3f") : "—") + "</tr>\n</table>\n";
       h += "<p class=\"meta\">cooperative updates: " + std::to_string(c.coop_updates_applied()) + " applied to " +
-           std::to_string(c.landmarks_with_coop_update()) + " of " + std::to_string(c.coop_landmarks()) + " landmarks; " +
-           std::to_string(c.coop_updates_reverted()) + " reverted by the probation, " +
+           std::to_string(c.landmarks_with_coop_update()) + " of " + std::to_string(c.coop_landmarks()) +
+           " landmarks; " + std::to_string(c.coop_updates_reverted()) + " reverted by the probation, " +
            std::to_string(c.coop_updates_refused()) + " refused" +
-           (c.corrupted_matches() > 0 ? "; " + std::to_string(c.corrupted_matches()) + " matches corrupted by fault injection"
-                                      : std::string()) +
+           (c.corrupted_matches() > 0
+                ? "; " + std::to_string(c.corrupted_matches()) + " matches corrupted by fault injection"
+                : std::string()) +
            "</p>\n";
     }
   }
@@ -184,16 +191,18 @@ std::string render_html(const Page& page) {
          " problem(s)</b> — the rest of the run is evaluated and drawn below.</p>\n<table id=\"problem-table\"><tr><th "
          "class=\"l\">file</th><th>line</th><th class=\"l\">reason</th></tr>\n";
     for (const auto& p : r.problems()) {
-      h += "<tr>" + td("<code>" + escape(p.file()) + "</code>", true) + td(p.has_line() ? std::to_string(p.line()) : "") +
-           td(escape(p.reason()), true) + "</tr>\n";
+      h += "<tr>" + td("<code>" + escape(p.file()) + "</code>", true) +
+           td(p.has_line() ? std::to_string(p.line()) : "") + td(escape(p.reason()), true) + "</tr>\n";
     }
     h += "</table></div>\n";
   }
 
   // Per-agent table.
-  h += "<h2>Agents</h2>\n<div class=\"scroll\"><table id=\"agent-table\">\n<tr><th class=\"l\">agent</th><th class=\"l\">mode</th><th>frames</th>"
+  h += "<h2>Agents</h2>\n<div class=\"scroll\"><table id=\"agent-table\">\n<tr><th class=\"l\">agent</th><th "
+       "class=\"l\">mode</th><th>frames</th>"
        "<th>ATE [m]</th><th>ATE SE(3) [m]</th><th>ATE Sim(3) [m]</th><th>scale error</th><th>RPE [m]</th>"
-       "<th>landmarks (truth)</th><th>mean position error [m]</th><th>mean depth error [m]</th><th>scaled depth error [m]</th>"
+       "<th>landmarks (truth)</th><th>mean position error [m]</th><th>mean depth error [m]</th><th>scaled depth error "
+       "[m]</th>"
        "<th>converged / created</th><th>median frames to converge</th><th>coop updates applied</th>"
        "<th>sent</th><th>received</th></tr>\n";
   for (const auto& a : r.agents()) {
@@ -207,8 +216,10 @@ std::string render_html(const Page& page) {
     if (a.has_landmarks()) {
       const auto& l = a.landmarks();
       h += td(std::to_string(l.landmarks_in_map()) + " (" + std::to_string(l.map_with_truth()) + ")");
-      h += td(stats_cell(l.position_error_m())) + td(stats_cell(l.depth_error_m())) + td(stats_cell(l.depth_error_scaled_m()));
-      h += td(l.has_landmarks_created() ? std::to_string(l.converged()) + " / " + std::to_string(l.landmarks_created()) : "—");
+      h += td(stats_cell(l.position_error_m())) + td(stats_cell(l.depth_error_m())) +
+           td(stats_cell(l.depth_error_scaled_m()));
+      h += td(l.has_landmarks_created() ? std::to_string(l.converged()) + " / " + std::to_string(l.landmarks_created())
+                                        : "—");
       h += td(l.frames_to_converge().count() ? num(l.frames_to_converge().median(), "%.0f") : "—");
     } else {
       for (int k = 0; k < 6; ++k) h += td("—");
@@ -220,8 +231,9 @@ std::string render_html(const Page& page) {
          td(a.has_bytes_per_s_received() ? rate(a.bytes_per_s_received()) : "—") + "</tr>\n";
   }
   h += "</table></div>\n<p class=\"meta\">ATE = RMSE of the position error over timestamp-associated poses; RPE over " +
-       std::string("segments of the RPE delta (see report.json rpe.delta/unit), Sim(3)-aligned. Depth errors along the "
-                   "birth ray at the end of the run; scaled = after the Sim(3) scale. Humans: ATE of the reported pose.") +
+       std::string(
+           "segments of the RPE delta (see report.json rpe.delta/unit), Sim(3)-aligned. Depth errors along the "
+           "birth ray at the end of the run; scaled = after the Sim(3) scale. Humans: ATE of the reported pose.") +
        "</p>\n";
 
   // Plots.
@@ -238,7 +250,8 @@ std::string render_html(const Page& page) {
   } else {
     std::set<std::string> statuses;
     for (const auto& [k, v] : r.matches().all().by_status()) statuses.insert(k);
-    h += "<table id=\"match-table\"><tr><th class=\"l\">robot</th><th>rows</th><th>accepted</th><th>judged</th><th>correct</th>"
+    h += "<table id=\"match-table\"><tr><th "
+         "class=\"l\">robot</th><th>rows</th><th>accepted</th><th>judged</th><th>correct</th>"
          "<th>possible</th><th>precision</th><th>recall</th>";
     for (const auto& s : statuses) h += "<th>" + escape(s) + "</th>";
     h += "</tr>\n";
@@ -273,7 +286,8 @@ std::string render_html(const Page& page) {
 
   // Latency and bandwidth.
   h += "<h2>Latency and bandwidth</h2>\n<table id=\"network-table\"><tr><th class=\"l\">agent</th><th>latency median "
-       "[ms]</th><th>p90</th><th>p99</th><th>max</th><th>frame time median [ms]</th><th>p99</th><th class=\"l\">topic</th>"
+       "[ms]</th><th>p90</th><th>p99</th><th>max</th><th>frame time median [ms]</th><th>p99</th><th "
+       "class=\"l\">topic</th>"
        "<th>sent</th><th>received</th></tr>\n";
   for (const auto& a : r.agents()) {
     const int n = std::max(1, a.bandwidth_size());

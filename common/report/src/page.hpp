@@ -3,8 +3,9 @@
 #include <string>
 #include <vector>
 
-#include "parallax/proto/report.pb.h"
 #include "svg_plot.hpp"
+
+#include "parallax/proto/report.pb.h"
 
 namespace parallax::report {
 

@@ -1,7 +1,5 @@
 #include "parallax/report/report.hpp"
 
-#include <google/protobuf/util/json_util.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -11,14 +9,17 @@
 #include <set>
 #include <sstream>
 
+#include <google/protobuf/util/json_util.h>
+
 #include "page.hpp"
+#include "run_data.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
 #include "parallax/base/printf.hpp"
 #include "parallax/eval/cooperation.hpp"
 #include "parallax/eval/map_metrics.hpp"
 #include "parallax/eval/stats.hpp"
-#include "run_data.hpp"
 
 namespace parallax::report {
 namespace fs = std::filesystem;
@@ -114,7 +115,8 @@ GroundPlane choose_ground_plane(const RunData& run) {
 
 std::vector<Vec2> project(const std::vector<Vec3>& p, const GroundPlane& g, std::size_t max_points) {
   std::vector<Vec2> out;
-  const std::size_t stride = std::max<std::size_t>(1, (p.size() + max_points - 1) / std::max<std::size_t>(1, max_points));
+  const std::size_t stride =
+      std::max<std::size_t>(1, (p.size() + max_points - 1) / std::max<std::size_t>(1, max_points));
   for (std::size_t k = 0; k < p.size(); k += stride) out.emplace_back(p[k](g.i), p[k](g.j));
   if (!p.empty() && (p.size() - 1) % stride != 0) out.emplace_back(p.back()(g.i), p.back()(g.j));
   return out;
@@ -168,15 +170,42 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
 
   PagePlot map, err, sigma, depth;
   const std::string axes = "xyz";
-  map.options = {"plot-map", "Top-down map (" + plane.name + " plane)", std::string(1, axes[plane.i]) + " [m]",
-                 std::string(1, axes[plane.j]) + " [m]", 1100, 720, true, false,
+  map.options = {"plot-map",
+                 "Top-down map (" + plane.name + " plane)",
+                 std::string(1, axes[plane.i]) + " [m]",
+                 std::string(1, axes[plane.j]) + " [m]",
+                 1100,
+                 720,
+                 true,
+                 false,
                  "estimates as recorded (no alignment); ellipses: 95 % landmark position uncertainty"};
-  err.options = {"plot-error", "Position error over time", "time since start [s]", "ATE, no alignment [m]", 1100, 420,
-                 false, false, "‖p_est − p_true‖ per associated pose"};
-  sigma.options = {"plot-sigma", "Depth uncertainty convergence", "landmark age [frames]", "median depth σ [m]", 1100,
-                   420, false, true, "median over landmarks alive at that age (convergence.csv)"};
-  depth.options = {"plot-depth", "Depth error convergence", "landmark age [frames]", "median |depth error| [m]", 1100,
-                   420, false, true, "median over landmarks alive at that age (convergence.csv)"};
+  err.options = {"plot-error",
+                 "Position error over time",
+                 "time since start [s]",
+                 "ATE, no alignment [m]",
+                 1100,
+                 420,
+                 false,
+                 false,
+                 "‖p_est − p_true‖ per associated pose"};
+  sigma.options = {"plot-sigma",
+                   "Depth uncertainty convergence",
+                   "landmark age [frames]",
+                   "median depth σ [m]",
+                   1100,
+                   420,
+                   false,
+                   true,
+                   "median over landmarks alive at that age (convergence.csv)"};
+  depth.options = {"plot-depth",
+                   "Depth error convergence",
+                   "landmark age [frames]",
+                   "median |depth error| [m]",
+                   1100,
+                   420,
+                   false,
+                   true,
+                   "median over landmarks alive at that age (convergence.csv)"};
 
   TimestampNs t0 = std::numeric_limits<TimestampNs>::max();
   for (const auto& a : run.agents) {
@@ -204,8 +233,10 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     as.mode = e.mode;
 
     const auto& m = a.metrics;
-    if (m.frames) pa->set_frames(*m.frames);
-    else if (a.frames.present) pa->set_frames(a.frames.frames);
+    if (m.frames)
+      pa->set_frames(*m.frames);
+    else if (a.frames.present)
+      pa->set_frames(a.frames.frames);
     if (m.duration_s) pa->set_duration_s(*m.duration_s);
     if (m.keyframes_sent) pa->set_keyframes_sent(*m.keyframes_sent);
     if (m.updates_applied) pa->set_updates_applied(*m.updates_applied);
@@ -248,7 +279,8 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     double scale = 1.0;
     if (a.truth && a.estimate) {
       eval::AteResult none;
-      for (auto al : {eval::Alignment::kNone, eval::Alignment::kSE3, eval::Alignment::kSim3, eval::Alignment::kOrigin}) {
+      for (auto al :
+           {eval::Alignment::kNone, eval::Alignment::kSE3, eval::Alignment::kSim3, eval::Alignment::kOrigin}) {
         eval::AteOptions o;
         o.alignment = al;
         o.association = options.association;
@@ -269,10 +301,12 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
         as.ate_m = none.translation_m.rmse;
         if (e.role == "robot") {
           PlotSeries s{e.name, color, solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
-          for (std::size_t k = 0; k < none.t_s.size(); ++k) s.points.emplace_back(none.t_s[k] - to_seconds(t0), none.error_m[k]);
+          for (std::size_t k = 0; k < none.t_s.size(); ++k)
+            s.points.emplace_back(none.t_s[k] - to_seconds(t0), none.error_m[k]);
           if (s.points.size() > options.max_points_per_series) {
             std::vector<Vec2> d;
-            const std::size_t stride = (s.points.size() + options.max_points_per_series - 1) / options.max_points_per_series;
+            const std::size_t stride =
+                (s.points.size() + options.max_points_per_series - 1) / options.max_points_per_series;
             for (std::size_t k = 0; k < s.points.size(); k += stride) d.push_back(s.points[k]);
             s.points = std::move(d);
           }
@@ -314,8 +348,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
       if (e.role != "initializer") map.series.push_back(std::move(s));
     }
     if (e.role == "robot" && a.estimate) {
-      PlotSeries s{e.name + " estimate", color,
-                   solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
+      PlotSeries s{e.name + " estimate", color, solo ? PlotSeries::Kind::kDotted : PlotSeries::Kind::kLine};
       s.points = project(a.estimate->positions(), plane, options.max_points_per_series);
       s.width = solo ? 2.0 : 2.2;
       map.series.push_back(std::move(s));
@@ -329,12 +362,14 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
       set_stats(pe.aligned_m, pl->mutable_position_error_aligned_m());
       PlotSeries s{e.name + " landmarks", color, PlotSeries::Kind::kEllipses};
       const auto& L = a.map->landmarks;
-      const std::size_t stride = std::max<std::size_t>(1, (L.size() + options.max_landmarks_per_agent - 1) /
-                                                              std::max<std::size_t>(1, options.max_landmarks_per_agent));
+      const std::size_t stride =
+          std::max<std::size_t>(1, (L.size() + options.max_landmarks_per_agent - 1) /
+                                       std::max<std::size_t>(1, options.max_landmarks_per_agent));
       for (std::size_t k = 0; k < L.size(); k += stride) {
         const Vec2 c(L[k].p_w(plane.i), L[k].p_w(plane.j));
         Mat2 C;
-        C << L[k].cov(plane.i, plane.i), L[k].cov(plane.i, plane.j), L[k].cov(plane.j, plane.i), L[k].cov(plane.j, plane.j);
+        C << L[k].cov(plane.i, plane.i), L[k].cov(plane.i, plane.j), L[k].cov(plane.j, plane.i),
+            L[k].cov(plane.j, plane.j);
         s.points.push_back(c);
         s.ellipses.push_back(ellipse_from_covariance(c, C, std::sqrt(kChi2_2dof_95)));
       }
@@ -422,8 +457,10 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
       c->set_solo_ate_sim3_m((*t)->translation_m().rmse());
       c->set_solo_scale_error((*t)->scale_error());
     }
-    if (p.first->landmarks().depth_error_m().count() > 0) c->set_coop_depth_error_m(p.first->landmarks().depth_error_m().mean());
-    if (p.second->landmarks().depth_error_m().count() > 0) c->set_solo_depth_error_m(p.second->landmarks().depth_error_m().mean());
+    if (p.first->landmarks().depth_error_m().count() > 0)
+      c->set_coop_depth_error_m(p.first->landmarks().depth_error_m().mean());
+    if (p.second->landmarks().depth_error_m().count() > 0)
+      c->set_solo_depth_error_m(p.second->landmarks().depth_error_m().mean());
     const auto rc = robot_of.find({id, false}), rs = robot_of.find({id, true});
     if (rc == robot_of.end() || rs == robot_of.end()) continue;
     const AgentData& ac = *rc->second;
@@ -449,9 +486,9 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     c->set_corrupted_matches(static_cast<std::uint64_t>(cs.corrupted_matches));
     if (ac.landmarks && as.landmarks) {
       static const std::vector<eval::ConvergenceSample> kNone;
-      const eval::CooperationComparison cc = eval::compare_cooperation(
-          ac.landmarks->landmarks, ac.convergence ? ac.convergence->samples : kNone, as.landmarks->landmarks,
-          as.convergence ? as.convergence->samples : kNone);
+      const eval::CooperationComparison cc =
+          eval::compare_cooperation(ac.landmarks->landmarks, ac.convergence ? ac.convergence->samples : kNone,
+                                    as.landmarks->landmarks, as.convergence ? as.convergence->samples : kNone);
       c->set_paired_landmarks(static_cast<std::int32_t>(cc.all.pairs));
       cs.paired_landmarks = cc.all.pairs;
       if (cc.all.pairs > 0) {
@@ -513,14 +550,15 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     }
     const eval::JoinReport jr = eval::join_match_truth(*run.matches, truth);
     if (jr.missing_point > 0) {
-      run.problems.add("initializer/matches.csv", std::to_string(jr.missing_point) +
-                                                      " rows without a true 3-D point (feature not in robot-<id>/landmarks.csv "
-                                                      "gt_x,gt_y,gt_z): not judged");
+      run.problems.add("initializer/matches.csv",
+                       std::to_string(jr.missing_point) +
+                           " rows without a true 3-D point (feature not in robot-<id>/landmarks.csv "
+                           "gt_x,gt_y,gt_z): not judged");
     }
     if (!run.matches->has_pixel_truth && !run.matches->rows.empty()) {
       run.problems.add("initializer/matches.csv",
-                       "true pixel unavailable (" + std::to_string(jr.missing_camera) + " rows without the human's camera.pbtxt, " +
-                           std::to_string(jr.missing_pose) +
+                       "true pixel unavailable (" + std::to_string(jr.missing_camera) +
+                           " rows without the human's camera.pbtxt, " + std::to_string(jr.missing_pose) +
                            " without a true human pose at the keyframe): 3-D criterion used");
     }
     proto::Matches* pm = rep.mutable_matches();

@@ -1,21 +1,23 @@
 #include <algorithm>
 #include <fstream>
 #include <functional>
-#include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include "run_data.hpp"
+
 #include "parallax/base/errors.hpp"
 #include "parallax/config/camera_file.hpp"
-#include "run_data.hpp"
 
 namespace parallax::report {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-void ProblemList::add_rows(const std::string& file, const std::vector<eval::RowProblem>& rows,
-                           std::size_t max_listed) {
-  for (std::size_t i = 0; i < rows.size() && i < max_listed; ++i) add(file, "row rejected: " + rows[i].reason, rows[i].line);
+void ProblemList::add_rows(const std::string& file, const std::vector<eval::RowProblem>& rows, std::size_t max_listed) {
+  for (std::size_t i = 0; i < rows.size() && i < max_listed; ++i)
+    add(file, "row rejected: " + rows[i].reason, rows[i].line);
   if (rows.size() > max_listed) {
     add(file, std::to_string(rows.size() - max_listed) + " more rows rejected (" + std::to_string(rows.size()) +
                   " in total)");
@@ -33,7 +35,8 @@ class Loader {
   /// Strips the run folder from messages so problems name files relative to it.
   std::string clean(std::string msg) const {
     for (const std::string& prefix : {run_.dir.string() + "/", run_.dir.string()}) {
-      for (std::size_t pos; !prefix.empty() && (pos = msg.find(prefix)) != std::string::npos;) msg.erase(pos, prefix.size());
+      for (std::size_t pos; !prefix.empty() && (pos = msg.find(prefix)) != std::string::npos;)
+        msg.erase(pos, prefix.size());
     }
     return msg;
   }
@@ -109,7 +112,8 @@ class Loader {
       if (e.name.empty()) e.name = e.dir;
       if (e.dir.empty()) e.dir = e.name;
       if (e.name.empty() || (e.role != "robot" && e.role != "human" && e.role != "initializer")) {
-        run_.problems.add("run.json", ctx + "needs a name/dir and role robot, human or initializer (got role '" + e.role + "')");
+        run_.problems.add("run.json",
+                          ctx + "needs a name/dir and role robot, human or initializer (got role '" + e.role + "')");
         continue;
       }
       if (e.role == "robot" && e.mode.empty()) e.mode = e.name.ends_with("-solo") ? "solo" : "coop";
@@ -316,9 +320,8 @@ class Loader {
         }
         run_.problems.add_rows(rel(d / "keyframes.csv"), bad);
       });
-      load(d / "camera.pbtxt", "human camera intrinsics: matches judged by the 3-D criterion", [&](const std::string& p) {
-        a.camera = config::load_camera_file(p).intrinsics;
-      });
+      load(d / "camera.pbtxt", "human camera intrinsics: matches judged by the 3-D criterion",
+           [&](const std::string& p) { a.camera = config::load_camera_file(p).intrinsics; });
     } else if (role == "initializer") {
       load(d / "matches.csv", "match precision/recall", [&](const std::string& p) {
         run_.matches = eval::read_matches_csv(p);

@@ -1,10 +1,11 @@
 #include "svg_plot.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
+
+#include <Eigen/Eigenvalues>
 
 #include "parallax/base/printf.hpp"
 
@@ -255,7 +256,8 @@ std::string render_svg(const PlotOptions& o, const std::vector<PlotSeries>& seri
         d += px(Y(p.y()));
         pen = true;
       }
-      const char* dash = se.kind == K::kDashed ? " stroke-dasharray=\"7 4\"" : (se.kind == K::kDotted ? " stroke-dasharray=\"2 3\"" : "");
+      const char* dash = se.kind == K::kDashed ? " stroke-dasharray=\"7 4\""
+                                               : (se.kind == K::kDotted ? " stroke-dasharray=\"2 3\"" : "");
       if (!d.empty()) {
         s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + se.color + "\" stroke-width=\"" +
              printf_string("%.2f", se.width) + "\" stroke-linejoin=\"round\"" + dash + "/>\n";
@@ -280,9 +282,10 @@ std::string render_svg(const PlotOptions& o, const std::vector<PlotSeries>& seri
       s += "<ellipse cx=\"" + px(lx + 11) + "\" cy=\"" + px(y) + "\" rx=\"9\" ry=\"5\" fill=\"" + se.color +
            "\" fill-opacity=\"0.2\" stroke=\"" + se.color + "\"/>";
     } else {
-      const char* dash = se.kind == K::kDashed ? " stroke-dasharray=\"7 4\"" : (se.kind == K::kDotted ? " stroke-dasharray=\"2 3\"" : "");
-      s += "<line x1=\"" + px(lx) + "\" y1=\"" + px(y) + "\" x2=\"" + px(lx + 22) + "\" y2=\"" + px(y) + "\" stroke=\"" +
-           se.color + "\" stroke-width=\"2.2\"" + dash + "/>";
+      const char* dash = se.kind == K::kDashed ? " stroke-dasharray=\"7 4\""
+                                               : (se.kind == K::kDotted ? " stroke-dasharray=\"2 3\"" : "");
+      s += "<line x1=\"" + px(lx) + "\" y1=\"" + px(y) + "\" x2=\"" + px(lx + 22) + "\" y2=\"" + px(y) +
+           "\" stroke=\"" + se.color + "\" stroke-width=\"2.2\"" + dash + "/>";
     }
     s += "<text x=\"" + px(lx + 28) + "\" y=\"" + px(y + 4) + "\">" + escape(se.name) + "</text></g>\n";
   }

@@ -37,20 +37,20 @@ struct PlotSeries {
   std::string name;
   std::string color = "#1f77b4";
   Kind kind = Kind::kLine;
-  std::vector<Vec2> points;         ///< kLine/kDashed/kDotted/kMarkers (a NaN point breaks a line); kEllipses: centres
-  std::vector<Ellipse2> ellipses;   ///< kEllipses
+  std::vector<Vec2> points;        ///< kLine/kDashed/kDotted/kMarkers (a NaN point breaks a line); kEllipses: centres
+  std::vector<Ellipse2> ellipses;  ///< kEllipses
   double width = 1.6;
-  std::string tooltip;              ///< <title> of the series
+  std::string tooltip;  ///< <title> of the series
 };
 
 struct PlotOptions {
-  std::string id;      ///< DOM id (letters, digits, '-')
+  std::string id;  ///< DOM id (letters, digits, '-')
   std::string title;
   std::string x_label, y_label;
   int width = 900, height = 460;
   bool equal_aspect = false;
   bool log_y = false;
-  std::string note;    ///< small grey text under the title
+  std::string note;  ///< small grey text under the title
 };
 
 /// 1-2-5 ticks covering [lo, hi], about `target` of them.

@@ -1,8 +1,8 @@
 #include "parallax/sim/renderer.hpp"
 
 #include <algorithm>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -21,8 +21,8 @@ constexpr std::uint16_t kNone = 0xFFFF;
 constexpr int kMaxTextureSide = 2048;
 constexpr int kMinTextureSide = 16;
 constexpr int kMaxClipVertices = 32;
-constexpr float kLevelScale[16] = {1.f, 0x1p-1f, 0x1p-2f, 0x1p-3f, 0x1p-4f, 0x1p-5f, 0x1p-6f, 0x1p-7f,
-                                    0x1p-8f, 0x1p-9f, 0x1p-10f, 0x1p-11f, 0x1p-12f, 0x1p-13f, 0x1p-14f, 0x1p-15f};
+constexpr float kLevelScale[16] = {1.f,     0x1p-1f, 0x1p-2f,  0x1p-3f,  0x1p-4f,  0x1p-5f,  0x1p-6f,  0x1p-7f,
+                                   0x1p-8f, 0x1p-9f, 0x1p-10f, 0x1p-11f, 0x1p-12f, 0x1p-13f, 0x1p-14f, 0x1p-15f};
 
 int next_pow2(double v, int lo, int hi) {
   int p = lo;
@@ -157,8 +157,7 @@ inline int float_exponent(float x) {
 
 /// Shade pixels [u0, u1) of row v, all showing polygon f: exact depth (double) and the
 /// bilinear texture sample of the mip level matching the pixel's footprint.
-void shade_run(const RayMap& rays, const FramePoly& f, bool mipmap, int v, int u0, int u1, std::uint8_t* g,
-               float* dz) {
+void shade_run(const RayMap& rays, const FramePoly& f, bool mipmap, int v, int u0, int u1, std::uint8_t* g, float* dz) {
   const auto& K = rays.camera.intrinsics();
   const int W = K.width;
   const std::size_t row = static_cast<std::size_t>(v) * W;
@@ -273,8 +272,12 @@ Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
-std::size_t Renderer::num_polygons() const { return impl_->polys.size(); }
-const cv::Mat& Renderer::texture(std::size_t polygon) const { return impl_->polys.at(polygon).tex.levels[0]; }
+std::size_t Renderer::num_polygons() const {
+  return impl_->polys.size();
+}
+const cv::Mat& Renderer::texture(std::size_t polygon) const {
+  return impl_->polys.at(polygon).tex.levels[0];
+}
 Vec2 Renderer::metres_per_texel(std::size_t polygon) const {
   const auto& t = impl_->polys.at(polygon).tex;
   return {1.0 / t.texels_per_m_s, 1.0 / t.texels_per_m_t};
@@ -414,8 +417,7 @@ void Renderer::Impl::zbuffer(const RayMap& rays, const std::vector<FramePoly>& f
         for (int u = f.u0; u <= f.u1; ++u) {
           const double x = rays.x[row + u], y = rays.y[row + u];
           bool in = !std::isnan(x);  // NaN: the pixel has no ray
-          for (int k = 0; k < f.n_edges && in; ++k)
-            in = f.edge[k][0] * x + f.edge[k][1] * y + f.edge[k][2] >= -kEps;
+          for (int k = 0; k < f.n_edges && in; ++k) in = f.edge[k][0] * x + f.edge[k][1] * y + f.edge[k][2] >= -kEps;
           if (!in) continue;
           const float inv = static_cast<float>(f.inv[0] * x + f.inv[1] * y + f.inv[2]);
           if (inv > zb[row + u]) {
@@ -484,7 +486,8 @@ cv::Mat Renderer::polygon_ids(const RayMap& rays, const geometry::SE3& T_w_c, co
 }
 
 void apply_image_noise(cv::Mat& gray, const ImageNoise& noise, std::uint64_t seed) {
-  if (noise.blur_sigma > 0.0) cv::GaussianBlur(gray, gray, cv::Size(0, 0), noise.blur_sigma, noise.blur_sigma, cv::BORDER_REFLECT);
+  if (noise.blur_sigma > 0.0)
+    cv::GaussianBlur(gray, gray, cv::Size(0, 0), noise.blur_sigma, noise.blur_sigma, cv::BORDER_REFLECT);
   if (noise.gaussian_sigma > 0.0) {
     cv::RNG rng(seed == 0 ? 0x5EEDULL : seed);
     cv::Mat n(gray.size(), CV_32FC1);

@@ -48,25 +48,35 @@ std::string agent_field(const AgentSpec& a, std::size_t i) {
   return "agents[" + std::to_string(i) + "] ('" + a.name + "')";
 }
 
-std::string fmt_time(double t) { return printf_string("%.3f", t); }
+std::string fmt_time(double t) {
+  return printf_string("%.3f", t);
+}
 
 constexpr std::uint64_t kImageNoiseSalt = 0x1D4A6E5ULL;
 constexpr std::uint64_t kPoseNoiseSalt = 0x905E0ULL;
 
 }  // namespace
 
-std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b) { return splitmix64(splitmix64(a) ^ (b + 0x632BE59BD9B4E019ULL)); }
+std::uint64_t mix_seed(std::uint64_t a, std::uint64_t b) {
+  return splitmix64(splitmix64(a) ^ (b + 0x632BE59BD9B4E019ULL));
+}
 
 int num_frames(const AgentSpec& a) {
   if (a.frame_count > 0) return a.frame_count;
   return std::max(1, static_cast<int>(std::floor(a.duration_s * a.frame_rate_hz + 1e-9)));
 }
 
-double frame_time_s(const AgentSpec& a, int i) { return i / a.frame_rate_hz; }
+double frame_time_s(const AgentSpec& a, int i) {
+  return i / a.frame_rate_hz;
+}
 
-TimestampNs frame_stamp(const AgentSpec& a, int i) { return from_seconds(a.start_time_s + frame_time_s(a, i)); }
+TimestampNs frame_stamp(const AgentSpec& a, int i) {
+  return from_seconds(a.start_time_s + frame_time_s(a, i));
+}
 
-std::string check_world_not_empty(const Scenario& s) { return check_world_not_empty(s.world, "world"); }
+std::string check_world_not_empty(const Scenario& s) {
+  return check_world_not_empty(s.world, "world");
+}
 
 std::string check_cameras_outside_boxes(const Scenario& s, double margin) {
   for (std::size_t ai = 0; ai < s.agents.size(); ++ai) {
@@ -102,8 +112,7 @@ std::string validate_scenario(const Scenario& s) {
     if (a.name.empty()) return "agents[" + std::to_string(i) + "].name: every camera needs a name";
     if (!names.insert(a.name).second) return f + ".name: duplicate agent name '" + a.name + "'";
     if (!ids.insert(a.id).second) return f + ".id: duplicate agent id " + std::to_string(a.id);
-    if (a.role != AgentRole::kRobot && a.role != AgentRole::kHuman)
-      return f + ".role: must be robot or human";
+    if (a.role != AgentRole::kRobot && a.role != AgentRole::kHuman) return f + ".role: must be robot or human";
     if (auto e = a.intrinsics.validate(); !e.empty()) return f + ".intrinsics: " + e;
     if (auto e = a.trajectory.validate(f + ".trajectory"); !e.empty()) return e;
     if (!(a.frame_rate_hz > 0.0 && std::isfinite(a.frame_rate_hz)))
@@ -114,15 +123,15 @@ std::string validate_scenario(const Scenario& s) {
     if (!std::isfinite(a.start_time_s)) return f + ".start_time_s: must be finite";
     if (!(a.image_noise.gaussian_sigma >= 0.0)) return f + ".image_noise.gaussian_sigma: must be >= 0";
     if (!(a.image_noise.blur_sigma >= 0.0)) return f + ".image_noise.blur_sigma: must be >= 0";
-    if (!(a.reported_pose_noise.position_sigma >= 0.0))
-      return f + ".reported_pose_noise.position_sigma: must be >= 0";
-    if (!(a.reported_pose_noise.rotation_sigma >= 0.0))
-      return f + ".reported_pose_noise.rotation_sigma: must be >= 0";
+    if (!(a.reported_pose_noise.position_sigma >= 0.0)) return f + ".reported_pose_noise.position_sigma: must be >= 0";
+    if (!(a.reported_pose_noise.rotation_sigma >= 0.0)) return f + ".reported_pose_noise.rotation_sigma: must be >= 0";
   }
   return check_cameras_outside_boxes(s);
 }
 
-geometry::SE3 true_pose(const AgentSpec& a, int i) { return Trajectory(a.trajectory).T_w_c(frame_time_s(a, i)); }
+geometry::SE3 true_pose(const AgentSpec& a, int i) {
+  return Trajectory(a.trajectory).T_w_c(frame_time_s(a, i));
+}
 
 PoseWithCovariance perturb_pose(const geometry::SE3& T, const PoseNoise& noise, std::uint64_t seed) {
   Normal n(seed);
@@ -140,7 +149,8 @@ PoseWithCovariance perturb_pose(const geometry::SE3& T, const PoseNoise& noise, 
 
 PoseWithCovariance reported_pose(const Scenario& s, int agent_index, int i) {
   const AgentSpec& a = s.agents.at(static_cast<std::size_t>(agent_index));
-  const std::uint64_t seed = mix_seed(mix_seed(mix_seed(s.seed, a.seed), static_cast<std::uint64_t>(i)), kPoseNoiseSalt);
+  const std::uint64_t seed =
+      mix_seed(mix_seed(mix_seed(s.seed, a.seed), static_cast<std::uint64_t>(i)), kPoseNoiseSalt);
   return perturb_pose(true_pose(a, i), a.reported_pose_noise, seed);
 }
 
@@ -155,9 +165,13 @@ AgentSimulator::AgentSimulator(const Scenario& scenario, int agent_index, std::s
   if (!renderer_) throw std::invalid_argument("AgentSimulator: no renderer");
 }
 
-int AgentSimulator::num_frames() const { return sim::num_frames(agent()); }
+int AgentSimulator::num_frames() const {
+  return sim::num_frames(agent());
+}
 
-const AgentSpec& AgentSimulator::agent() const { return scenario_.agents[static_cast<std::size_t>(agent_index_)]; }
+const AgentSpec& AgentSimulator::agent() const {
+  return scenario_.agents[static_cast<std::size_t>(agent_index_)];
+}
 
 Frame AgentSimulator::frame(int i) const {
   const AgentSpec& a = agent();

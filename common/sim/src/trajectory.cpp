@@ -267,8 +267,9 @@ geometry::SE3 Trajectory::T_w_c(double t) const {
   const auto& h = spec_.head;
   if (h.rotation_amplitude > 0.0) {
     const double w = 2.0 * std::numbers::pi * h.step_frequency_hz;
-    const Vec3 wobble = h.rotation_amplitude * Vec3(std::sin(0.37 * w * t + phase_[2]), std::sin(0.53 * w * t + phase_[3]),
-                                                    std::sin(0.71 * w * t + phase_[4]));
+    const Vec3 wobble =
+        h.rotation_amplitude * Vec3(std::sin(0.37 * w * t + phase_[2]), std::sin(0.53 * w * t + phase_[3]),
+                                    std::sin(0.71 * w * t + phase_[4]));
     R = R * geometry::so3_exp(wobble);
   }
   return geometry::SE3(R, p);

@@ -36,7 +36,9 @@ TextureSpec face_texture(const TextureSpec& base, int face) {
   return t;
 }
 
-Vec3 yaw_dir(double yaw) { return {std::cos(yaw), std::sin(yaw), 0.0}; }
+Vec3 yaw_dir(double yaw) {
+  return {std::cos(yaw), std::sin(yaw), 0.0};
+}
 
 }  // namespace
 
@@ -76,7 +78,8 @@ std::string TextureSpec::validate() const {
 std::string Polygon::validate() const {
   const std::string f = "polygon '" + name + "'";
   if (vertices_w.size() < 3) return f + ".vertices: a polygon needs at least 3 vertices";
-  if (vertices_w.size() > 24) return f + ".vertices: at most 24 vertices (got " + std::to_string(vertices_w.size()) + ")";
+  if (vertices_w.size() > 24)
+    return f + ".vertices: at most 24 vertices (got " + std::to_string(vertices_w.size()) + ")";
   for (const auto& v : vertices_w)
     if (!v.allFinite()) return f + ".vertices: non-finite vertex";
   // Plane from Newell's method.
@@ -231,8 +234,7 @@ std::string validate_world(const World& world, const std::string& field) {
     if (!m.centre_w.allFinite() || !std::isfinite(m.yaw)) return f + ".centre: must be finite";
   }
   for (std::size_t i = 0; i < world.polygons.size(); ++i)
-    if (auto e = world.polygons[i].validate(); !e.empty())
-      return field + ".polygons[" + std::to_string(i) + "]: " + e;
+    if (auto e = world.polygons[i].validate(); !e.empty()) return field + ".polygons[" + std::to_string(i) + "]: " + e;
   return "";
 }
 
@@ -247,11 +249,13 @@ std::string check_texture_files(const World& world, const std::string& field) {
   if (world.room)
     if (auto e = check(world.room->texture, field + ".room"); !e.empty()) return e;
   for (std::size_t i = 0; i < world.boxes.size(); ++i)
-    if (auto e = check(world.boxes[i].texture, field + ".boxes[" + std::to_string(i) + "] ('" + world.boxes[i].name + "')");
+    if (auto e =
+            check(world.boxes[i].texture, field + ".boxes[" + std::to_string(i) + "] ('" + world.boxes[i].name + "')");
         !e.empty())
       return e;
   for (std::size_t i = 0; i < world.walls.size(); ++i)
-    if (auto e = check(world.walls[i].texture, field + ".walls[" + std::to_string(i) + "] ('" + world.walls[i].name + "')");
+    if (auto e =
+            check(world.walls[i].texture, field + ".walls[" + std::to_string(i) + "] ('" + world.walls[i].name + "')");
         !e.empty())
       return e;
   for (std::size_t i = 0; i < world.polygons.size(); ++i)
@@ -284,8 +288,7 @@ Box make_box(const std::string& name, double x, double y, double sx, double sy, 
 }
 
 void make_marker_wall(World& world, const std::string& name, double x, double y, double yaw, double width,
-                      double height, int marker_id, double marker_size, std::uint64_t seed,
-                      double metres_per_texel) {
+                      double height, int marker_id, double marker_size, std::uint64_t seed, double metres_per_texel) {
   Wall w;
   w.name = name;
   w.centre_w = Vec3(x, y, 0.5 * height);

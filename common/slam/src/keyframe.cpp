@@ -24,7 +24,8 @@ RobotKeyframe select_keyframe(const MonoSlam& slam, AgentId robot_id, KeyframeSe
     const bool cooperative = slam.on_probation(tf.id);
     if (s.features()[i].param != FeatureParametrization::kInverseDepth) {
       const double d = (s.point(i) - s.r()).norm();
-      if (d > 0 && !cooperative) converged.emplace_back(std::sqrt(std::max(0.0, s.point_covariance(i).trace())) / d, &tf);
+      if (d > 0 && !cooperative)
+        converged.emplace_back(std::sqrt(std::max(0.0, s.point_covariance(i).trace())) / d, &tf);
       continue;
     }
     const Vec6 y = s.inverse_depth(i);

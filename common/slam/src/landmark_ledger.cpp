@@ -72,7 +72,8 @@ void LandmarkLedger::refresh(const MonoSlam& slam, bool history) {
       rec.depth = rec.ray_w.dot(d);
       rec.depth_sigma = std::sqrt(std::max(0.0, rec.ray_w.dot(s.point_covariance(i) * rec.ray_w)));
     }
-    if (rec.converged_frame < 0 && rec.depth > 0 && rec.depth_sigma / rec.depth < converged_ratio_) rec.converged_frame = frame;
+    if (rec.converged_frame < 0 && rec.depth > 0 && rec.depth_sigma / rec.depth < converged_ratio_)
+      rec.converged_frame = frame;
     const std::int64_t age = frame - rec.birth_frame;
     if (history && age < history_frames_ && static_cast<std::int64_t>(rec.history.size()) == age) {
       rec.history.emplace_back(rec.depth, rec.depth_sigma);

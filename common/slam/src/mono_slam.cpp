@@ -1,10 +1,10 @@
 #include "parallax/slam/mono_slam.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-#include <cmath>
 #include <numeric>
 #include <stdexcept>
 
@@ -18,8 +18,8 @@
 namespace parallax::slam {
 
 using ekf::FeatureMeasurement;
-using ekf::StateHelper;
 using ekf::Mat13;
+using ekf::StateHelper;
 using ekf::Vec13;
 
 namespace {
@@ -32,8 +32,8 @@ geometry::Camera make_camera(const geometry::CameraIntrinsics& k) {
 }  // namespace
 
 struct MonoSlam::Track {
-  cv::Mat patch;    ///< patch_size² at initialisation
-  cv::Mat source;   ///< (2·patch_size+1)² around the initial pixel, for warping
+  cv::Mat patch;   ///< patch_size² at initialisation
+  cv::Mat source;  ///< (2·patch_size+1)² around the initial pixel, for warping
   Vec3 r0 = Vec3::Zero();
   Quat q0 = Quat::Identity();
   int predicted = 0;
@@ -50,8 +50,8 @@ struct MonoSlam::Candidate {
   bool inlier = false;
 };
 
-MonoSlam::MonoSlam(const geometry::CameraIntrinsics& intrinsics, const EkfOptions& options,
-                   const geometry::SE3& T_w_c0, std::vector<KnownPoint> known_points)
+MonoSlam::MonoSlam(const geometry::CameraIntrinsics& intrinsics, const EkfOptions& options, const geometry::SE3& T_w_c0,
+                   std::vector<KnownPoint> known_points)
     : camera_(make_camera(intrinsics)),
       options_(options),
       T_w_c0_(T_w_c0),
@@ -374,8 +374,7 @@ void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
   for (int i = s.feature_count() - 1; i >= 0; --i) {
     const FeatureId id = s.features()[i].id;
     const Track& t = tracks_.at(id);
-    const bool bad = t.predicted > options_.delete_min_predicted &&
-                     t.found < options_.delete_min_ratio * t.predicted;
+    const bool bad = t.predicted > options_.delete_min_predicted && t.found < options_.delete_min_ratio * t.predicted;
     bool ok = true;
     if (s.features()[i].param == FeatureParametrization::kInverseDepth) ok = s.inverse_depth(i).allFinite();
     if (bad || !ok) remove_feature(i, st);
@@ -481,7 +480,8 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
     Vec2 uv;
     if (project_current(i, uv) && camera_.in_image(uv, options_.patch_size / 2 + 1)) in_view.push_back(uv);
   }
-  const int need = std::min(options_.max_new_per_frame, options_.min_features_in_view - static_cast<int>(in_view.size()));
+  const int need =
+      std::min(options_.max_new_per_frame, options_.min_features_in_view - static_cast<int>(in_view.size()));
   if (need <= 0) return;
   vision::CornerOptions co;
   co.quality_level = options_.corner_quality;
@@ -613,7 +613,8 @@ void MonoSlam::check_probation(FrameStats& st) {
     if (!tf.inlier) ++p.misses;
     const int idx = state_->find(tf.id);
     double teeth = std::numeric_limits<double>::infinity();
-    const double chi2 = idx >= 0 ? ekf::second_view_delayed_chi2(*state_, idx, p.measurement, p.linearization, &teeth) : 0.0;
+    const double chi2 =
+        idx >= 0 ? ekf::second_view_delayed_chi2(*state_, idx, p.measurement, p.linearization, &teeth) : 0.0;
     const bool disagrees = p.misses >= options_.coop_probation_misses && 3 * p.misses > p.searched;
     if (chi2 > options_.coop_probation_chi2 || disagrees) {
       failed.push_back(tf.id);

@@ -26,7 +26,9 @@ std::string num(double v, const char* fmt = "%.6g") {
   return buf;
 }
 
-std::string frame_or_nan(std::int64_t f) { return f < 0 ? "nan" : std::to_string(f); }
+std::string frame_or_nan(std::int64_t f) {
+  return f < 0 ? "nan" : std::to_string(f);
+}
 
 void write_tum(const std::string& path, const std::vector<std::pair<TimestampNs, geometry::SE3>>& poses) {
   auto f = open_out(path);
@@ -144,8 +146,8 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
         const auto gt = gt_points_.find(id);
         const Vec3 g = gt != gt_points_.end() ? gt->second : Vec3::Constant(std::nan(""));
         f << id << ',' << num(p.x(), "%.9g") << ',' << num(p.y(), "%.9g") << ',' << num(p.z(), "%.9g") << ','
-          << num(C(0, 0)) << ',' << num(C(0, 1)) << ',' << num(C(0, 2)) << ',' << num(C(1, 1)) << ','
-          << num(C(1, 2)) << ',' << num(C(2, 2)) << ','
+          << num(C(0, 0)) << ',' << num(C(0, 1)) << ',' << num(C(0, 2)) << ',' << num(C(1, 1)) << ',' << num(C(1, 2))
+          << ',' << num(C(2, 2)) << ','
           << (s.features()[i].param == FeatureParametrization::kInverseDepth ? "inverse_depth" : "xyz") << ','
           << records[id].birth_frame << ',' << records[id].coop_updates << ',' << num(g.x(), "%.9g") << ','
           << num(g.y(), "%.9g") << ',' << num(g.z(), "%.9g") << '\n';
@@ -177,19 +179,21 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
     auto f = open_out((dir / "keyframe_truth.csv").string());
     f << "keyframe_seq,feature_id,u,v,gt_x,gt_y,gt_z\n";
     for (const auto& t : keyframe_truth_) {
-      f << t.seq << ',' << t.id << ',' << num(t.uv.x(), "%.3f") << ',' << num(t.uv.y(), "%.3f") << ',' << num(t.p_gt.x(), "%.9g")
-        << ',' << num(t.p_gt.y(), "%.9g") << ',' << num(t.p_gt.z(), "%.9g") << '\n';
+      f << t.seq << ',' << t.id << ',' << num(t.uv.x(), "%.3f") << ',' << num(t.uv.y(), "%.3f") << ','
+        << num(t.p_gt.x(), "%.9g") << ',' << num(t.p_gt.y(), "%.9g") << ',' << num(t.p_gt.z(), "%.9g") << '\n';
     }
   }
   {  // frames.csv
     auto f = open_out((dir / "frames.csv").string());
-    f << "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,coop_reverted,"
+    f << "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,coop_"
+         "reverted,"
          "nees_position\n";
     for (std::size_t k = 0; k < frames_.size(); ++k) {
       const auto& st = frames_[k];
       f << st.frame << ',' << num(to_seconds(st.stamp), "%.9f") << ',' << st.features_in_state << ',' << st.predicted
         << ',' << st.matched << ',' << st.inliers << ',' << st.new_features << ',' << st.deleted << ','
-        << st.coop_applied << ',' << num(st.time_ms, "%.3f") << ',' << st.coop_reverted << ',' << num(nees_[k], "%.4g") << '\n';
+        << st.coop_applied << ',' << num(st.time_ms, "%.3f") << ',' << st.coop_reverted << ',' << num(nees_[k], "%.4g")
+        << '\n';
     }
   }
   {  // metrics.json
@@ -205,9 +209,9 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
     j["updates_ignored"] = k.coop.ignored_deleted;
     j["updates_rejected"] = k.coop.rejected;
     j["updates_gated"] = k.coop.gated;
-    j["coop_refused"] = k.coop.refused;              // feature already failed its probation
+    j["coop_refused"] = k.coop.refused;  // feature already failed its probation
     j["coop_on_probation_skipped"] = k.coop.on_probation;
-    j["coop_little_gain"] = k.coop.little_gain;  // the robot already knew the feature about as well
+    j["coop_little_gain"] = k.coop.little_gain;      // the robot already knew the feature about as well
     j["coop_reverted"] = k.coop_reverted;            // probation failed: information removed
     j["coop_revert_failed"] = k.coop_revert_failed;  // … could not be removed: feature deleted
     j["coop_confirmed"] = k.coop_confirmed;

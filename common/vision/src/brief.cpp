@@ -330,7 +330,9 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
   // only other lists (a shallow segment's, column by column) are sorted row-major. The
   // descriptors do not depend on the order.
   auto idx = [](std::uint64_t e) { return static_cast<std::size_t>(e & 0xffffffffu); };
-  auto px = [](std::uint64_t e) { return std::pair<int, int>(static_cast<int>(e >> 48), static_cast<int>((e >> 32) & 0xffffu)); };
+  auto px = [](std::uint64_t e) {
+    return std::pair<int, int>(static_cast<int>(e >> 48), static_cast<int>((e >> 32) & 0xffffu));
+  };
   {
     std::size_t row_changes = 0;
     bool ascending = true;
@@ -386,6 +388,5 @@ void Brief::describe_many_affine(const cv::Mat& smoothed, const std::vector<Vec2
 bool Brief::is_rotation(const Mat2& A) {
   return (A.transpose() * A - Mat2::Identity()).cwiseAbs().maxCoeff() < 1e-9;
 }
-
 
 }  // namespace parallax::vision

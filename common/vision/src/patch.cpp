@@ -87,8 +87,7 @@ class RegionNcc {
   /// Region of `gray` with top-left (x0, y0), w × h pixels (inside the image); window (i, j) has
   /// its top-left at region pixel (j, i).
   RegionNcc(const cv::Mat& gray, int x0, int y0, int w, int h, const cv::Mat& templ)
-      : size_(templ.rows), w_(w), n_(static_cast<std::int64_t>(templ.rows) * templ.rows),
-        small_(templ.rows <= kLanes) {
+      : size_(templ.rows), w_(w), n_(static_cast<std::int64_t>(templ.rows) * templ.rows), small_(templ.rows <= kLanes) {
     const auto area = static_cast<std::size_t>(w) * h;
     if (small_) {
       // rows padded by kLanes so a window row can be read as kLanes values (the template's
@@ -225,8 +224,8 @@ class RegionNcc {
 
 }  // namespace
 
-SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec2& centre, const Mat2& S,
-                            double chi2, double min_score, int max_half_extent) {
+SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec2& centre, const Mat2& S, double chi2,
+                            double min_score, int max_half_extent) {
   SearchResult res;
   if (gray.empty() || gray.type() != CV_8UC1 || templ.empty() || templ.type() != CV_8UC1 || templ.rows != templ.cols ||
       templ.rows % 2 == 0 || !centre.allFinite() || !S.allFinite() || !(S.determinant() > 0) || !(chi2 > 0)) {

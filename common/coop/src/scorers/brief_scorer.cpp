@@ -41,6 +41,8 @@ void BriefScorer::score(int k, const std::vector<Vec2>& px, std::vector<double>&
   for (std::size_t i = 0; i < px.size(); ++i) cost[i] = ok[i] ? vision::Brief::distance(ref, descs_[i]) : -1.0;
 }
 
-double BriefScorer::coarse_keep() const { return o_.max_cost / o_.uniqueness_ratio + o_.coarse_margin_bits; }
+double BriefScorer::coarse_keep() const {
+  return o_.max_cost / o_.uniqueness_ratio + o_.coarse_margin_bits;
+}
 
 }  // namespace parallax::coop

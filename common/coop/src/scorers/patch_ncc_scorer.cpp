@@ -1,7 +1,8 @@
 // Warped-patch ZNCC (ScorerKind::kPatchNcc): the robot's patch warped by each stretch's local
 // map into a template of image 2, correlated at every candidate (patch_warp.hpp).
-#include "parallax/coop/patch_warp.hpp"
 #include "scorers.hpp"
+
+#include "parallax/coop/patch_warp.hpp"
 
 namespace parallax::coop {
 
@@ -19,7 +20,8 @@ bool PatchNccScorer::prepare(const KeyframeFeature& f, const Stretches& stretche
   return any;
 }
 
-void PatchNccScorer::score(int k, const std::vector<Vec2>& px, std::vector<double>& cost, std::vector<std::uint8_t>& ok) {
+void PatchNccScorer::score(int k, const std::vector<Vec2>& px, std::vector<double>& cost,
+                           std::vector<std::uint8_t>& ok) {
   const WarpedTemplate& t = templates_[static_cast<std::size_t>(k)];
   cost.assign(px.size(), -1.0);
   ok.assign(px.size(), 0);
@@ -39,7 +41,8 @@ cv::Mat PatchNccScorer::template_of(int k) const {
   if (!t.valid) return {};
   cv::Mat m(t.side(), t.side(), CV_8UC1);
   for (int i = 0; i < t.side(); ++i)
-    for (int j = 0; j < t.side(); ++j) m.at<std::uint8_t>(i, j) = static_cast<std::uint8_t>(t.values[static_cast<std::size_t>(i * t.stride + j)]);
+    for (int j = 0; j < t.side(); ++j)
+      m.at<std::uint8_t>(i, j) = static_cast<std::uint8_t>(t.values[static_cast<std::size_t>(i * t.stride + j)]);
   return m;
 }
 

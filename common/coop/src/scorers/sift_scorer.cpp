@@ -6,8 +6,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "parallax/coop/sift.hpp"
 #include "scorers.hpp"
+
+#include "parallax/coop/sift.hpp"
 
 namespace parallax::coop {
 
@@ -39,10 +40,11 @@ void SiftScorer::score(int k, const std::vector<Vec2>& px, std::vector<double>& 
   const cv::Mat& g = image_->gray;
   // Crop around the pixels, with the descriptor's support and the pyramid's blur margin.
   double x0 = px[0].x(), x1 = x0, y0 = px[0].y(), y1 = y0;
-  for (const auto& q : px) x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x()), y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
+  for (const auto& q : px)
+    x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x()), y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
   const int m = sift_support_radius(shape) + 8;
-  const cv::Rect roi = cv::Rect(static_cast<int>(x0) - m, static_cast<int>(y0) - m, static_cast<int>(x1 - x0) + 2 * m + 1,
-                                static_cast<int>(y1 - y0) + 2 * m + 1) &
+  const cv::Rect roi = cv::Rect(static_cast<int>(x0) - m, static_cast<int>(y0) - m,
+                                static_cast<int>(x1 - x0) + 2 * m + 1, static_cast<int>(y1 - y0) + 2 * m + 1) &
                        cv::Rect(0, 0, g.cols, g.rows);
   kps_.clear();
   for (std::size_t i = 0; i < px.size(); ++i) {

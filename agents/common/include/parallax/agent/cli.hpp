@@ -1,10 +1,10 @@
 #pragma once
 /// Command-line options every agent process takes, and the main() wrapper that maps
 /// exceptions to exit codes (ConfigError and CLI errors → 2, other failures → 1).
-#include <CLI/CLI.hpp>
-
 #include <functional>
 #include <string>
+
+#include <CLI/CLI.hpp>
 
 namespace parallax::agent {
 
@@ -13,12 +13,12 @@ struct CommonArgs {
   std::string scenario;  ///< the synthetic world (default data source)
   std::string dataset;   ///< or a TUM-convention dataset folder
   int domain = 0;
-  std::string config;    ///< agent configuration (protobuf text, idl/agent.proto)
-  std::string out;       ///< output folder
+  std::string config;  ///< agent configuration (protobuf text, idl/agent.proto)
+  std::string out;     ///< output folder
   bool status_stdout = false;
   bool deterministic = false;
   bool realtime = false;
-  int frames = 0;        ///< 0: all
+  int frames = 0;  ///< 0: all
   std::string log_level = "info";
 };
 

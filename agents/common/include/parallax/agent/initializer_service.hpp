@@ -42,9 +42,9 @@ namespace parallax::initializer {
 
 struct ServiceOptions {
   coop::CoopOptions coop;
-  int history_per_human = 16;  ///< human keyframes kept per human (oldest dropped)
-  int max_views = 2;           ///< second views tried per robot keyframe
-  double time_window_s = 0.0;  ///< ≤ 0: any held human keyframe is a candidate
+  int history_per_human = 16;      ///< human keyframes kept per human (oldest dropped)
+  int max_views = 2;               ///< second views tried per robot keyframe
+  double time_window_s = 0.0;      ///< ≤ 0: any held human keyframe is a candidate
   bool remember_alignment = true;  ///< keep aligned human poses per robot (see the file comment)
   /// Causal selection (deterministic runs, where a human may publish far ahead of a robot): a
   /// robot keyframe at t sees only what it would have seen in real time, per human the newest
@@ -52,7 +52,7 @@ struct ServiceOptions {
   /// robot heard from can select it any more (their keyframe stamps only grow), and holds at
   /// most causal_cap_per_human keyframes per human.
   bool causal = false;
-  int causal_cap_per_human = 64;   ///< ~1.5 MB each (image + smoothed float copy): ~100 MB per human
+  int causal_cap_per_human = 64;       ///< ~1.5 MB each (image + smoothed float copy): ~100 MB per human
   coop::CorruptionOptions corruption;  ///< fault injection (coop/fault_injection.hpp); off by default
 };
 
@@ -61,11 +61,12 @@ struct ServiceCounters {
   long long human_keyframes = 0;
   long long human_duplicates = 0;
   long long updates = 0;
-  long long no_candidate = 0;  ///< robot keyframes without any human view with a common region
-  long long alignments = 0;        ///< views aligned by coop::initialize()
-  long long aligned_reused = 0;    ///< views matched against a kept alignment
+  long long no_candidate = 0;    ///< robot keyframes without any human view with a common region
+  long long alignments = 0;      ///< views aligned by coop::initialize()
+  long long aligned_reused = 0;  ///< views matched against a kept alignment
   long long causal_cap_dropped = 0;
-  long long corrupted = 0;           ///< matches replaced by fault injection  ///< causal mode: keyframes dropped at the cap while still selectable
+  long long corrupted = 0;  ///< matches replaced by fault injection  ///< causal mode: keyframes dropped at the cap
+                            ///< while still selectable
   std::array<long long, kMatchStatusCount> status{};
   double last_selection_ms = 0.0;  ///< scoring the candidate views of the last keyframe
 };
@@ -100,7 +101,7 @@ class InitializerService {
   ServiceOptions options_;
   struct Held {
     HumanKeyframe kf;
-    std::shared_ptr<const coop::ViewImage> image;  ///< prepared once on arrival
+    std::shared_ptr<const coop::ViewImage> image;   ///< prepared once on arrival
     std::map<AgentId, PoseWithCovariance> aligned;  ///< per robot (remember_alignment)
   };
   /// Causal mode: drops each human's keyframes that no known robot can select any more.

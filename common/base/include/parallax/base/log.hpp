@@ -1,10 +1,10 @@
 #pragma once
 /// One logger for every Parallax process (spdlog). Libraries log through parallax::log();
 /// main() calls init_logging() once.
-#include <spdlog/spdlog.h>
-
 #include <memory>
 #include <string>
+
+#include <spdlog/spdlog.h>
 
 namespace parallax {
 

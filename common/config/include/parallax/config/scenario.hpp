@@ -29,15 +29,15 @@ struct KnownTarget {
 
 /// Options of one agent that are not part of the simulation.
 struct AgentOptions {
-  double keyframe_rate_hz = 2.0;          ///< humans: keyframes published per second
-  KnownTarget known_target;               ///< robots
-  std::filesystem::path ekf_config;       ///< robots: EKF options file (resolved), empty: defaults
-  std::filesystem::path coop_config;      ///< coop options file (resolved), empty: defaults
+  double keyframe_rate_hz = 2.0;      ///< humans: keyframes published per second
+  KnownTarget known_target;           ///< robots
+  std::filesystem::path ekf_config;   ///< robots: EKF options file (resolved), empty: defaults
+  std::filesystem::path coop_config;  ///< coop options file (resolved), empty: defaults
 };
 
 struct ScenarioFile {
-  std::filesystem::path path;   ///< the scenario file
-  sim::Scenario scenario;       ///< validated
+  std::filesystem::path path;         ///< the scenario file
+  sim::Scenario scenario;             ///< validated
   std::vector<AgentOptions> options;  ///< parallel to scenario.agents
   std::string effective_text;         ///< the file as parsed, schema defaults shown (for logs)
 

@@ -12,9 +12,9 @@
 ///
 /// Semantic checks (ranges, cross-field rules) belong to each converter; they report the
 /// field path, e.g. "robots[0].camera.fx", with field_error().
-#include <google/protobuf/message.h>
-
 #include <string>
+
+#include <google/protobuf/message.h>
 
 namespace parallax::config {
 
@@ -29,7 +29,8 @@ void parse_text_proto(const std::string& text, const std::string& source_name, g
 std::string to_text(const google::protobuf::Message& msg, bool include_defaults = true);
 
 /// Write `msg` as protobuf text to `path` (throws std::runtime_error if it cannot be written).
-void save_text_proto(const std::string& path, const google::protobuf::Message& msg, const std::string& header_comment = "");
+void save_text_proto(const std::string& path, const google::protobuf::Message& msg,
+                     const std::string& header_comment = "");
 
 /// Log "<what>:\n<to_text(msg)>" at info level through parallax::log().
 void log_effective_config(const std::string& what, const google::protobuf::Message& msg);

@@ -33,8 +33,8 @@ std::optional<AlignmentRow> alignment_row(const FeatureRay& ray, const Vec2& uv2
                                           const geometry::SE3& T_w_c2);
 
 struct AlignmentFit {
-  bool ok = false;        ///< at least min_inliers consistent rows after every pass
-  Vec6 xi = Vec6::Zero(); ///< [δp; δθ]
+  bool ok = false;         ///< at least min_inliers consistent rows after every pass
+  Vec6 xi = Vec6::Zero();  ///< [δp; δθ]
   Mat6 cov = Mat6::Zero();
   double sigma_px = 0.0;  ///< residual scale of the fit
   int inliers = 0;

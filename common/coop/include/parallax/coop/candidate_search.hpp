@@ -17,9 +17,9 @@ namespace parallax::coop {
 
 /// Costs of one band's pixels (parallel to SearchBand::segment.pixels).
 struct BandCosts {
-  std::vector<double> cost;   ///< < 0: not scored
-  std::vector<int> stretch;   ///< stretch of each scored pixel
-  long long scored = 0;       ///< pixels scored (descriptors computed)
+  std::vector<double> cost;  ///< < 0: not scored
+  std::vector<int> stretch;  ///< stretch of each scored pixel
+  long long scored = 0;      ///< pixels scored (descriptors computed)
 };
 
 /// Scratch buffers of search_band_costs, kept per matcher between features.

@@ -16,9 +16,9 @@
 namespace parallax::coop {
 
 struct CorruptionOptions {
-  double fraction = 0.0;     ///< of the initialized matches, in [0, 1]
+  double fraction = 0.0;  ///< of the initialized matches, in [0, 1]
   std::uint64_t seed = 1;
-  double min_px = 2.0;       ///< a wrong pixel is at least this far from the match
+  double min_px = 2.0;  ///< a wrong pixel is at least this far from the match
   /// Empty when valid; else one sentence naming the field.
   std::string validate() const;
 };
@@ -27,7 +27,7 @@ struct CorruptionOptions {
 /// for it) in place; returns the feature ids corrupted. A match whose segment is too short for
 /// a pixel min_px away, or whose redrawn triangulation fails (behind a camera, parallel rays)
 /// 16 times, is left as it was.
-std::vector<FeatureId> corrupt_matches(LandmarkUpdate& update, const RobotKeyframe& robot, const CoopDiagnostics& diagnostics,
-                                       const CorruptionOptions& options);
+std::vector<FeatureId> corrupt_matches(LandmarkUpdate& update, const RobotKeyframe& robot,
+                                       const CoopDiagnostics& diagnostics, const CorruptionOptions& options);
 
 }  // namespace parallax::coop

@@ -17,10 +17,9 @@
 /// pass share them out among CoopOptions::threads workers; the update does not depend on the
 /// number of workers.
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
-
-#include <memory>
 
 #include "parallax/coop/options.hpp"
 #include "parallax/coop/polytope.hpp"
@@ -36,25 +35,25 @@ namespace parallax::coop {
 struct FeatureDiagnostics {
   FeatureId id = 0;
   MatchStatus status = MatchStatus::kInvalidFeature;
-  int view_index = -1;           ///< index into the views given to initialize()
+  int view_index = -1;  ///< index into the views given to initialize()
   bool has_interval = false;
-  RayInterval interval;          ///< depth interval along the feature ray
+  RayInterval interval;  ///< depth interval along the feature ray
   Vec3 p_near = Vec3::Zero(), p_far = Vec3::Zero();
   bool has_segment = false;
   Vec2 uv_near = Vec2::Zero(), uv_far = Vec2::Zero();  ///< segment end points in image 2
-  int pixels = 0;                ///< discretised pixels in image 2
-  int candidates = 0;            ///< descriptors computed
-  double angle_rad = 0.0;        ///< predicted in-plane rotation
-  double best_cost = -1, second_cost = -1;  ///< in the scorer's units (bits, 1 − ZNCC, L2)
+  int pixels = 0;                                      ///< discretised pixels in image 2
+  int candidates = 0;                                  ///< descriptors computed
+  double angle_rad = 0.0;                              ///< predicted in-plane rotation
+  double best_cost = -1, second_cost = -1;             ///< in the scorer's units (bits, 1 − ZNCC, L2)
   Vec2 best_px = Vec2::Zero();
   Vec2 second_px = Vec2::Zero();
-  double band_px = 0.0;          ///< band half-width used (ε, or ε' with the pose band)
+  double band_px = 0.0;  ///< band half-width used (ε, or ε' with the pose band)
   /// Verification of the best candidate (kUnverified says which failed).
   enum class Check : std::uint8_t { kNone = 0, kAlignment = 1, kBackMatch = 2 };
   Check failed_check = Check::kNone;
-  double lk_ncc = -2.0;          ///< ZNCC after the sub-pixel alignment (−2: not run)
-  double lk_shift_px = 0.0;      ///< how far the alignment moved the integer best
-  int back_match = -1;           ///< −1 not run, 0 failed, 1 passed
+  double lk_ncc = -2.0;      ///< ZNCC after the sub-pixel alignment (−2: not run)
+  double lk_shift_px = 0.0;  ///< how far the alignment moved the integer best
+  int back_match = -1;       ///< −1 not run, 0 failed, 1 passed
 };
 
 struct ViewDiagnostics {
@@ -69,10 +68,10 @@ struct ViewDiagnostics {
   // View alignment (CoopOptions::align_views).
   bool aligned = false;
   int align_matches = 0, align_inliers = 0;
-  long long align_candidates = 0;  ///< descriptors computed for an applied alignment (else reused: 0)
-  Vec3 rotation_correction = Vec3::Zero();  ///< δθ applied: R = exp(δθ)·R̂
+  long long align_candidates = 0;              ///< descriptors computed for an applied alignment (else reused: 0)
+  Vec3 rotation_correction = Vec3::Zero();     ///< δθ applied: R = exp(δθ)·R̂
   Vec3 translation_correction = Vec3::Zero();  ///< δp applied: t = t̂ + δp
-  double align_residual_px = 0.0;           ///< residual scale of the fit
+  double align_residual_px = 0.0;              ///< residual scale of the fit
 };
 
 struct CoopTimings {
@@ -81,8 +80,8 @@ struct CoopTimings {
 
 struct CoopDiagnostics {
   std::vector<ViewDiagnostics> views;
-  std::vector<int> view_order;              ///< ranked indices of non-empty views
-  std::vector<FeatureDiagnostics> features; ///< one per robot feature, same order
+  std::vector<int> view_order;               ///< ranked indices of non-empty views
+  std::vector<FeatureDiagnostics> features;  ///< one per robot feature, same order
   std::array<int, kMatchStatusCount> status_counts{};
   long long total_pixels = 0;
   long long total_candidates = 0;
@@ -98,9 +97,9 @@ double view_score(const RobotKeyframe& robot, const geometry::CameraIntrinsics& 
 /// What a robot attaches to each feature of a keyframe for the scorers (the robot side of the
 /// matcher; docs/method.md, "Keyframes").
 struct DescribeOptions {
-  vision::BriefOptions brief;   ///< full- and half-resolution BRIEF (always)
-  int patch_side = 21;          ///< patches (full and half resolution); 0: none
-  double sift_size = 0.0;       ///< upright SIFT of this keypoint diameter; 0: none
+  vision::BriefOptions brief;  ///< full- and half-resolution BRIEF (always)
+  int patch_side = 21;         ///< patches (full and half resolution); 0: none
+  double sift_size = 0.0;      ///< upright SIFT of this keypoint diameter; 0: none
 };
 
 /// Fill each feature's descriptors (and patches, SIFT) from robot.image (CV_8UC1) and set
@@ -118,8 +117,8 @@ std::vector<std::size_t> describe_features(RobotKeyframe& robot, const vision::B
 /// Run the initializer. Throws std::invalid_argument for invalid options, invalid
 /// intrinsics, or a human image that is not CV_8UC1 of the intrinsics' size (bad data of a
 /// single feature is a per-feature kInvalidFeature, never an exception).
-LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views, const CoopOptions& options,
-                          CoopDiagnostics* diagnostics = nullptr);
+LandmarkUpdate initialize(const RobotKeyframe& robot, const std::vector<HumanKeyframe>& views,
+                          const CoopOptions& options, CoopDiagnostics* diagnostics = nullptr);
 /// Same, with each view's image data already prepared by prepare_view_image() (images[v] for
 /// views[v]; a null pointer is prepared here). A service that answers many robot keyframes
 /// against the same human keyframes prepares each human image once. Throws

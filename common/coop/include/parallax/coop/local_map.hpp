@@ -54,6 +54,8 @@ Stretches make_stretches(const SearchBand& band, const Vec2& uv1, const geometry
                          const geometry::SE3& T_w_c1, const geometry::Camera& cam2, const geometry::SE3& T_w_c2);
 
 /// √|det A|: the factor by which image 2 sees the feature's neighbourhood.
-inline double map_scale(const Mat2& A) { return std::sqrt(std::abs(A.determinant())); }
+inline double map_scale(const Mat2& A) {
+  return std::sqrt(std::abs(A.determinant()));
+}
 
 }  // namespace parallax::coop

@@ -29,8 +29,8 @@ RobotImage prepare_robot_image(const RobotKeyframe& robot, const CoopOptions& op
 
 class FeatureMatcher {
  public:
-  FeatureMatcher(const RobotKeyframe& robot, const geometry::Camera& cam1, const CoopOptions& o, const vision::Brief& brief,
-                 const RobotImage& robot_image, CoopTimings& timings);
+  FeatureMatcher(const RobotKeyframe& robot, const geometry::Camera& cam1, const CoopOptions& o,
+                 const vision::Brief& brief, const RobotImage& robot_image, CoopTimings& timings);
 
   MatchOutcome run(const KeyframeFeature& f, const PreparedView& view);
 

@@ -36,7 +36,7 @@ struct PatchNccOptions {
   /// Template box side in image 2 (odd): the part of it whose source lies inside the robot's
   /// patch is correlated (patch_warp.hpp).
   int window = 15;
-  int min_pixels = 64;            ///< a template needs this many box pixels inside the patch
+  int min_pixels = 64;  ///< a template needs this many box pixels inside the patch
   /// A candidate needs ZNCC ≥ this (cost ≤ 1 − min_ncc) under the predicted map; with the
   /// Lucas–Kanade alignment (LkOptions) the aligned patch must then reach LkOptions::min_ncc.
   double min_ncc = 0.5;
@@ -44,14 +44,14 @@ struct PatchNccOptions {
   /// The half-resolution patch is warped where the predicted map shrinks the robot's patch
   /// below this factor (√|det A|): it is pre-filtered, the full-resolution one would alias.
   double half_scale_below = 0.6;
-  double coarse_margin = 0.15;    ///< coarse pass: refine around costs ≤ limit + this
+  double coarse_margin = 0.15;  ///< coarse pass: refine around costs ≤ limit + this
 };
 
 /// SIFT scorer (ScorerKind::kSift).
 struct SiftOptions {
-  double keypoint_size = 12.0;     ///< robot keypoint diameter (px), scaled by the local map in image 2
-  double max_distance = 250.0;     ///< L2 distance of the 128 uint8 bins for a match
-  double uniqueness_ratio = 0.8;   ///< Lowe's ratio
+  double keypoint_size = 12.0;    ///< robot keypoint diameter (px), scaled by the local map in image 2
+  double max_distance = 250.0;    ///< L2 distance of the 128 uint8 bins for a match
+  double uniqueness_ratio = 0.8;  ///< Lowe's ratio
   double coarse_margin = 60.0;
 };
 
@@ -60,14 +60,14 @@ struct SiftOptions {
 /// alignment does not converge, or drifts, is rejected (kUnverified).
 struct LkOptions {
   bool enabled = true;
-  int window = 15;              ///< template box side in image 2 (odd)
+  int window = 15;  ///< template box side in image 2 (odd)
   int max_iterations = 30;
-  double converge_px = 0.02;    ///< stop when the centre moves less than this
+  double converge_px = 0.02;  ///< stop when the centre moves less than this
   /// Marquardt damping of the four linear parameters (D = λ·diag(H) on them): 0 a free affine
   /// warp, large values translation only (the predicted map is kept).
   double affine_damping = 1.0;
-  double max_shift_px = 2.5;    ///< reject when the centre moved farther from the integer best
-  double min_ncc = 0.8;         ///< reject when the aligned patch correlates less
+  double max_shift_px = 2.5;  ///< reject when the centre moved farther from the integer best
+  double min_ncc = 0.8;       ///< reject when the aligned patch correlates less
   /// The best `candidates` basins of the band (best first) are aligned; the match is the one
   /// that correlates best after its alignment, and it must beat every other aligned one:
   /// 1 − ZNCC ≤ uniqueness_ratio · (1 − ZNCC of the other).
@@ -78,8 +78,8 @@ struct LkOptions {
 struct CoopOptions {
   double min_parallax_rad = 5.0 * std::numbers::pi / 180.0;  ///< φ_min
   SearchMode search_mode = SearchMode::kFinal;
-  double k_sigma = 3.0;               ///< covariance interval ρ ± k·σ_ρ
-  double epsilon_px = 1.0;            ///< discretisation |M·x + N − y| < ε
+  double k_sigma = 3.0;     ///< covariance interval ρ ± k·σ_ρ
+  double epsilon_px = 1.0;  ///< discretisation |M·x + N − y| < ε
   /// Band widening for an uncertain second-camera pose: ε' = ε + k·σ⊥, σ⊥ the projected
   /// pose uncertainty across the segment (0 disables; no effect with a zero pose covariance).
   double pose_band_k = 3.0;
@@ -87,7 +87,7 @@ struct CoopOptions {
   /// the feature's ray, and a band that misses the true pixel by it yields a near miss.
   bool robot_pose_band = true;
   bool clip_to_parallax_region = false;  ///< exact parallax ≥ φ_min clip of each ray
-  vision::BriefOptions brief;         ///< must match the robot's descriptors
+  vision::BriefOptions brief;            ///< must match the robot's descriptors
   Steering steering = Steering::kAffine;
   /// Scale selection: where the predicted map shrinks the robot's patch below this factor
   /// (√|det A|), the feature's half-resolution descriptor is compared instead, with the map
@@ -98,18 +98,18 @@ struct CoopOptions {
   /// at most 4; 1: the calling thread only). At most one per 16 features. The update does
   /// not depend on it; the timings (except total_ms) are then CPU time summed over workers.
   int threads = 0;
-  int max_cost = 50;                  ///< BRIEF: accept Hamming ≤ max_cost of 256 bits (ORB-SLAM TH_LOW)
-  double uniqueness_ratio = 0.8;      ///< BRIEF: accept best ≤ ratio · second-best (Lowe's 0.8)
-  int uniqueness_radius_px = 2;       ///< second-best is searched outside ±radius of the best
+  int max_cost = 50;              ///< BRIEF: accept Hamming ≤ max_cost of 256 bits (ORB-SLAM TH_LOW)
+  double uniqueness_ratio = 0.8;  ///< BRIEF: accept best ≤ ratio · second-best (Lowe's 0.8)
+  int uniqueness_radius_px = 2;   ///< second-best is searched outside ±radius of the best
   /// The best's basin (excluded from the second-best search) extends at most this far along
   /// the segment from the best (px); 0: as far as the cost profile does not decrease.
   int uniqueness_basin_px = 0;
   bool subpixel = true;
   /// With a band of ε only (known pose), move the match onto the projected ray.
   bool snap_to_segment = true;
-  double pixel_sigma = 1.0;           ///< pixel noise for the triangulation covariance (px)
+  double pixel_sigma = 1.0;  ///< pixel noise for the triangulation covariance (px)
   bool include_robot_pose_covariance = false;
-  int max_pixels_per_feature = 20000; ///< safety cap on one segment's pixels
+  int max_pixels_per_feature = 20000;  ///< safety cap on one segment's pixels
   /// Coarse-to-fine search along the segment: 1 describes every pixel; s > 1 describes every
   /// s-th pixel (an s×s lattice in a widened band), then all pixels within s − 1 of the coarse
   /// pixels with cost ≤ max_cost / uniqueness_ratio + coarse_margin_bits.

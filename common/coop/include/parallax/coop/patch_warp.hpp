@@ -50,8 +50,9 @@ struct WarpedTemplate {
 /// Warps f's patch by A over a box of side `window` (see the file comment). The level: the
 /// quarter-resolution patch where √|det A| < half_scale_below / 2, the half-resolution one
 /// where it is < half_scale_below, else the full one — unless the preferred level covers fewer
-/// than min_pixels of the box, or less than 2/3 of what the level covering most does. false (out.valid = false) if f has no patch, A is not finite or degenerate
-/// (singular values outside [1/8, 8]), neither level covers min_pixels, or the template is flat.
+/// than min_pixels of the box, or less than 2/3 of what the level covering most does. false (out.valid = false) if f
+/// has no patch, A is not finite or degenerate (singular values outside [1/8, 8]), neither level covers min_pixels, or
+/// the template is flat.
 bool warp_template(const KeyframeFeature& f, const Mat2& A, int window, int min_pixels, double half_scale_below,
                    WarpedTemplate& out);
 

@@ -74,7 +74,8 @@ class Polytope {
   static double volume(const std::vector<HalfSpace>& planes, const std::vector<Vec3>& vertices);
 
   /// Edges (pairs of vertex indices sharing two planes), for drawing the outline.
-  static std::vector<std::pair<int, int>> edges(const std::vector<HalfSpace>& planes, const std::vector<Vec3>& vertices);
+  static std::vector<std::pair<int, int>> edges(const std::vector<HalfSpace>& planes,
+                                                const std::vector<Vec3>& vertices);
 
  private:
   std::vector<HalfSpace> planes_;

@@ -41,7 +41,10 @@ class Scorer {
   virtual Mat2 map(int k) const = 0;
   /// The prepared warped template of stretch k (CV_8UC1, side lk.window), for the Lucas–Kanade
   /// alignment; empty when the scorer has no image template (BRIEF, SIFT).
-  virtual cv::Mat template_of(int k) const { (void)k; return {}; }
+  virtual cv::Mat template_of(int k) const {
+    (void)k;
+    return {};
+  }
 };
 
 /// The scorer of options.scorer (BRIEF uses `brief`, which must outlive it).
@@ -51,7 +54,9 @@ std::unique_ptr<Scorer> make_scorer(const CoopOptions& options, const vision::Br
 /// patches for the warped-patch scorer or the alignment, SIFT for the SIFT scorer.
 DescribeOptions describe_options(const CoopOptions& options);
 /// Whether the robot's keyframes must carry the robot image (the back-match).
-inline bool needs_robot_image(const CoopOptions& options) { return options.back_match; }
+inline bool needs_robot_image(const CoopOptions& options) {
+  return options.back_match;
+}
 
 /// What a scorer needs from a robot feature, for a keyframe check before matching: BRIEF
 /// always has its descriptor; kPatchNcc needs patch (or patch_half) of patch_side ≥ the

@@ -44,9 +44,9 @@ const char* to_string(SearchMode m);
 struct FeatureRay {
   Vec3 origin = Vec3::Zero();
   Vec3 dir = Vec3::UnitZ();
-  double t_hat = 1.0;        ///< estimated depth along the ray (> 0)
-  double t_lo = 0.0;         ///< k·σ interval in depth
-  double t_hi = 0.0;         ///< may be +∞
+  double t_hat = 1.0;  ///< estimated depth along the ray (> 0)
+  double t_lo = 0.0;   ///< k·σ interval in depth
+  double t_hi = 0.0;   ///< may be +∞
   Vec3 at(double t) const { return origin + t * dir; }
 };
 
@@ -71,10 +71,10 @@ std::optional<RayInterval> parallax_interval(const FeatureRay& ray, const RayInt
 
 /// A projected search segment in image 2.
 struct Segment {
-  Vec2 uv_near = Vec2::Zero();   ///< projection of the near extreme
-  Vec2 uv_far = Vec2::Zero();    ///< projection of the far extreme
-  std::vector<Vec2> polyline;    ///< projected curve (≥ 2 points, near → far)
-  std::vector<Vec2> pixels;      ///< discretised pixels inside image 2 (integer coordinates)
+  Vec2 uv_near = Vec2::Zero();  ///< projection of the near extreme
+  Vec2 uv_far = Vec2::Zero();   ///< projection of the far extreme
+  std::vector<Vec2> polyline;   ///< projected curve (≥ 2 points, near → far)
+  std::vector<Vec2> pixels;     ///< discretised pixels inside image 2 (integer coordinates)
 };
 
 /// Project the 3D interval into camera 2 and discretise it. The interval is first clipped to

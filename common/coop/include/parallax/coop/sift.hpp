@@ -19,7 +19,7 @@ inline constexpr std::size_t kSiftBytes = 128;
 cv::Ptr<cv::SIFT> make_sift();
 
 struct SiftKeypointShape {
-  double size = 12.0;   ///< diameter in the image (px)
+  double size = 12.0;  ///< diameter in the image (px)
   double angle_deg = 0.0;
   int octave = 0;
 };

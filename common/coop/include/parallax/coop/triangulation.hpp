@@ -32,14 +32,14 @@ struct TriangulationInput {
 };
 
 struct Triangulation {
-  bool ok = false;           ///< rays unprojected and not parallel
+  bool ok = false;  ///< rays unprojected and not parallel
   Vec3 p_w = Vec3::Zero();
   Mat3 cov = Mat3::Zero();
   double parallax_rad = 0.0;
-  double lambda1 = 0.0;      ///< ray parameters of the closest points (depth z_c for unit-z rays)
+  double lambda1 = 0.0;  ///< ray parameters of the closest points (depth z_c for unit-z rays)
   double lambda2 = 0.0;
-  bool behind = false;       ///< behind either camera
-  double gap = 0.0;          ///< distance between the two closest points (m)
+  bool behind = false;  ///< behind either camera
+  double gap = 0.0;     ///< distance between the two closest points (m)
   /// ∂X/∂[uv1, uv2, δp1, δθ1, δp2, δθ2] (3×16), the Jacobian used for cov.
   Eigen::Matrix<double, 3, 16> J = Eigen::Matrix<double, 3, 16>::Zero();
 };

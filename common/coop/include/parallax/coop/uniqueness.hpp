@@ -12,8 +12,8 @@
 namespace parallax::coop {
 
 struct Uniqueness {
-  int best = -1;          ///< index into the band's pixels; -1: nothing scored
-  int second = -1;        ///< -1: no competitor outside the basin
+  int best = -1;    ///< index into the band's pixels; -1: nothing scored
+  int second = -1;  ///< -1: no competitor outside the basin
   double best_cost = -1.0, second_cost = -1.0;
   /// best, second, then the lowest cost outside the basins (and radii) of all before it:
   /// up to `candidates` pixel indices, cost ascending.

@@ -21,8 +21,8 @@ namespace parallax::dataset {
 struct Frame {
   std::int64_t index = 0;  ///< 0-based position in the sequence
   TimestampNs stamp = 0;
-  cv::Mat gray;   ///< CV_8UC1, width × height of the camera
-  cv::Mat depth;  ///< CV_32FC1, z-depth in metres (0 = unknown); empty when not available
+  cv::Mat gray;                        ///< CV_8UC1, width × height of the camera
+  cv::Mat depth;                       ///< CV_32FC1, z-depth in metres (0 = unknown); empty when not available
   std::optional<geometry::SE3> T_w_c;  ///< ground-truth pose, when known
   /// For a camera with known pose (camera file `known_pose`; a simulated human): the pose its
   /// own sensors report, with covariance — what a human node publishes. Not ground truth.

@@ -14,11 +14,12 @@ class SyntheticSource : public FrameSource {
  public:
   /// `renderer` may be shared between the agents of one scenario (textures built once);
   /// nullptr builds one. `max_frames` ≥ 0 caps the number of frames.
-  SyntheticSource(const config::ScenarioFile& scenario, int agent_index, std::shared_ptr<const sim::Renderer> renderer = nullptr,
-                  int max_frames = -1);
+  SyntheticSource(const config::ScenarioFile& scenario, int agent_index,
+                  std::shared_ptr<const sim::Renderer> renderer = nullptr, int max_frames = -1);
 
   /// Loads the scenario file and picks the agent by name (ConfigError if there is none).
-  static std::unique_ptr<SyntheticSource> open(const std::string& scenario_path, const std::string& agent_name, int max_frames = -1);
+  static std::unique_ptr<SyntheticSource> open(const std::string& scenario_path, const std::string& agent_name,
+                                               int max_frames = -1);
 
   std::optional<Frame> next() override;
   const config::CameraSpec& camera() const override { return camera_; }

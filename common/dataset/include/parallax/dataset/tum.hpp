@@ -36,13 +36,15 @@ std::optional<TimestampNs> parse_stamp(std::string_view text);
 std::string format_stamp(TimestampNs t);
 
 std::vector<ListEntry> read_file_list(const std::filesystem::path& path);
-void write_file_list(const std::filesystem::path& path, const std::vector<ListEntry>& entries, const std::string& header);
+void write_file_list(const std::filesystem::path& path, const std::vector<ListEntry>& entries,
+                     const std::string& header);
 
 /// Reads a TUM trajectory; quaternions are normalised (a norm outside [0.99, 1.01] is an
 /// error: a malformed line, not a rounding artefact). Stamps must be strictly increasing.
 std::vector<StampedPose> read_trajectory(const std::filesystem::path& path);
 /// Writes a TUM trajectory with shortest round-trip decimals (exact on re-read).
-void write_trajectory(const std::filesystem::path& path, const std::vector<StampedPose>& poses, const std::string& header);
+void write_trajectory(const std::filesystem::path& path, const std::vector<StampedPose>& poses,
+                      const std::string& header);
 /// One TUM trajectory line (no newline).
 std::string format_pose_line(const StampedPose& p);
 

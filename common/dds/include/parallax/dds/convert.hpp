@@ -62,8 +62,8 @@ class Decoded {
 
 struct ImageOptions {
   ImageEncoding encoding = ImageEncoding::kRaw;
-  int jpeg_quality = 90;     ///< 0..100
-  int png_compression = 1;   ///< 0..9 (1: fast, still lossless)
+  int jpeg_quality = 90;    ///< 0..100
+  int png_compression = 1;  ///< 0..9 (1: fast, still lossless)
 };
 
 Owned<parallax_RobotKeyframe> to_msg(const RobotKeyframe& kf, const ImageOptions& image = {});

@@ -23,8 +23,6 @@
 /// Users of this layer (the agents) see none of Cyclone's types: instance and publication
 /// handles are InstanceHandle, wait-set tokens AttachToken, and the waits return a status
 /// (AckStatus, bool for matches) instead of a return code.
-#include <dds/dds.h>
-
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -34,6 +32,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <dds/dds.h>
 
 #include "parallax/dds/error.hpp"
 #include "parallax/dds/qos.hpp"
@@ -140,15 +140,15 @@ const char* to_string(StatusKind k);
 
 struct StatusEvent {
   StatusKind kind;
-  InstanceHandle handle;             ///< publication/subscription (matched, liveliness) or instance (deadline)
-  std::int32_t current = 0;          ///< current matched / alive count where meaningful
-  std::int32_t change = 0;           ///< change of that count
+  InstanceHandle handle;     ///< publication/subscription (matched, liveliness) or instance (deadline)
+  std::int32_t current = 0;  ///< current matched / alive count where meaningful
+  std::int32_t change = 0;   ///< change of that count
 };
 using StatusCallback = std::function<void(const StatusEvent&)>;
 
 struct WriterStatus {
-  std::int32_t matched_readers = 0;   ///< currently matched
-  std::uint32_t matched_total = 0;    ///< ever matched
+  std::int32_t matched_readers = 0;  ///< currently matched
+  std::uint32_t matched_total = 0;   ///< ever matched
   std::uint32_t liveliness_lost = 0;
   std::uint32_t deadline_missed = 0;  ///< offered deadline missed
 };
@@ -159,7 +159,7 @@ struct ReaderStatus {
   std::int32_t alive_writers = 0;      ///< liveliness: writers currently alive
   std::int32_t not_alive_writers = 0;  ///< writers whose lease expired (process gone or hung)
   std::uint32_t liveliness_changes = 0;
-  std::uint32_t deadline_missed = 0;   ///< requested deadline missed (sum over instances)
+  std::uint32_t deadline_missed = 0;  ///< requested deadline missed (sum over instances)
   std::uint32_t samples_lost = 0;
 };
 
@@ -338,8 +338,9 @@ class Reader {
     ptrs_.resize(max);
     infos_.resize(max);
     for (std::size_t i = 0; i < max; ++i) ptrs_[i] = pool_[i].get();
-    const dds_return_t rc = take ? dds_take(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max))
-                                 : dds_read(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max));
+    const dds_return_t rc =
+        take ? dds_take(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max))
+             : dds_read(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max));
     if (rc < 0) check(rc, (take ? "dds_take(" : "dds_read(") + topic_ + ")");
     const auto n = static_cast<std::size_t>(rc);
     std::vector<Sample<T>> out;

@@ -6,11 +6,11 @@
 /// into a DdsError carrying dds_strretcode(rc). Library code never calls DDS_FATAL nor ends
 /// the process itself; the error goes up to main() (exit code 1), except configuration problems, which
 /// are parallax::ConfigError (exit 2, see config.hpp).
-#include <dds/dds.h>
-
 #include <stdexcept>
 #include <string>
 #include <string_view>
+
+#include <dds/dds.h>
 
 namespace parallax::dds {
 

@@ -21,12 +21,12 @@
 /// hangs (Reader::status().liveliness_*). deadline(period) — a reader expects a sample per
 /// instance at least every `period` (Reader::status().deadline_missed).
 /// Partitions are publisher/subscriber QoS: see Publisher/Subscriber in entity.hpp.
-#include <dds/dds.h>
-
 #include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include <dds/dds.h>
 
 namespace parallax::dds {
 
@@ -46,8 +46,7 @@ class Qos {
 
   static Qos reliable_keep_last(std::int32_t depth, Duration max_blocking = std::chrono::seconds(1));
   static Qos reliable_keep_all(std::int32_t max_samples, std::int32_t max_instances,
-                               std::int32_t max_samples_per_instance,
-                               Duration max_blocking = std::chrono::seconds(1));
+                               std::int32_t max_samples_per_instance, Duration max_blocking = std::chrono::seconds(1));
   static Qos transient_local(std::int32_t depth, Duration max_blocking = std::chrono::seconds(1));
   static Qos best_effort_status();
 

@@ -3,10 +3,12 @@
 ///
 /// | topic              | type              | writer → reader         | QoS (function below)                       |
 /// |--------------------|-------------------|-------------------------|--------------------------------------------|
-/// | kRobotKeyframeTopic| RobotKeyframe     | robot → initializer     | robot_keyframe_qos(): reliable keep-last 8 + liveliness |
-/// | kHumanKeyframeTopic| HumanKeyframe     | human → initializer     | human_keyframe_qos(): transient-local keep-last 4 + liveliness |
-/// | kLandmarkUpdateTopic| LandmarkUpdate   | initializer → robot k   | landmark_update_qos(): reliable keep-all, bounded; partition robot_partition(k), key robot_id |
-/// | kAgentStatusTopic  | AgentStatus       | every agent → launcher  | agent_status_qos(): transient-local keep-last 1 + liveliness + deadline |
+/// | kRobotKeyframeTopic| RobotKeyframe     | robot → initializer     | robot_keyframe_qos(): reliable keep-last 8 +
+/// liveliness | | kHumanKeyframeTopic| HumanKeyframe     | human → initializer     | human_keyframe_qos():
+/// transient-local keep-last 4 + liveliness | | kLandmarkUpdateTopic| LandmarkUpdate   | initializer → robot k   |
+/// landmark_update_qos(): reliable keep-all, bounded; partition robot_partition(k), key robot_id | | kAgentStatusTopic
+/// | AgentStatus       | every agent → launcher  | agent_status_qos(): transient-local keep-last 1 + liveliness +
+/// deadline |
 ///
 ///  * Keyframes and updates are reliable: while both ends live, none is lost (keep-all for
 ///    updates: the writer blocks rather than overwriting an unread update).

@@ -72,14 +72,14 @@ double linearity_index(const Vec6& y, double sigma_rho, const Vec3& r);
 /// New inverse-depth feature from a pixel (undelayed initialisation): y = (r, θ, φ, ρ0) with
 /// (θ, φ) of the world ray R(q) unproject(uv). J_x (6×7) = ∂y/∂[r; q], J_uv (6×2) = ∂y/∂uv,
 /// ∂y/∂ρ0 = e₆. Returns false if the pixel cannot be unprojected.
-bool init_inverse_depth(const geometry::Camera& cam, const Vec3& r, const Quat& q, const Vec2& uv, double rho0,
-                        Vec6& y, Mat6x7* J_x = nullptr, Eigen::Matrix<double, 6, 2>* J_uv = nullptr);
+bool init_inverse_depth(const geometry::Camera& cam, const Vec3& r, const Quat& q, const Vec2& uv, double rho0, Vec6& y,
+                        Mat6x7* J_x = nullptr, Eigen::Matrix<double, 6, 2>* J_uv = nullptr);
 
 /// Measurement of a feature in a second camera with known pose T_w_c2 (not part of the state).
 /// J_y = ∂uv/∂y; J_pose (2×6) = ∂uv/∂[δp; δθ] with the project's pose-error convention
 /// (p = p̂ + δp, R_w_c2 = exp(δθ) R̂_w_c2).
-bool project_inverse_depth_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c2, const Vec6& y,
-                                  Vec2& uv, Mat26* J_y = nullptr, Mat26* J_pose = nullptr);
+bool project_inverse_depth_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c2, const Vec6& y, Vec2& uv,
+                                  Mat26* J_y = nullptr, Mat26* J_pose = nullptr);
 bool project_xyz_second(const geometry::Camera& cam2, const geometry::SE3& T_w_c2, const Vec3& p, Vec2& uv,
                         Mat23* J_y = nullptr, Mat26* J_pose = nullptr);
 

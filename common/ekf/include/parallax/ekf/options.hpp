@@ -20,19 +20,19 @@ struct EkfOptions {
   double init_sigma_w = 0.75;
 
   // --- measurements -------------------------------------------------------------------------
-  double pixel_sigma = 1.0;        ///< measurement noise (px)
-  int patch_size = 11;             ///< odd
+  double pixel_sigma = 1.0;  ///< measurement noise (px)
+  int patch_size = 11;       ///< odd
   double ncc_threshold = 0.8;
-  double search_chi2 = 5.99;       ///< active-search gate (95 %, 2 dof)
-  int max_search_half_extent = 40; ///< px; clips very large ellipses
-  bool warp_patches = true;        ///< predict the patch appearance (plane ⟂ the init ray)
+  double search_chi2 = 5.99;        ///< active-search gate (95 %, 2 dof)
+  int max_search_half_extent = 40;  ///< px; clips very large ellipses
+  bool warp_patches = true;         ///< predict the patch appearance (plane ⟂ the init ray)
 
   // --- 1-point RANSAC (Civera et al. JFR 2010) ----------------------------------------------
   double ransac_p = 0.99;
   double ransac_threshold_px = 1.5;  ///< low-innovation inlier threshold ≈ pixel noise
   int ransac_max_hypotheses = 1000;
-  double rescue_chi2 = 5.99;         ///< high-innovation inlier rescue gate
-  std::uint64_t seed = 1;            ///< RANSAC random generator
+  double rescue_chi2 = 5.99;  ///< high-innovation inlier rescue gate
+  std::uint64_t seed = 1;     ///< RANSAC random generator
 
   // --- map management -----------------------------------------------------------------------
   int min_features_in_view = 25;
@@ -40,7 +40,7 @@ struct EkfOptions {
   /// longest time are removed (bounded cost per frame; known target points are kept).
   int max_features_in_state = 100;
   int max_new_per_frame = 25;
-  int delete_min_predicted = 5;      ///< delete a feature found in < delete_min_ratio of > N searches
+  int delete_min_predicted = 5;  ///< delete a feature found in < delete_min_ratio of > N searches
   double delete_min_ratio = 0.5;
   double corner_quality = 0.01;
   /// New corners are searched in the emptiest cells of a corner_grid × corner_grid grid
@@ -53,7 +53,7 @@ struct EkfOptions {
   /// tensor, (gray levels/px)² (image noise σ = 2 gives ≈ 2; textured corners give hundreds).
   double min_corner_eigen = 25.0;
   double corner_min_distance = 12.0;
-  int image_border = 12;             ///< px kept free at the image edge for new features
+  int image_border = 12;  ///< px kept free at the image edge for new features
 
   // --- initialisation -----------------------------------------------------------------------
   /// Undelayed inverse depth: ρ0 and σ_ρ (1/m). Civera's code: 1, 1. For indoor scenes
@@ -67,8 +67,8 @@ struct EkfOptions {
   double known_point_sigma = 1e-4;   ///< m, known starting target points
 
   // --- bookkeeping / cooperative ------------------------------------------------------------
-  double converged_sigma_ratio = 0.1;   ///< depth σ/depth under this: converged
-  double keyframe_sigma_ratio = 0.1;    ///< keyframes carry features with σ_ρ/ρ above this
+  double converged_sigma_ratio = 0.1;  ///< depth σ/depth under this: converged
+  double keyframe_sigma_ratio = 0.1;   ///< keyframes carry features with σ_ρ/ρ above this
   int coop_iterations = 5;
   double coop_gate_chi2 = 5.99;
   /// Probation of a cooperative update (docs/method.md, "Cooperation that never hurts"): a

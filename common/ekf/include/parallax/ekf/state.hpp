@@ -75,9 +75,9 @@ class State {
 
 /// One 2-D image measurement of one feature, linearised: z − h(x̂) ≈ H_c δ[r; q] + H_f δy.
 struct FeatureMeasurement {
-  int feature = -1;          ///< index into State::features()
+  int feature = -1;  ///< index into State::features()
   Vec2 residual = Vec2::Zero();
-  bool has_camera = true;    ///< false for measurements that involve only the feature (second camera)
+  bool has_camera = true;  ///< false for measurements that involve only the feature (second camera)
   Mat27 H_c = Mat27::Zero();
   Eigen::Matrix<double, 2, 6> H_f = Eigen::Matrix<double, 2, 6>::Zero();  ///< first size() columns used
   Mat2 R = Mat2::Identity();

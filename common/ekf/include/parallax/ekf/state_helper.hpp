@@ -71,7 +71,8 @@ class StateHelper {
     double chi2 = 0.0;
     int iterations = 0;
   };
-  using FeatureModel = std::function<bool(const Eigen::VectorXd& y, Vec2& h, Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y)>;
+  using FeatureModel =
+      std::function<bool(const Eigen::VectorXd& y, Vec2& h, Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y)>;
   static IteratedResult iterated_feature_update(State& s, int feature, const FeatureModel& model, const Vec2& z,
                                                 const Mat2& R, int max_iterations, double gate_chi2);
 
@@ -86,7 +87,8 @@ class StateHelper {
                                          const Vec2& nu, const Mat2& R);
   /// χ² of the measurement against the current estimate: νᵀ (H P_yy Hᵀ + R)⁻¹ ν; NaN if the
   /// model fails.
-  static double feature_measurement_chi2(const State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R);
+  static double feature_measurement_chi2(const State& s, int feature, const FeatureModel& model, const Vec2& z,
+                                         const Mat2& R);
 
  private:
   static void normalize_quaternion(State& s);

@@ -27,9 +27,9 @@ struct AgeDepthError {
 };
 
 struct CooperationComparison {
-  PairedDepthErrors all;                 ///< latest depth of every pair
-  std::vector<AgeDepthError> at_age;     ///< one per requested age
-  PairedDepthErrors final_map;           ///< pairs alive at the end of both runs
+  PairedDepthErrors all;                                                  ///< latest depth of every pair
+  std::vector<AgeDepthError> at_age;                                      ///< one per requested age
+  PairedDepthErrors final_map;                                            ///< pairs alive at the end of both runs
   double coop_frames_to_5pct = std::numeric_limits<double>::quiet_NaN();  ///< median over pairs
   double solo_frames_to_5pct = std::numeric_limits<double>::quiet_NaN();
   std::size_t coop_landmarks = 0;        ///< created by the cooperative run

@@ -71,23 +71,23 @@ struct ConvergenceFile {
 ConvergenceFile read_convergence_csv(const std::string& path);
 
 struct PositionErrors {
-  std::size_t landmarks = 0;       ///< in the map
-  std::size_t with_truth = 0;      ///< with finite gt_*
-  Stats raw_m;                     ///< ‖p − p_gt‖
-  Stats aligned_m;                 ///< ‖S(p) − p_gt‖
+  std::size_t landmarks = 0;   ///< in the map
+  std::size_t with_truth = 0;  ///< with finite gt_*
+  Stats raw_m;                 ///< ‖p − p_gt‖
+  Stats aligned_m;             ///< ‖S(p) − p_gt‖
 };
 PositionErrors landmark_position_errors(const std::vector<MapLandmark>& map, const Sim3& alignment);
 
 struct DepthErrors {
-  std::size_t created = 0;         ///< rows in landmarks.csv
-  std::size_t with_truth = 0;      ///< finite depth and gt_depth
-  Stats abs_m;                     ///< |d − d_gt|
-  Stats scaled_abs_m;              ///< |s·d − d_gt|
-  Stats relative;                  ///< |d − d_gt| / d_gt
-  std::size_t converged = 0;       ///< finite frames_to_converge
+  std::size_t created = 0;     ///< rows in landmarks.csv
+  std::size_t with_truth = 0;  ///< finite depth and gt_depth
+  Stats abs_m;                 ///< |d − d_gt|
+  Stats scaled_abs_m;          ///< |s·d − d_gt|
+  Stats relative;              ///< |d − d_gt| / d_gt
+  std::size_t converged = 0;   ///< finite frames_to_converge
   Stats frames_to_converge;
-  std::size_t with_coop = 0;       ///< finite coop_frame
-  Stats frames_to_converge_coop;   ///< frames_to_converge of landmarks with a coop update
+  std::size_t with_coop = 0;      ///< finite coop_frame
+  Stats frames_to_converge_coop;  ///< frames_to_converge of landmarks with a coop update
 };
 DepthErrors landmark_depth_errors(const std::vector<LandmarkRecord>& landmarks, double scale);
 

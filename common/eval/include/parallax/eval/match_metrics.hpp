@@ -18,10 +18,10 @@
 /// 3-D criterion — rows with finite ground truth whose feature was searched (status
 /// initialized, no_match, ambiguous, low_parallax or behind_camera). Rows with status
 /// `anchor` (converged features sent for the view alignment only) count in by_status only.
-#include <map>
-#include <tuple>
 #include <limits>
+#include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "parallax/eval/csv.hpp"
@@ -85,16 +85,16 @@ struct MatchCriterion {
 };
 
 struct MatchCounts {
-  std::string criterion;  ///< "pixel" or "3d"
-  double tolerance = 0.0; ///< px or m
+  std::string criterion;   ///< "pixel" or "3d"
+  double tolerance = 0.0;  ///< px or m
   std::size_t rows = 0;
   std::size_t accepted = 0;
-  std::size_t judged = 0;    ///< accepted rows with ground truth
+  std::size_t judged = 0;  ///< accepted rows with ground truth
   std::size_t correct = 0;
   std::size_t possible = 0;
-  double precision = 0.0;    ///< correct / judged (0 if none)
-  double recall = 0.0;       ///< correct / possible (0 if none)
-  std::size_t corrupted = 0; ///< rows fault injection replaced: not the matcher's, left out of the above
+  double precision = 0.0;     ///< correct / judged (0 if none)
+  double recall = 0.0;        ///< correct / possible (0 if none)
+  std::size_t corrupted = 0;  ///< rows fault injection replaced: not the matcher's, left out of the above
   std::map<std::string, std::size_t> by_status;
 };
 

@@ -25,7 +25,7 @@
 namespace parallax::eval {
 
 struct Trajectory {
-  std::vector<TimestampNs> stamps;  ///< strictly increasing
+  std::vector<TimestampNs> stamps;   ///< strictly increasing
   std::vector<geometry::SE3> poses;  ///< T_w_c
   std::size_t size() const { return stamps.size(); }
   bool empty() const { return stamps.empty(); }

@@ -38,16 +38,16 @@ struct AteResult {
   bool valid = false;
   std::string reason;  ///< why not valid ("no associated poses", "alignment degenerate", …)
   Alignment alignment = Alignment::kNone;
-  Sim3 transform;      ///< S applied to the estimate
+  Sim3 transform;  ///< S applied to the estimate
   std::size_t pairs = 0;
   Stats translation_m;
   Stats rotation_deg;
   double scale_error = 0.0;  ///< |s − 1|
   // Per associated pair, in time order (for plots).
-  std::vector<double> t_s;           ///< ground-truth stamp, seconds
-  std::vector<double> error_m;       ///< translation error
+  std::vector<double> t_s;      ///< ground-truth stamp, seconds
+  std::vector<double> error_m;  ///< translation error
   std::vector<Vec3> gt_positions;
-  std::vector<Vec3> est_aligned;     ///< S(p_est)
+  std::vector<Vec3> est_aligned;  ///< S(p_est)
 };
 
 AteResult compute_ate(const Trajectory& gt, const Trajectory& est, const AteOptions& options = {});

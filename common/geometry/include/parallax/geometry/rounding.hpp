@@ -17,6 +17,8 @@ inline T round_half_away(T x) {
 }
 
 /// round_half_away to int, for |x| < 2^31 (std::lround, without the call).
-inline int round_to_int(double x) { return static_cast<int>(round_half_away(x)); }
+inline int round_to_int(double x) {
+  return static_cast<int>(round_half_away(x));
+}
 
 }  // namespace parallax::geometry

@@ -1,8 +1,9 @@
 #pragma once
 /// Basic fixed-size Eigen aliases and named scalar types shared by every Parallax library.
+#include <cstdint>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <cstdint>
 
 namespace parallax {
 
@@ -29,7 +30,11 @@ using KeyframeSeq = std::int64_t;
 using FeatureId = std::int64_t;
 
 inline constexpr double kNsPerSecond = 1e9;
-inline double to_seconds(TimestampNs t) { return static_cast<double>(t) / kNsPerSecond; }
-inline TimestampNs from_seconds(double s) { return static_cast<TimestampNs>(s * kNsPerSecond + (s >= 0 ? 0.5 : -0.5)); }
+inline double to_seconds(TimestampNs t) {
+  return static_cast<double>(t) / kNsPerSecond;
+}
+inline TimestampNs from_seconds(double s) {
+  return static_cast<TimestampNs>(s * kNsPerSecond + (s >= 0 ? 0.5 : -0.5));
+}
 
 }  // namespace parallax

@@ -22,12 +22,12 @@
 namespace parallax::report {
 
 struct EvalOptions {
-  eval::AssociationOptions association;            ///< estimate ↔ ground truth stamps
+  eval::AssociationOptions association;  ///< estimate ↔ ground truth stamps
   double rpe_delta = 1.0;
   eval::DeltaUnit rpe_unit = eval::DeltaUnit::kMetres;
   eval::MatchCriterion match_criterion;
-  std::size_t max_points_per_series = 2500;        ///< plots decimate longer trajectories
-  std::size_t max_landmarks_per_agent = 2000;      ///< map shows at most this many ellipses
+  std::size_t max_points_per_series = 2500;    ///< plots decimate longer trajectories
+  std::size_t max_landmarks_per_agent = 2000;  ///< map shows at most this many ellipses
 };
 
 struct AgentSummary {
@@ -45,7 +45,7 @@ struct AgentSummary {
 /// A robot run with cooperation and its solo twin on the same frames.
 struct ComparisonSummary {
   int robot_id = 0;
-  std::size_t paired_landmarks = 0;     ///< born in the same frame at the same pixel in both runs
+  std::size_t paired_landmarks = 0;        ///< born in the same frame at the same pixel in both runs
   double coop_paired_depth_error_m = 0.0;  ///< mean |d − d_gt| over those pairs (when paired_landmarks > 0)
   double solo_paired_depth_error_m = 0.0;
   /// (age, pairs, coop, solo) mean depth errors at fixed ages (eval::compare_cooperation).

@@ -37,9 +37,9 @@ struct RayMap {
   explicit RayMap(const geometry::CameraIntrinsics& intrinsics);
   geometry::Camera camera;
   bool distorted = false;
-  std::vector<double> x, y;      ///< row-major, width·height; NaN where unproject failed
-  std::vector<double> norm;      ///< |(x, y, 1)|
-  std::vector<float> normf;      ///< |(x, y, 1)| as float (mip level selection)
+  std::vector<double> x, y;  ///< row-major, width·height; NaN where unproject failed
+  std::vector<double> norm;  ///< |(x, y, 1)|
+  std::vector<float> normf;  ///< |(x, y, 1)| as float (mip level selection)
 };
 
 struct RenderOutput {

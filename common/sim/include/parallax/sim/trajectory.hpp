@@ -25,9 +25,9 @@
 ///  * kAtTarget  — toward `target_w` (the camera's x axis stays horizontal).
 ///
 /// Head motion (humans), f = step frequency: one vertical bob per step, z += bob·sin(2π f t + φ1);
-/// one lateral sway per gait cycle (horizontal, ⟂ to the viewing direction), sway·sin(π f t + φ2); and small rotation wobble of amplitude rotation_amplitude (rad) about
-/// each camera axis at incommensurate frequencies f·{0.37, 0.53, 0.71}; phases from `seed`.
-/// Bob and sway are scaled by min(1, speed / 0.5 m/s) (slow walking bobs less); a kStatic
+/// one lateral sway per gait cycle (horizontal, ⟂ to the viewing direction), sway·sin(π f t + φ2); and small rotation
+/// wobble of amplitude rotation_amplitude (rad) about each camera axis at incommensurate frequencies f·{0.37, 0.53,
+/// 0.71}; phases from `seed`. Bob and sway are scaled by min(1, speed / 0.5 m/s) (slow walking bobs less); a kStatic
 /// camera has neither (only the rotation wobble).
 #include <cstdint>
 #include <string>

@@ -36,10 +36,10 @@ const char* to_string(TextureKind k);
 
 struct TextureSpec {
   TextureKind kind = TextureKind::kProcedural;
-  std::uint64_t seed = 1;          ///< kProcedural
-  std::string image_path;          ///< kImageFile (absolute, or relative to the cwd of the caller)
-  cv::Mat image;                   ///< kImage: CV_8UC1
-  int marker_id = 0;               ///< kMarker: 0..49
+  std::uint64_t seed = 1;  ///< kProcedural
+  std::string image_path;  ///< kImageFile (absolute, or relative to the cwd of the caller)
+  cv::Mat image;           ///< kImage: CV_8UC1
+  int marker_id = 0;       ///< kMarker: 0..49
   /// Physical size of one texel (metres). For kMarker the drawn marker (rounded to a
   /// power-of-two side) is stretched to the polygon's texture extent.
   double metres_per_texel = 0.004;
@@ -53,7 +53,7 @@ struct TextureSpec {
 /// One convex planar polygon, vertices in order around its boundary (either orientation).
 struct Polygon {
   std::string name;
-  std::vector<Vec3> vertices_w;     ///< 3..24, coplanar (within 1e-6 m), convex
+  std::vector<Vec3> vertices_w;      ///< 3..24, coplanar (within 1e-6 m), convex
   Vec3 tex_origin_w = Vec3::Zero();  ///< texture coordinate (0, 0)
   Vec3 tex_u_w = Vec3::UnitX();      ///< unit, in the plane: direction of increasing s (columns)
   Vec3 tex_v_w = Vec3::UnitY();      ///< unit, in the plane, ⟂ tex_u_w: increasing t (rows)

@@ -18,6 +18,7 @@ struct KeyframeSelection {
   int anchor_candidates = -1;
 };
 
-RobotKeyframe select_keyframe(const MonoSlam& slam, AgentId robot_id, KeyframeSeq seq, const KeyframeSelection& options);
+RobotKeyframe select_keyframe(const MonoSlam& slam, AgentId robot_id, KeyframeSeq seq,
+                              const KeyframeSelection& options);
 
 }  // namespace parallax::slam

@@ -4,10 +4,10 @@
 /// which target points are seen (the robot agent and `parallax slam` both call it).
 #include <vector>
 
-#include "parallax/slam/mono_slam.hpp"
 #include "parallax/ekf/options.hpp"
 #include "parallax/geometry/camera.hpp"
 #include "parallax/geometry/se3.hpp"
+#include "parallax/slam/mono_slam.hpp"
 
 namespace parallax::slam {
 

@@ -13,17 +13,17 @@ namespace parallax::slam {
 
 struct LandmarkRecord {
   FeatureId id = 0;
-  bool known = false;              ///< a starting-target point
+  bool known = false;  ///< a starting-target point
   std::int64_t birth_frame = 0;
   Vec2 birth_uv = Vec2::Zero();
-  Vec3 anchor_w = Vec3::Zero();    ///< camera centre at birth (estimate)
-  Vec3 ray_w = Vec3::UnitZ();      ///< unit birth ray (estimate)
+  Vec3 anchor_w = Vec3::Zero();  ///< camera centre at birth (estimate)
+  Vec3 ray_w = Vec3::UnitZ();    ///< unit birth ray (estimate)
   std::int64_t deleted_frame = -1;
   std::int64_t converged_frame = -1;
-  std::int64_t coop_frame = -1;    ///< first cooperative update
+  std::int64_t coop_frame = -1;  ///< first cooperative update
   int coop_updates = 0;
-  int coop_reverts = 0;            ///< cooperative updates whose probation failed
-  double depth = 0.0;              ///< latest depth along the birth ray from the anchor
+  int coop_reverts = 0;  ///< cooperative updates whose probation failed
+  double depth = 0.0;    ///< latest depth along the birth ray from the anchor
   double depth_sigma = 0.0;
   std::optional<double> gt_depth;  ///< exact depth along the birth ray, when known
   /// (depth, depth σ) for the first history_frames frames of life (index = age).

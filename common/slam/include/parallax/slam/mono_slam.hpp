@@ -59,9 +59,9 @@ struct FrameStats {
   bool accepted = false;
   std::string reject_reason;
   int features_in_state = 0;
-  int predicted = 0;    ///< features projected into the image and searched
-  int matched = 0;      ///< NCC match inside the gate
-  int inliers = 0;      ///< low-innovation + rescued
+  int predicted = 0;  ///< features projected into the image and searched
+  int matched = 0;    ///< NCC match inside the gate
+  int inliers = 0;    ///< low-innovation + rescued
   int rescued = 0;
   int new_features = 0;
   int deleted = 0;
@@ -90,10 +90,10 @@ struct SlamCounters {
   std::int64_t features_created = 0;
   std::int64_t features_deleted = 0;
   std::int64_t features_converted = 0;
-  CoopStats coop;                    ///< accumulated over every apply_cooperative call
-  std::int64_t coop_reverted = 0;    ///< updates whose probation failed (information removed)
+  CoopStats coop;                       ///< accumulated over every apply_cooperative call
+  std::int64_t coop_reverted = 0;       ///< updates whose probation failed (information removed)
   std::int64_t coop_revert_failed = 0;  ///< … whose removal was not possible: feature deleted instead
-  std::int64_t coop_confirmed = 0;   ///< updates that passed their probation
+  std::int64_t coop_confirmed = 0;      ///< updates that passed their probation
 };
 
 /// A feature as seen in the last frame (display, keyframes).
@@ -210,8 +210,8 @@ class MonoSlam {
   std::unique_ptr<State> state_;
   std::unordered_map<FeatureId, Track> tracks_;
   std::unordered_map<FeatureId, Probation> probation_;
-  std::unordered_map<FeatureId, int> reverts_;      ///< failed probations per feature
-  std::unordered_map<FeatureId, int> coop_fused_;   ///< cooperative updates in the state per feature
+  std::unordered_map<FeatureId, int> reverts_;     ///< failed probations per feature
+  std::unordered_map<FeatureId, int> coop_fused_;  ///< cooperative updates in the state per feature
   std::vector<TrackedFeature> tracked_;
   SlamEvents events_, pending_;
   SlamCounters counters_;

@@ -34,8 +34,8 @@ enum class FeatureParametrization : std::uint8_t { kInverseDepth = 0, kXyz = 1 }
 /// One robot feature as the cooperative initializer needs it.
 struct KeyframeFeature {
   FeatureId id = 0;
-  Vec2 uv = Vec2::Zero();          ///< pixel in the robot keyframe image
-  Descriptor descriptor{};         ///< BRIEF at uv in the robot image (unrotated)
+  Vec2 uv = Vec2::Zero();   ///< pixel in the robot keyframe image
+  Descriptor descriptor{};  ///< BRIEF at uv in the robot image (unrotated)
   /// BRIEF at uv/2 in the half-resolution robot image (cv::pyrDown), for a second view that
   /// sees the feature at less than half the robot's scale (see coop::CoopOptions::half_scale_below).
   Descriptor descriptor_half{};
@@ -53,7 +53,7 @@ struct KeyframeFeature {
   FeatureParametrization parametrization = FeatureParametrization::kInverseDepth;
   Vec6 inverse_depth = Vec6::Zero();  ///< (x0, y0, z0, θ, φ, ρ); valid for kInverseDepth
   Mat6 inverse_depth_cov = Mat6::Zero();
-  Vec3 p_w = Vec3::Zero();              ///< valid for kXyz
+  Vec3 p_w = Vec3::Zero();  ///< valid for kXyz
   Mat3 p_w_cov = Mat3::Zero();
 };
 
@@ -64,9 +64,9 @@ struct RobotKeyframe {
   geometry::CameraIntrinsics intrinsics;
   PoseWithCovariance pose;  ///< estimated T_w_c of the robot camera at this keyframe
   std::vector<KeyframeFeature> features;
-  cv::Mat image;  ///< optional (empty or CV_8UC1): display, and the matcher's back-match
-  int patch_side = 0;       ///< side of every feature's patch (odd); 0: no patches
-  double sift_size = 0.0;   ///< keypoint diameter of the features' SIFT descriptors; 0: none
+  cv::Mat image;           ///< optional (empty or CV_8UC1): display, and the matcher's back-match
+  int patch_side = 0;      ///< side of every feature's patch (odd); 0: no patches
+  double sift_size = 0.0;  ///< keypoint diameter of the features' SIFT descriptors; 0: none
 };
 
 enum class ImageEncoding : std::uint8_t { kRaw = 0, kPng = 1, kJpeg = 2 };
@@ -108,11 +108,11 @@ struct SecondView {
 struct LandmarkMatch {
   FeatureId feature_id = 0;
   MatchStatus status = MatchStatus::kNoMatch;
-  std::int32_t view_index = -1;  ///< index into LandmarkUpdate::views; -1 when unmatched
-  Vec2 uv_second = Vec2::Zero(); ///< matched pixel in the second image
-  Vec3 p_w = Vec3::Zero();       ///< triangulated point
+  std::int32_t view_index = -1;   ///< index into LandmarkUpdate::views; -1 when unmatched
+  Vec2 uv_second = Vec2::Zero();  ///< matched pixel in the second image
+  Vec3 p_w = Vec3::Zero();        ///< triangulated point
   Mat3 p_w_cov = Mat3::Zero();
-  double cost = 0.0;             ///< Hamming distance of the best match (bits)
+  double cost = 0.0;  ///< Hamming distance of the best match (bits)
   double parallax_rad = 0.0;
 };
 

@@ -32,8 +32,8 @@
 namespace parallax::vision {
 
 struct BriefOptions {
-  int patch_size = 31;             ///< S, odd, ≥ 5
-  double smoothing_sigma = 2.0;    ///< Gaussian σ in pixels (≤ 0: no smoothing)
+  int patch_size = 31;           ///< S, odd, ≥ 5
+  double smoothing_sigma = 2.0;  ///< Gaussian σ in pixels (≤ 0: no smoothing)
   std::uint32_t seed = 0x9E3779B9u;
   double pair_variance_factor = 1.0 / 25.0;  ///< pair coordinates ~ N(0, factor·S²)
   /// describe_many*() at integer pixels (the discretised segment) reads the mapped pair

@@ -12,11 +12,11 @@ namespace parallax::vision {
 
 struct CornerOptions {
   int max_corners = 20;
-  double quality_level = 0.01;  ///< relative to the strongest corner (OpenCV semantics)
-  double min_distance = 10.0;   ///< px between returned corners
-  int block_size = 5;           ///< structure-tensor window
-  int border = 12;              ///< px from the image edge kept free
-  double exclude_radius = 15.0; ///< px around every pixel in `exclude`
+  double quality_level = 0.01;   ///< relative to the strongest corner (OpenCV semantics)
+  double min_distance = 10.0;    ///< px between returned corners
+  int block_size = 5;            ///< structure-tensor window
+  int border = 12;               ///< px from the image edge kept free
+  double exclude_radius = 15.0;  ///< px around every pixel in `exclude`
 };
 
 /// Corners sorted by decreasing score, in full-image pixel coordinates. `gray` must be CV_8UC1

@@ -35,7 +35,7 @@ struct SearchResult {
 /// ellipse's bounding box clipped to ±max_half_extent px. found iff the best score ≥ min_score.
 /// Scores are TM_CCOEFF_NORMED computed from exact integer sums at the ellipse's pixels only
 /// (plus the best one's four neighbours for the sub-pixel parabola); a flat window scores −1.
-SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec2& centre, const Mat2& S,
-                            double chi2, double min_score, int max_half_extent = 64);
+SearchResult search_ellipse(const cv::Mat& gray, const cv::Mat& templ, const Vec2& centre, const Mat2& S, double chi2,
+                            double min_score, int max_half_extent = 64);
 
 }  // namespace parallax::vision
