@@ -48,14 +48,22 @@ StateHelper::FeatureModel second_view_model(const State& s, int feature, const S
   };
 }
 
-bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, SecondViewLinearization& out) {
+bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, const Eigen::VectorXd& y_lin,
+                           SecondViewLinearization& out) {
   if (feature < 0 || feature >= s.feature_count()) return false;
   out.param = s.features()[static_cast<std::size_t>(feature)].param;
-  const Eigen::VectorXd y = s.feature_mean(feature);
-  out.H_y.resize(2, y.size());
-  Vec2 h, uv;
-  return second_view_model(s, feature, m)(y, h, out.H_y) &&
-         project_xyz_second(geometry::Camera(m.intrinsics), m.T_w_c2, s.point(feature), uv, &out.J_p);
+  if (y_lin.size() != s.features()[static_cast<std::size_t>(feature)].size() || !y_lin.allFinite()) return false;
+  out.y_lin = y_lin;
+  out.p_lin = out.param == FeatureParametrization::kInverseDepth ? inverse_depth_to_xyz(Vec6(y_lin)) : Vec3(y_lin);
+  out.H_y.resize(2, y_lin.size());
+  Vec2 uv;
+  return second_view_model(s, feature, m)(y_lin, out.h_lin, out.H_y) &&
+         project_xyz_second(geometry::Camera(m.intrinsics), m.T_w_c2, out.p_lin, uv, &out.J_p);
+}
+
+bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, SecondViewLinearization& out) {
+  if (feature < 0 || feature >= s.feature_count()) return false;
+  return linearize_second_view(s, feature, m, s.feature_mean(feature), out);
 }
 
 namespace {
@@ -64,24 +72,22 @@ namespace {
 /// in its own uncertainty (the removal's gain is then at most 1 / share).
 constexpr double kMinRemovableShare = 0.1;
 
-/// H = J_p·∂p/∂y at the feature's current estimate and ν = z − h(y).
+/// The kept linear measurement at the feature's current estimate: H (H_y, or J_p once the
+/// feature is XYZ) and ν = z − h_lin − H (y − y_lin) (with p and p_lin for XYZ).
 bool current_linearization(const State& s, int feature, const SecondViewMeasurement& m,
                            const SecondViewLinearization& lin, Eigen::Matrix<double, 2, Eigen::Dynamic>& H, Vec2& nu) {
-  const StateHelper::FeatureModel model = second_view_model(s, feature, m);
   const Eigen::VectorXd y = s.feature_mean(feature);
-  Eigen::Matrix<double, 2, Eigen::Dynamic> H_now(2, y.size());
-  Vec2 h;
-  if (!model(y, h, H_now) || !h.allFinite()) return false;
-  nu = m.z - h;
   const FeatureParametrization param = s.features()[static_cast<std::size_t>(feature)].param;
-  if (param == lin.param && lin.H_y.cols() == y.size()) {
+  if (param == lin.param && lin.H_y.cols() == y.size() && lin.y_lin.size() == y.size()) {
     H = lin.H_y;
+    nu = m.z - lin.h_lin - lin.H_y * (y - lin.y_lin);
   } else if (param == FeatureParametrization::kXyz) {
     H = lin.J_p;
+    nu = m.z - lin.h_lin - lin.J_p * (Vec3(y) - lin.p_lin);
   } else {
-    H = H_now;  // not reached: features are converted to XYZ, never back
+    return false;  // not reached: features are converted to XYZ, never back
   }
-  return H.allFinite();
+  return H.allFinite() && nu.allFinite();
 }
 
 }  // namespace

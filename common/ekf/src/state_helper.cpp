@@ -228,14 +228,24 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   for (int it = 0; it < std::max(1, max_iterations); ++it) {
     Vec2 h;
     if (!model(y_i, h, H) || !h.allFinite() || !H.allFinite()) return res;
+    res.y_lin = y_i;
     const Vec2 nu = z - h - H * (y_hat - y_i);
     S = H * Pyy * H.transpose() + R;
     S = 0.5 * (S + S.transpose()).eval();
     Eigen::LLT<Mat2> llt(S);
     if (llt.info() != Eigen::Success) return res;
     Kf = Pyy * H.transpose() * llt.solve(Mat2::Identity());
-    const Eigen::VectorXd y_next = y_hat + Kf * nu;
+    Eigen::VectorXd y_next = y_hat + Kf * nu;
     if (!y_next.allFinite()) return res;
+    // Damped Gauss-Newton: a step past where the model holds (ρ ≤ 0, behind the second camera,
+    // as a far feature's first step from its prior ρ can overshoot) is halved until it holds.
+    // The update applied below is the undamped one of the last linearisation, checked too.
+    for (int half = 0; half < 30; ++half) {
+      Vec2 h_next;
+      Eigen::Matrix<double, 2, Eigen::Dynamic> H_next(2, k);
+      if (model(y_next, h_next, H_next) && h_next.allFinite()) break;
+      y_next = y_i + 0.5 * (y_next - y_i);
+    }
     res.iterations = it + 1;
     res.chi2 = nu.dot(llt.solve(nu));
     innov_lin = nu;
@@ -245,6 +255,11 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
     if (step < 1e-10 * (1.0 + y_i.norm())) break;
   }
   if (!ok) return res;
+  {
+    Vec2 h_final;
+    Eigen::Matrix<double, 2, Eigen::Dynamic> H_final(2, k);
+    if (!model(y_hat + Kf * innov_lin, h_final, H_final) || !h_final.allFinite()) return res;
+  }
   if (!(res.chi2 <= gate_chi2)) {
     res.gated_out = true;
     return res;

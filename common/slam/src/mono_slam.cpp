@@ -580,7 +580,7 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
   ++cs.applied;
   ++coop_fused_[match.feature_id];
   ekf::SecondViewLinearization lin;
-  if (options_.coop_probation_frames > 0 && ekf::linearize_second_view(*state_, idx, m, lin)) {
+  if (options_.coop_probation_frames > 0 && ekf::linearize_second_view(*state_, idx, m, r.y_lin, lin)) {
     probation_[match.feature_id] = Probation{m, lin, param_before, y_before, P_before, 0, 0};
   }
   pending_.coop_applied.push_back({match.feature_id, frame_, ++coop_event_seq_});

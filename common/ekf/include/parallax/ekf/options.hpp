@@ -69,7 +69,9 @@ struct EkfOptions {
   // --- bookkeeping / cooperative ------------------------------------------------------------
   double converged_sigma_ratio = 0.1;  ///< depth σ/depth under this: converged
   double keyframe_sigma_ratio = 0.1;   ///< keyframes carry features with σ_ρ/ρ above this
-  int coop_iterations = 5;
+  /// At most this many Gauss-Newton iterations of a cooperative update (it stops when
+  /// converged): a fresh far feature's ρ moves by a factor of ~8 and needs up to ~10.
+  int coop_iterations = 20;
   double coop_gate_chi2 = 5.99;
   /// Probation of a cooperative update (docs/method.md, "Cooperation that never hurts"): a
   /// feature's cooperative depth is a hypothesis until the robot's own frames can judge it.

@@ -31,18 +31,29 @@ bool make_second_view_measurement(const State& s, int feature, const SecondView&
 StateHelper::FeatureModel second_view_model(const State& s, int feature, const SecondViewMeasurement& m);
 
 /// The linearisation of a fused measurement kept for its probation (first-estimate Jacobians):
-/// H_y = ∂h/∂y at the state the fusion left the feature in, and J_p = ∂uv/∂p at its point.
-/// Tests and the revert use H_y while the feature keeps its parametrisation, and J_p once it
-/// has been converted to XYZ — so the measurement's information is taken out with the
-/// Jacobian it was put in with, not one re-linearised at an estimate that may have moved far
-/// from it (for a distant inverse-depth point ∂p/∂ρ grows as 1/ρ², and a re-linearised H
-/// would claim more uncertainty than the state holds).
+/// the linear measurement the fusion actually put in, z ≈ h_lin + H_y (y − y_lin), with y_lin
+/// the iterated update's last linearisation point, H_y = ∂h/∂y there, and for the feature once
+/// converted to XYZ z ≈ h_lin + J_p (p − p_lin), p_lin = p(y_lin), J_p = ∂uv/∂p there. Tests
+/// and the revert use this same linear model — so the measurement's information and its pull
+/// on the mean are taken out exactly as they were put in, not re-linearised at an estimate
+/// that may have moved far from it (for a distant inverse-depth point ∂p/∂ρ grows as 1/ρ², and
+/// a re-linearised H would claim more uncertainty than the state holds), nor with the
+/// innovation of the nonlinear h at the current estimate (which differs from the fused one
+/// by the curvature of h between y_lin and the estimate: after a long iterated step, enough
+/// to fail a right match and leave a reverted feature far from its prior).
 struct SecondViewLinearization {
   FeatureParametrization param = FeatureParametrization::kInverseDepth;
   Eigen::Matrix<double, 2, Eigen::Dynamic> H_y;
   Mat23 J_p = Mat23::Zero();
+  Eigen::VectorXd y_lin;
+  Vec3 p_lin = Vec3::Zero();
+  Vec2 h_lin = Vec2::Zero();
 };
-/// At the feature's current estimate; false if it does not project into the second camera.
+/// At y_lin, a mean of the feature's parametrisation (the IteratedResult's y_lin); false if it
+/// does not project into the second camera.
+bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, const Eigen::VectorXd& y_lin,
+                           SecondViewLinearization& out);
+/// At the feature's current estimate.
 bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, SecondViewLinearization& out);
 
 /// The delayed χ² test of a fused measurement: its normalised innovation against the
@@ -50,14 +61,13 @@ bool linearize_second_view(const State& s, int feature, const SecondViewMeasurem
 /// frames) says about the feature. The measurement's factor involves only the feature, so the
 /// feature's marginal without it is the current marginal with its information removed:
 ///     S₋ = H P_yy Hᵀ − R,  y₋ = y + P_yy Hᵀ S₋⁻¹ ν,  P₋ = P_yy − P_yy Hᵀ S₋⁻¹ H P_yy,
-/// with ν = z − h(y), and the test is ν₋ᵀ (H P₋ Hᵀ + R)⁻¹ ν₋ with ν₋ = ν − H (y₋ − y): ~χ²(2)
-/// when the measurement and the robot agree. Right after fusion P₋ is the prior's (no
-/// teeth); it gains power as the robot's own parallax accumulates. `teeth` (optional)
-/// receives √(trace(H P₋ Hᵀ) / trace(R)): how many times the measurement's own noise the robot
-/// alone predicts it within. When the information cannot be taken out (−S₋ not positive
-/// definite: the estimate moved so far from the fusion point that the kept linearisation no
-/// longer holds it), the measurement is tested against the current estimate instead
-/// (S = H P_yy Hᵀ + R, teeth = +∞). NaN when the model fails.
+/// with ν = z − h_lin − H (y − y_lin) (the kept linear measurement), and the test is ν₋ᵀ (H P₋ Hᵀ + R)⁻¹ ν₋ with ν₋ = ν
+/// − H (y₋ − y): ~χ²(2) when the measurement and the robot agree. Right after fusion P₋ is the prior's (no teeth); it
+/// gains power as the robot's own parallax accumulates. `teeth` (optional) receives √(trace(H P₋ Hᵀ) / trace(R)): how
+/// many times the measurement's own noise the robot alone predicts it within. When the information cannot be taken out
+/// (−S₋ not positive definite: the estimate moved so far from the fusion point that the kept linearisation no longer
+/// holds it), the measurement is tested against the current estimate instead (S = H P_yy Hᵀ + R, teeth = +∞). NaN when
+/// the model fails.
 double second_view_delayed_chi2(const State& s, int feature, const SecondViewMeasurement& m,
                                 const SecondViewLinearization& lin, double* teeth = nullptr);
 

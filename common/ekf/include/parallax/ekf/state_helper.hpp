@@ -70,6 +70,9 @@ class StateHelper {
     bool gated_out = false;
     double chi2 = 0.0;
     int iterations = 0;
+    /// The linearisation point of the update that was applied (the last iterate before the
+    /// final estimate): z ≈ h(y_lin) + H (y − y_lin) is the linear measurement fused.
+    Eigen::VectorXd y_lin;
   };
   using FeatureModel =
       std::function<bool(const Eigen::VectorXd& y, Vec2& h, Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y)>;
