@@ -49,6 +49,8 @@ nlohmann::json evaluate_and_summarize(const std::filesystem::path& run_dir) {
     const auto metrics = read_json(run_dir / dir / "metrics.json");
     if (a.has_ate) {
       row["ate_m"] = a.ate_m;
+    }
+    if (a.has_sim3) {  // else "-": degenerate (a straight path; the path-length ratio gives the scale)
       row["ate_sim3_m"] = a.ate_sim3_m;
       row["scale_error"] = a.scale_error;
     }

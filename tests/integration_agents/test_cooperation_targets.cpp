@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -311,9 +312,32 @@ void expect_corridor_parallax(bool final_map) {
 TEST(Cooperation, CorridorFinalMapTwiceBetter) {
   expect_corridor_parallax(true);
 }
+
+// A straight path: Sim(3) is degenerate there, and the evaluation says so instead of printing
+// a zero (`parallax eval` here; `parallax run`'s table shows "-" from the same summary).
+TEST(Cooperation, CorridorSummaryMarksTheDegenerateSim3) {
+  const auto run = shared_run("corridor.pbtxt", "corridor", domain(5));
+  const fs::path out = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "cooperation" / "corridor_eval";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string cmd = (kBin / "parallax").string() + " eval " + run.string() + " --out " + out.string() + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string text;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) text += buf;
+  ASSERT_EQ(::pclose(p), 0) << text;
+  for (const char* robot : {"robot-1 (coop): ATE ", "robot-1-solo (solo): ATE "}) {
+    const auto at = text.find(robot);
+    ASSERT_NE(at, std::string::npos) << text;
+    const std::string line = text.substr(at, text.find('\n', at) - at);
+    EXPECT_NE(line.find("Sim(3) degenerate"), std::string::npos) << line;
+  }
+}
+
 // NOT met yet (docs/results.md, "Cooperation"): at age 10 frames most of the corridor robot's
 // features have not received their update yet (a keyframe every 10 frames, the update 5
-// frames later, about a third of them matched), so the age-10 gain is ~1.2×.
+// frames later, about a third of them matched), so the age-10 gain is 1.45× (0.180 vs 0.261 m).
 TEST(Cooperation, DISABLED_CorridorTenFramesOldThreeTimesBetter) {
   expect_corridor_parallax(false);
 }

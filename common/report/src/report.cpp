@@ -139,8 +139,13 @@ std::string RunSummary::text() const {
     if (a.role != "robot") continue;
     o << a.name << " (" << a.mode << "): ";
     if (a.has_ate) {
-      o << "ATE " << printf_string("%.3f", a.ate_m) << " m, Sim(3) " << printf_string("%.3f", a.ate_sim3_m)
-        << " m, scale error " << printf_string("%.3f", a.scale_error);
+      o << "ATE " << printf_string("%.3f", a.ate_m) << " m";
+      if (a.has_sim3) {
+        o << ", Sim(3) " << printf_string("%.3f", a.ate_sim3_m) << " m, scale error "
+          << printf_string("%.3f", a.scale_error);
+      } else {
+        o << ", Sim(3) degenerate";
+      }
     } else {
       o << "no ATE";
     }
@@ -290,6 +295,7 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
         if (al == eval::Alignment::kSim3 && r.valid) {
           sim3 = r.transform;
           scale = r.transform.s;
+          as.has_sim3 = true;
           as.ate_sim3_m = r.translation_m.rmse;
           as.scale_error = r.scale_error;
         }

@@ -36,6 +36,7 @@ struct AgentSummary {
   std::string mode;
   bool has_ate = false;
   double ate_m = 0.0;        ///< RMSE, no alignment
+  bool has_sim3 = false;     ///< false where the Sim(3) alignment is degenerate (a straight path)
   double ate_sim3_m = 0.0;   ///< RMSE after Sim(3)
   double scale_error = 0.0;  ///< |s − 1|
   bool has_depth = false;
