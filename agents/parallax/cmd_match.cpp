@@ -85,6 +85,23 @@ double parse_number(const std::string& s, const std::string& file, int row, cons
   return v;
 }
 
+/// The next CSV row of `in` that is not blank or a `#` comment, split at commas; `row` counts
+/// every line read (1-based, for error messages). false at the end of the file.
+bool next_csv_row(std::istream& in, int& row, std::vector<std::string>& cells) {
+  std::string line;
+  while (std::getline(in, line)) {
+    ++row;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;
+    cells.clear();
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    return true;
+  }
+  return false;
+}
+
 std::vector<KeyframeFeature> read_features(const std::string& path, const geometry::Camera& cam1,
                                            const geometry::SE3& T_w_c1) {
   std::ifstream in(path);
@@ -93,16 +110,9 @@ std::vector<KeyframeFeature> read_features(const std::string& path, const geomet
                                 "dx", "dy", "dz"};
   std::vector<KeyframeFeature> out;
   std::set<long long> ids;
-  std::string line;
   int row = 0;
-  while (std::getline(in, line)) {
-    ++row;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+  std::vector<std::string> cells;
+  while (next_csv_row(in, row, cells)) {
     if (row == 1 && !cells.empty() && cells[0].find_first_of("0123456789") == std::string::npos) continue;  // header
     auto err = [&](const std::string& what) {
       return ConfigError(path + ": row " + std::to_string(row) + ": " + what);
@@ -149,15 +159,9 @@ int read_patches(const std::string& path, RobotKeyframe& robot) {
   if (!in) throw ConfigError(path, "cannot read the patches file");
   std::map<FeatureId, std::size_t> index;
   for (std::size_t i = 0; i < robot.features.size(); ++i) index[robot.features[i].id] = i;
-  std::string line;
   int row = 0, side = 0, first_row = 0;
-  while (std::getline(in, line)) {
-    ++row;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+  std::vector<std::string> cells;
+  while (next_csv_row(in, row, cells)) {
     if (row == 1 && !cells.empty() && cells[0] == "id") continue;  // header
     auto err = [&](const std::string& what) {
       return ConfigError(path + ": row " + std::to_string(row) + ": " + what);
