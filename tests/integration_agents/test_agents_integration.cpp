@@ -1,16 +1,20 @@
 // Multi-process integration tests of the distributed system: real parallax-robot,
 // parallax-human and parallax-initializer processes over loopback Cyclone DDS
 // (deploy/cyclonedds/loopback.xml), each test on its own domain id, every child reaped.
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sys/wait.h>
 
 #include "process_group.hpp"
 
@@ -211,6 +215,42 @@ TEST(Agents, MalformedKeyframesAreRejectedAndCountedAndServiceGoesOn) {
   EXPECT_EQ(m["robot_keyframes"].get<long long>(), 1);
   EXPECT_EQ(m["updates_sent"].get<long long>(), 1);
   std::cout << "rejections by reason: " << m["rejected_by_reason"].dump() << "\n";
+}
+
+// An agent whose stdout reader is gone (the launcher killed) does not die of SIGPIPE on its
+// next status line: it carries on, and on SIGTERM it exits normally and writes its metrics.
+TEST(Agents, ClosedStdoutDoesNotKillAnAgent) {
+  const fs::path out = fresh_dir("sigpipe");
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const std::string bin = (kBin / "parallax-initializer").string(), domain = std::to_string(test_domain(6));
+  const std::string dir = (out / "initializer").string(), log = (out / "initializer.log").string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(fds[1], STDOUT_FILENO);
+    const int err = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (err >= 0) ::dup2(err, STDERR_FILENO);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    ::execl(bin.c_str(), bin.c_str(), "--id", "900", "--domain", domain.c_str(), "--out", dir.c_str(),
+            "--status-stdout", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  char first[64];
+  ASSERT_GT(::read(fds[0], first, sizeof first), 0) << "no status line; see " << log;
+  ::close(fds[0]);                                       // the reader goes away, as with a killed launcher
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // status lines keep coming: EPIPE now
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, WNOHANG), 0) << "the initializer died without its stdout; see " << log;
+  ::kill(pid, SIGTERM);
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  if (WIFEXITED(status)) {
+    EXPECT_EQ(WEXITSTATUS(status), 0);
+  }
+  EXPECT_TRUE(fs::exists(out / "initializer" / "metrics.json"));
 }
 
 TEST(Agents, InitializerRestartMidRunRobotGoesSoloThenResumes) {

@@ -1,5 +1,7 @@
 #include "parallax/agent/cli.hpp"
 
+#include <signal.h>
+
 #include <iostream>
 
 #include "parallax/base/errors.hpp"
@@ -29,6 +31,9 @@ void add_common_options(CLI::App& app, CommonArgs& a, bool with_source) {
 
 int run_agent_main(int argc, char** argv, CLI::App& app, CommonArgs& args, const std::string& tag_prefix,
                    bool with_source, const std::function<int()>& body) {
+  // A closed stdout (the launcher that read the status lines is gone) is an EPIPE write
+  // error, not a reason to die and lose the run's files.
+  ::signal(SIGPIPE, SIG_IGN);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
