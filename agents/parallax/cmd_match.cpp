@@ -9,6 +9,7 @@
 // with it, o is the anchor and d the direction in world coordinates). Bad input → exit 2
 // naming the file and row; a feature outside image 1 or too close to its border is kept and
 // ends with status invalid_feature.
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -85,6 +86,21 @@ double parse_number(const std::string& s, const std::string& file, int row, cons
   return v;
 }
 
+/// A feature id: a whole number in [0, 2⁶³) written as digits (not through a double, which
+/// would round or wrap a large one).
+FeatureId parse_id(const std::string& cell, const std::string& file, int row) {
+  const auto b = cell.find_first_not_of(" \t"), e = cell.find_last_not_of(" \t");
+  long long v = -1;
+  const char* first = b == std::string::npos ? cell.data() : cell.data() + b;
+  const char* last = b == std::string::npos ? cell.data() : cell.data() + e + 1;
+  const auto [end, ec] = std::from_chars(first, last, v);
+  if (b == std::string::npos || ec != std::errc() || end != last || v < 0) {
+    throw ConfigError(file + ": row " + std::to_string(row) + ": id '" + cell +
+                      "' is not a whole number in [0, 9223372036854775807]");
+  }
+  return static_cast<FeatureId>(v);
+}
+
 /// The next CSV row of `in` that is not blank or a `#` comment, split at commas; `row` counts
 /// every line read (1-based, for error messages). false at the end of the file.
 bool next_csv_row(std::istream& in, int& row, std::vector<std::string>& cells) {
@@ -126,11 +142,11 @@ std::vector<KeyframeFeature> read_features(const std::string& path, const geomet
       v[i] = parse_number(cells[i], path, row, kCols[i]);
       if (!std::isfinite(v[i])) throw err(std::string("column ") + kCols[i] + " is not finite");
     }
-    if (v[0] != std::floor(v[0])) throw err("id must be an integer");
-    if (!ids.insert(static_cast<long long>(v[0])).second) throw err("duplicate id " + cells[0]);
+    const FeatureId id = parse_id(cells[0], path, row);
+    if (!ids.insert(static_cast<long long>(id)).second) throw err("duplicate id " + cells[0]);
     if (!(v[4] >= 0)) throw err("sigma_inverse_depth must be >= 0");
     KeyframeFeature f;
-    f.id = static_cast<FeatureId>(v[0]);
+    f.id = id;
     f.uv = Vec2(v[1], v[2]);
     Vec3 o = T_w_c1.translation(), d;
     if (cells.size() == 11) {
@@ -167,9 +183,8 @@ int read_patches(const std::string& path, RobotKeyframe& robot) {
       return ConfigError(path + ": row " + std::to_string(row) + ": " + what);
     };
     if (cells.size() < 3) throw err("expected id,level,values...");
-    const double id = parse_number(cells[0], path, row, "id");
-    const auto it = index.find(static_cast<FeatureId>(id));
-    if (id != std::floor(id) || it == index.end()) throw err("feature id " + cells[0] + " is not in the features file");
+    const auto it = index.find(parse_id(cells[0], path, row));
+    if (it == index.end()) throw err("feature id " + cells[0] + " is not in the features file");
     const std::size_t n = cells.size() - 2;
     const int s = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
     if (static_cast<std::size_t>(s) * static_cast<std::size_t>(s) != n || s % 2 == 0 || s < 9 || s > 63) {

@@ -175,6 +175,12 @@ TEST(CliMatch, BadInputExitsTwoNamingTheFileAndRow) {
   const fs::path short_row = f.dir / "short.csv";
   std::ofstream(short_row) << "1,320,240,0.5,0.1\n2,300,200\n";
   expect_error(short_row, short_row.string() + ": row 2: expected 5 columns");
+  const fs::path huge_id = f.dir / "huge_id.csv";  // would wrap to INT64_MIN through a double
+  std::ofstream(huge_id) << "1,320,240,0.5,0.1\n99999999999999999999,300,200,0.5,0.1\n";
+  expect_error(huge_id, huge_id.string() + ": row 2: id '99999999999999999999' is not a whole number");
+  const fs::path half_id = f.dir / "half_id.csv";
+  std::ofstream(half_id) << "1.5,320,240,0.5,0.1\n";
+  expect_error(half_id, half_id.string() + ": row 1: id '1.5' is not a whole number");
   // An image of the wrong size for its camera file.
   cv::Mat small(100, 100, CV_8UC1, cv::Scalar(7));
   cv::imwrite((f.dir / "small.png").string(), small);
