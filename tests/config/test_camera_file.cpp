@@ -167,6 +167,19 @@ INSTANTIATE_TEST_SUITE_P(
             "negative sigma",
             "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,-1,1] } }",
             "known_pose.covariance.sigma[4]: must be a finite standard deviation"},
+        BadCase{"huge sigma",  // 1e200 squared is inf: every covariance downstream would be null
+                "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: "
+                "[1e200,1,1,1,1,1] } }",
+                "known_pose.covariance.sigma[0]: must be at most 10000 m"},
+        BadCase{
+            "rotation sigma over pi",
+            "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,1,4] } }",
+            "known_pose.covariance.sigma[5]: must be at most 3.14"},
+        BadCase{
+            "huge variance",
+            "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { matrix: [1e300,0,0,0,0,0, "
+            "0,1,0,0,0,0, 0,0,1,0,0,0, 0,0,0,1,0,0, 0,0,0,0,1,0, 0,0,0,0,0,1] } }",
+            "known_pose.covariance.matrix[0]: variance must be at most"},
         BadCase{"both sigma and matrix",
                 "intrinsics { fx: 500 fy: 500 cx: 1 cy: 1 }\nknown_pose { fixed { } covariance { sigma: [1,1,1,1,1,1] "
                 "matrix: [1] } }",

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
@@ -75,6 +76,11 @@ void to_proto(const geometry::SE3& T, proto::Pose& out) {
   r->set_z(q.z());
 }
 
+/// The largest standard deviations a pose covariance may claim: 10 km of position, π of
+/// rotation. Beyond them the variance says nothing a filter can use, and its square (or a
+/// product with it) overflows to inf.
+constexpr double kMaxPositionSigmaM = 1e4, kMaxRotationSigmaRad = std::numbers::pi;
+
 Mat6 covariance_from_proto(const proto::PoseCovariance& c, const F& file, const F& field) {
   const bool has_sigma = c.sigma_size() > 0;
   const bool has_matrix = c.matrix_size() > 0;
@@ -89,6 +95,11 @@ Mat6 covariance_from_proto(const proto::PoseCovariance& c, const F& file, const 
       const double s = c.sigma(i);
       if (!(std::isfinite(s) && s >= 0))
         field_error(file, path_index(sf, i), "must be a finite standard deviation >= 0 (got " + fmt_value(s) + ")");
+      const double max = i < 3 ? kMaxPositionSigmaM : kMaxRotationSigmaRad;
+      if (s > max) {
+        field_error(file, path_index(sf, i),
+                    "must be at most " + fmt_value(max) + (i < 3 ? " m" : " rad") + " (got " + fmt_value(s) + ")");
+      }
       P(i, i) = s * s;
     }
     return P;
@@ -99,6 +110,14 @@ Mat6 covariance_from_proto(const proto::PoseCovariance& c, const F& file, const 
   for (int i = 0; i < 36; ++i) {
     require_finite(c.matrix(i), file, path_index(mf, i));
     P(i / 6, i % 6) = c.matrix(i);
+  }
+  for (int i = 0; i < 6; ++i) {
+    const double max = i < 3 ? kMaxPositionSigmaM : kMaxRotationSigmaRad;
+    if (P(i, i) > max * max) {
+      field_error(file, path_index(mf, 7 * i),
+                  "variance must be at most " + fmt_value(max * max) + (i < 3 ? " m²" : " rad²") + " (got " +
+                      fmt_value(P(i, i)) + ")");
+    }
   }
   const double asym = (P - P.transpose()).cwiseAbs().maxCoeff();
   if (asym > 1e-9 * std::max(1.0, P.cwiseAbs().maxCoeff()))
