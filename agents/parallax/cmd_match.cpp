@@ -11,6 +11,7 @@
 // ends with status invalid_feature.
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <numbers>
@@ -120,6 +121,7 @@ bool next_csv_row(std::istream& in, int& row, std::vector<std::string>& cells) {
 
 std::vector<KeyframeFeature> read_features(const std::string& path, const geometry::Camera& cam1,
                                            const geometry::SE3& T_w_c1) {
+  if (std::filesystem::is_directory(path)) throw ConfigError(path, "is a directory, not a features file");
   std::ifstream in(path);
   if (!in) throw ConfigError(path, "cannot read the features file");
   static const char* kCols[] = {"id", "u",  "v", "inverse_depth", "sigma_inverse_depth", "ox", "oy", "oz",
@@ -171,6 +173,7 @@ std::vector<KeyframeFeature> read_features(const std::string& path, const geomet
 /// `id,level,v0,...,v(n-1)` with level full, half or quarter and n = side² grey levels
 /// (row-major; every row the same side, odd, 9..63). Returns the side.
 int read_patches(const std::string& path, RobotKeyframe& robot) {
+  if (std::filesystem::is_directory(path)) throw ConfigError(path, "is a directory, not a patches file");
   std::ifstream in(path);
   if (!in) throw ConfigError(path, "cannot read the patches file");
   std::map<FeatureId, std::size_t> index;

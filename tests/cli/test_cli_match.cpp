@@ -178,6 +178,7 @@ TEST(CliMatch, BadInputExitsTwoNamingTheFileAndRow) {
   const fs::path huge_id = f.dir / "huge_id.csv";  // would wrap to INT64_MIN through a double
   std::ofstream(huge_id) << "1,320,240,0.5,0.1\n99999999999999999999,300,200,0.5,0.1\n";
   expect_error(huge_id, huge_id.string() + ": row 2: id '99999999999999999999' is not a whole number");
+  expect_error(f.dir, f.dir.string() + ": is a directory, not a features file");  // was "no features"
   const fs::path half_id = f.dir / "half_id.csv";
   std::ofstream(half_id) << "1.5,320,240,0.5,0.1\n";
   expect_error(half_id, half_id.string() + ": row 1: id '1.5' is not a whole number");
