@@ -184,6 +184,21 @@ TEST(MapMetrics, MissingFileOrColumnIsConfigError) {
   EXPECT_THROW(read_convergence_csv(d / "convergence.csv"), ConfigError);
 }
 
+// A file cut at a number boundary (the last row has the right field count but no line end):
+// the row is rejected as truncated, not read as a smaller number.
+TEST(MapMetrics, RowCutAtANumberBoundaryIsTruncated) {
+  const fs::path d = out_dir("map_cut");
+  {
+    std::ofstream o(d / "convergence.csv");
+    o << "id,age,depth_sigma,depth_error\n1,0,0.5,0.25\n1,1,0.4,0.2";  // "0.2" was "0.21..." before the cut
+  }
+  const ConvergenceFile c = read_convergence_csv((d / "convergence.csv").string());
+  ASSERT_EQ(c.samples.size(), 1u);
+  ASSERT_EQ(c.rejected.size(), 1u);
+  EXPECT_EQ(c.rejected[0].line, 3u);
+  EXPECT_NE(c.rejected[0].reason.find("truncated"), std::string::npos) << c.rejected[0].reason;
+}
+
 const char* kMatchHeader =
     "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,gt_x,gt_y,gt_z";
 

@@ -48,10 +48,16 @@ CsvTable CsvTable::read(const std::string& path, const std::vector<std::string>&
   while (std::getline(in, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    // Every row Parallax writes ends with a line end: a last row without one was cut off
+    // (a killed writer, a full disk), even where it happens to end at a field boundary.
+    if (in.eof()) {
+      t.rejected_.push_back({line_no, "truncated: the file ends inside this row (no line end)"});
+      continue;
+    }
     auto fields = split(line);
     if (fields.size() != t.header_.size()) {
       t.rejected_.push_back({line_no, "expected " + std::to_string(t.header_.size()) + " fields, found " +
-                                          std::to_string(fields.size()) + (in.eof() ? " (truncated last line?)" : "")});
+                                          std::to_string(fields.size())});
       continue;
     }
     t.rows_.push_back(std::move(fields));

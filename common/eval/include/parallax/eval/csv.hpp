@@ -3,8 +3,9 @@
 /// line of column names, comma-separated values, no quoting (none of our files need it).
 ///
 /// Missing file or missing required column → ConfigError naming the file (and column).
-/// A row with the wrong number of fields (e.g. a truncated last line) is rejected with a
-/// reason and its line number, and the rest of the file is still read.
+/// A row with the wrong number of fields, or a last row without a line end (the file was cut
+/// off there, even at a field boundary: every row Parallax writes ends with one), is rejected
+/// with a reason and its line number, and the rest of the file is still read.
 #include <optional>
 #include <string>
 #include <string_view>
