@@ -255,14 +255,26 @@ ScenarioFile convert(const proto::Scenario& p, const F& file) {
     if (!(std::isfinite(spec.frame_rate_hz) && spec.frame_rate_hz > 0)) {
       field_error(file, f + ".frame_rate_hz", "must be > 0 (got " + fmt_value(spec.frame_rate_hz) + ")");
     }
+    // A synthetic sequence is rendered frame by frame: a billion frames would run for hours
+    // before anything useful (and a duration of 1e300 s would overflow the frame count).
+    constexpr double kMaxFrames = 1e6;
+    const std::string limit = "at most 1000000 frames (" +
+                              fmt_value(std::round(kMaxFrames / spec.frame_rate_hz / 36) / 100) + " h at " +
+                              fmt_value(spec.frame_rate_hz) + " Hz)";
     if (a.has_frame_count()) {
       if (a.frame_count() <= 0)
         field_error(file, f + ".frame_count", "must be > 0 (got " + std::to_string(a.frame_count()) + ")");
+      if (a.frame_count() > kMaxFrames) {
+        field_error(file, f + ".frame_count", "must be " + limit + " (got " + std::to_string(a.frame_count()) + ")");
+      }
       if (a.has_duration_s()) field_error(file, f + ".duration_s", "give either frame_count or duration_s, not both");
       spec.frame_count = a.frame_count();
     } else if (a.has_duration_s()) {
       if (!(std::isfinite(a.duration_s()) && a.duration_s() > 0)) {
         field_error(file, f + ".duration_s", "must be > 0 (got " + fmt_value(a.duration_s()) + ")");
+      }
+      if (a.duration_s() * spec.frame_rate_hz > kMaxFrames) {
+        field_error(file, f + ".duration_s", "must give " + limit + " (got " + fmt_value(a.duration_s()) + " s)");
       }
       spec.duration_s = a.duration_s();
     } else {
