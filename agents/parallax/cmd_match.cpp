@@ -369,7 +369,9 @@ int run_match(const MatchArgs& a) {
 }
 
 const CommandRegistrar kMatch{Command{
-    "match", "Cooperative initializer on an image pair: common region, search segments, steered BRIEF, triangulation",
+    "match",
+    "Cooperative initializer on an image pair: common region, search segments, scorer (warped-patch ZNCC + "
+    "Lucas-Kanade by default), triangulation",
     [](CLI::App& sub) -> std::function<int()> {
       auto args = std::make_shared<MatchArgs>();
       sub.add_option("--robot-image", args->robot_image, "robot keyframe image")->required();
