@@ -38,9 +38,9 @@ InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutd
                     [this](const dds::StatusEvent& e) {
                       // Cyclone 0.10 leaves the instance "alive" when a lease expires: the
                       // liveliness event is the signal that a human process is gone.
-                      if (e.kind == dds::StatusKind::kLivelinessChanged && e.change < 0) {
+                      if (e.kind == dds::StatusKind::kLivelinessChanged && e.change != 0) {
                         std::lock_guard lock(lost_mu_);
-                        lost_writers_.push_back(e.handle);
+                        (e.change < 0 ? lost_writers_ : regained_writers_).push_back(e.handle);
                       }
                     }) {
   if (!options_.out_dir.empty()) {
@@ -60,11 +60,9 @@ void InitializerNode::take_human_keyframes() {
     if (samples.empty()) return;
     for (auto& s : samples) {
       if (!s.info.valid_data) {
-        if (s.info.instance_state != dds::InstanceState::kAlive) {
-          const AgentId id = s.data->human_id;
-          if (service_.history_size(id) > 0) log().warn("human {} is gone (no live writer): dropping its history", id);
-          service_.drop_human(id);
-        }
+        // No live writer (a lease expired or the process ended): the history waits
+        // human_grace_s for the human to come back (a paused process), as on a liveliness loss.
+        if (s.info.instance_state != dds::InstanceState::kAlive) schedule_drop(s.data->human_id, "no live writer");
         continue;
       }
       auto decoded = dds::from_msg(*s.data);
@@ -75,6 +73,10 @@ void InitializerNode::take_human_keyframes() {
         continue;
       }
       human_writers_[s.info.publication_handle] = decoded.value().human_id;
+      if (drop_at_.erase(decoded.value().human_id)) {
+        ++humans_back_;
+        log().info("human {} is back: its history is kept", decoded.value().human_id);
+      }
       if (!service_.add_human_keyframe(std::move(decoded.value()))) ++duplicates_;
     }
   }
@@ -116,19 +118,48 @@ void InitializerNode::take_robot_keyframes() {
   }
 }
 
+void InitializerNode::schedule_drop(AgentId id, const char* why) {
+  if (drop_at_.count(id)) return;  // already waiting
+  ++humans_lost_;
+  const double grace = options_.config.human_grace_s;
+  log().warn("human {} paused or gone ({}): its {} keyframes are kept {} s for it to come back", id, why,
+             service_.history_size(id), grace);
+  drop_at_[id] = std::chrono::steady_clock::now() +
+                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(grace));
+}
+
 void InitializerNode::drop_vanished_humans() {
-  std::vector<dds::InstanceHandle> lost;
+  std::vector<dds::InstanceHandle> lost, regained;
   {
     std::lock_guard lock(lost_mu_);
     lost.swap(lost_writers_);
+    regained.swap(regained_writers_);
+  }
+  const auto now = std::chrono::steady_clock::now();
+  for (const auto h : regained) {
+    auto it = human_writers_.find(h);
+    if (it != human_writers_.end() && drop_at_.erase(it->second)) {
+      ++humans_back_;
+      log().info("human {} regained liveliness (a paused process): its history is kept", it->second);
+    }
   }
   for (const auto h : lost) {
     auto it = human_writers_.find(h);
     if (it == human_writers_.end()) continue;  // a robot's writer, or a human never heard from
-    log().warn("human {} lost liveliness (process gone): dropping its {} keyframes", it->second,
-               service_.history_size(it->second));
-    service_.drop_human(it->second);
-    human_writers_.erase(it);
+    schedule_drop(it->second, "liveliness lost");
+  }
+  for (auto it = drop_at_.begin(); it != drop_at_.end();) {
+    if (now < it->second) {
+      ++it;
+      continue;
+    }
+    const AgentId id = it->first;
+    log().warn("human {} not back after {} s: dropping its {} keyframes", id, options_.config.human_grace_s,
+               service_.history_size(id));
+    service_.drop_human(id);
+    ++humans_dropped_;
+    std::erase_if(human_writers_, [id](const auto& w) { return w.second == id; });
+    it = drop_at_.erase(it);
   }
 }
 
@@ -329,6 +360,9 @@ void InitializerNode::write_metrics() const {
   j["corrupt_fraction"] = service_.options().corruption.fraction;
   j["duplicates_ignored"] = duplicates_ + c.human_duplicates;
   j["messages_rejected"] = rejected_total_;
+  j["humans_liveliness_lost"] = humans_lost_;  // paused or gone
+  j["humans_back"] = humans_back_;             // heard from again within human_grace_s
+  j["humans_dropped"] = humans_dropped_;       // not back in time: history dropped
   j["rejected_by_reason"] = rejected_;
   j["max_backlog"] = max_backlog_;
   j["pending_at_exit"] = pending_.size();

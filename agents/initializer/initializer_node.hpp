@@ -51,6 +51,8 @@ class InitializerNode {
     std::chrono::steady_clock::time_point received;
   };
   void take_human_keyframes();
+  /// Drops `id`'s history after config.human_grace_s unless it is heard from again first.
+  void schedule_drop(AgentId id, const char* why);
   void drop_vanished_humans();
   void take_robot_keyframes();
   bool ready(const Pending& p) const;
@@ -71,6 +73,11 @@ class InitializerNode {
   // reader whose listener fills them).
   std::mutex lost_mu_;
   std::vector<dds::InstanceHandle> lost_writers_;
+  std::vector<dds::InstanceHandle> regained_writers_;
+  /// Humans whose liveliness was lost: their history is dropped at this time unless they are
+  /// heard from again first (config.human_grace_s).
+  std::map<AgentId, std::chrono::steady_clock::time_point> drop_at_;
+  long long humans_lost_ = 0, humans_back_ = 0, humans_dropped_ = 0;
   std::map<dds::InstanceHandle, AgentId> human_writers_;  ///< publication handle → human id
   dds::Reader<parallax_RobotKeyframe> robot_reader_;
   dds::Reader<parallax_HumanKeyframe> human_reader_;

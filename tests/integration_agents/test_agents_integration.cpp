@@ -253,6 +253,42 @@ TEST(Agents, ClosedStdoutDoesNotKillAnAgent) {
   EXPECT_TRUE(fs::exists(out / "initializer" / "metrics.json"));
 }
 
+// A paused human (SIGSTOP for 5 s: longer than the 2 s liveliness lease) is not a dead one:
+// the initializer keeps its keyframes through initializer.human_grace_s (30 s) and welcomes it
+// back when its liveliness returns.
+TEST(Agents, PausedHumanIsWelcomedBack) {
+  const fs::path out = fresh_dir("paused");
+  const std::string domain = std::to_string(test_domain(9));
+  const std::string scenario = (kSource / "deploy/scenarios/office.pbtxt").string();
+  ProcessGroup g;
+  g.spawn(ChildSpec{"initializer",
+                    {(kBin / "parallax-initializer").string(), "--id", "900", "--domain", domain, "--out",
+                     (out / "initializer").string()},
+                    (out / "initializer.log").string()});
+  const std::size_t human =
+      g.spawn(ChildSpec{"human",
+                        {(kBin / "parallax-human").string(), "--id", "101", "--scenario", scenario, "--domain", domain,
+                         "--realtime", "--out", (out / "human").string()},
+                        (out / "human.log").string()});
+  auto wait = [&](std::chrono::seconds d) {
+    const auto until = std::chrono::steady_clock::now() + d;
+    while (std::chrono::steady_clock::now() < until) {
+      g.poll(
+          std::chrono::milliseconds(50), [](std::size_t, const std::string&) {}, [](std::size_t, int) {});
+    }
+  };
+  wait(std::chrono::seconds(4));  // a few human keyframes reach the initializer
+  ASSERT_EQ(::kill(g.pid(human), SIGSTOP), 0);
+  wait(std::chrono::seconds(5));
+  ASSERT_EQ(::kill(g.pid(human), SIGCONT), 0);
+  wait(std::chrono::seconds(4));
+  g.terminate_all(std::chrono::seconds(10));
+  const auto m = read_json(out / "initializer" / "metrics.json");
+  EXPECT_GE(m.value("humans_liveliness_lost", 0LL), 1) << "the pause did not outlast the lease; see " << out;
+  EXPECT_GE(m.value("humans_back", 0LL), 1) << "see " << out;
+  EXPECT_EQ(m.value("humans_dropped", -1LL), 0) << "a paused human's history was dropped; see " << out;
+}
+
 TEST(Agents, InitializerRestartMidRunRobotGoesSoloThenResumes) {
   const fs::path out = fresh_dir("restart");
   const int domain = test_domain(4);

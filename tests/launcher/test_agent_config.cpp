@@ -50,6 +50,7 @@ TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
   EXPECT_EQ(c.initializer.service.max_views, 2);
   EXPECT_EQ(c.robot.keyframe_anchors, 20);
   EXPECT_TRUE(c.initializer.service.remember_alignment);
+  EXPECT_EQ(c.initializer.human_grace_s, 30.0);
 }
 
 TEST(AgentConfig, ValuesAreRead) {
@@ -77,6 +78,8 @@ TEST(AgentConfig, ErrorsNameFileLineColumnOrField) {
   EXPECT_NE(error_of(negative).find("robot.keyframe_image_every"), std::string::npos) << error_of(negative);
   const auto anchors = write_tmp("anchors.pbtxt", "robot { keyframe_anchors: -1 }\n");
   EXPECT_NE(error_of(anchors).find("robot.keyframe_anchors"), std::string::npos) << error_of(anchors);
+  const auto grace = write_tmp("grace.pbtxt", "initializer { human_grace_s: -1 }\n");
+  EXPECT_NE(error_of(grace).find("initializer.human_grace_s"), std::string::npos) << error_of(grace);
   const auto missing = write_tmp("missing.pbtxt", "coop_config: \"no_such_file.pbtxt\"\n");
   EXPECT_NE(error_of(missing).find("coop_config"), std::string::npos) << error_of(missing);
   EXPECT_NE(error_of("/nonexistent/agents.pbtxt").find("/nonexistent/agents.pbtxt"), std::string::npos);

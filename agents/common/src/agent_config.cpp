@@ -63,6 +63,8 @@ AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::stri
   cfg.initializer.service.corruption.seed = i.corrupt_seed();
   cfg.initializer.service.corruption.min_px = i.corrupt_min_px();
   cfg.initializer.deterministic_wait_s = i.deterministic_wait_s();
+  require(std::isfinite(i.human_grace_s()) && i.human_grace_s() >= 0, path, "initializer.human_grace_s", "must be ≥ 0");
+  cfg.initializer.human_grace_s = i.human_grace_s();
 
   const auto dir = std::filesystem::path(path).parent_path();
   auto resolve = [&](const std::string& rel, const std::string& field) {
@@ -110,6 +112,7 @@ proto::AgentConfig to_proto(const AgentConfig& cfg) {
   i->set_corrupt_fraction(cfg.initializer.service.corruption.fraction);
   i->set_corrupt_seed(cfg.initializer.service.corruption.seed);
   i->set_corrupt_min_px(cfg.initializer.service.corruption.min_px);
+  i->set_human_grace_s(cfg.initializer.human_grace_s);
   if (!cfg.coop_config.empty()) p.set_coop_config(cfg.coop_config);
   return p;
 }

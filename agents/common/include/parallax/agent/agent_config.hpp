@@ -38,6 +38,9 @@ struct HumanConfig {
 struct InitializerConfig {
   initializer::ServiceOptions service;
   double deterministic_wait_s = 5.0;  ///< bound of the wait for human coverage
+  /// A human whose liveliness is lost keeps its history this long before it is dropped; heard
+  /// from again meanwhile (a paused process), it is welcomed back.
+  double human_grace_s = 30.0;
 };
 
 struct AgentConfig {
