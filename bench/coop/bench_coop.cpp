@@ -23,10 +23,8 @@ const test::SimPair& pair() {
   return p;
 }
 
-void BM_CoopInitialize(benchmark::State& state) {
-  const test::SimPair& p = pair();
-  coop::CoopOptions o;
-  o.threads = 1;  // the figure is for one core
+/// The timed loop of the whole initializer on one pair, and its counters.
+coop::CoopDiagnostics run_initialize(benchmark::State& state, const test::SimPair& p, const coop::CoopOptions& o) {
   coop::CoopDiagnostics d;
   for (auto _ : state) {
     LandmarkUpdate u = coop::initialize(p.robot, p.human, o, &d);
@@ -35,6 +33,13 @@ void BM_CoopInitialize(benchmark::State& state) {
   state.counters["features"] = static_cast<double>(p.robot.features.size());
   state.counters["initialized"] = d.status_counts[0];
   state.counters["candidates_per_feature"] = static_cast<double>(d.total_candidates) / p.robot.features.size();
+  return d;
+}
+
+void BM_CoopInitialize(benchmark::State& state) {
+  coop::CoopOptions o;
+  o.threads = 1;  // the figure is for one core
+  const coop::CoopDiagnostics d = run_initialize(state, pair(), o);
   state.counters["smoothing_ms"] = d.timings.smoothing_ms;
   state.counters["matching_ms"] = d.timings.matching_ms;
 }
@@ -53,14 +58,7 @@ void BM_CoopInitializeTarget(benchmark::State& state) {
   o.lk.enabled = state.range(0) == 1;
   test::SimPair q = p;
   coop::describe_features(q.robot, coop::describe_options(o));
-  coop::CoopDiagnostics d;
-  for (auto _ : state) {
-    LandmarkUpdate u = coop::initialize(q.robot, q.human, o, &d);
-    benchmark::DoNotOptimize(u);
-  }
-  state.counters["features"] = static_cast<double>(q.robot.features.size());
-  state.counters["initialized"] = d.status_counts[0];
-  state.counters["candidates_per_feature"] = static_cast<double>(d.total_candidates) / q.robot.features.size();
+  run_initialize(state, q, o);
 }
 BENCHMARK(BM_CoopInitializeTarget)->Arg(0)->Arg(1)->Arg(2)->ArgName("scorer")->Unit(benchmark::kMillisecond);
 

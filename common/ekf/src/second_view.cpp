@@ -61,11 +61,6 @@ bool linearize_second_view(const State& s, int feature, const SecondViewMeasurem
          project_xyz_second(geometry::Camera(m.intrinsics), m.T_w_c2, out.p_lin, uv, &out.J_p);
 }
 
-bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, SecondViewLinearization& out) {
-  if (feature < 0 || feature >= s.feature_count()) return false;
-  return linearize_second_view(s, feature, m, s.feature_mean(feature), out);
-}
-
 namespace {
 
 /// remove_second_view needs the state to hold at least this share of the measurement's noise

@@ -53,8 +53,6 @@ struct SecondViewLinearization {
 /// does not project into the second camera.
 bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, const Eigen::VectorXd& y_lin,
                            SecondViewLinearization& out);
-/// At the feature's current estimate.
-bool linearize_second_view(const State& s, int feature, const SecondViewMeasurement& m, SecondViewLinearization& out);
 
 /// The delayed χ² test of a fused measurement: its normalised innovation against the
 /// feature's estimate *without* it — what everything else fused since (the robot's own
