@@ -11,6 +11,7 @@
 #include "sample_data.hpp"
 
 #include "parallax/dds/convert.hpp"
+#include "parallax/dds/image_header.hpp"
 
 namespace parallax::dds {
 namespace {
@@ -213,6 +214,12 @@ TEST_F(MalformedRobotKeyframe, SequenceLengthExceedsMaximum) {
   msg->features._length = msg->features._maximum;
 }
 
+TEST(Convert, MoreFeaturesThanTheLimitAreRefused) {
+  auto msg = to_msg(test::make_robot_keyframe(8, static_cast<int>(kMaxFeatures) + 1));
+  EXPECT_THAT(rejection(*msg), HasSubstr("features: 4097 elements, over the limit of 4096"));
+  EXPECT_TRUE(from_msg(*to_msg(test::make_robot_keyframe(8, static_cast<int>(kMaxFeatures)))).ok());
+}
+
 TEST_F(MalformedRobotKeyframe, SequenceWithoutBuffer) {
   auto* buf = msg->features._buffer;
   msg->features._buffer = nullptr;
@@ -326,14 +333,62 @@ TEST_F(MalformedHumanKeyframe, MissingImage) {
 
 TEST_F(MalformedHumanKeyframe, PngThatDoesNotDecode) {
   auto msg = to_msg(kf, ImageOptions{ImageEncoding::kPng});
-  for (uint32_t i = 0; i < msg->image.data._length; ++i) msg->image.data._buffer[i] = static_cast<uint8_t>(i * 31);
+  // The signature and IHDR (33 bytes) intact, the rest garbage.
+  for (uint32_t i = 33; i < msg->image.data._length; ++i) msg->image.data._buffer[i] = static_cast<uint8_t>(i * 31);
   EXPECT_THAT(rejection(*msg), HasSubstr("image.data: PNG does not decode"));
+}
+
+TEST_F(MalformedHumanKeyframe, PngWithoutHeader) {
+  auto msg = to_msg(kf, ImageOptions{ImageEncoding::kPng});
+  for (uint32_t i = 0; i < msg->image.data._length; ++i) msg->image.data._buffer[i] = static_cast<uint8_t>(i * 31);
+  EXPECT_THAT(rejection(*msg), HasSubstr("image.data: not a PNG (no image header)"));
 }
 
 TEST_F(MalformedHumanKeyframe, JpegThatDoesNotDecode) {
   auto msg = to_msg(kf, ImageOptions{ImageEncoding::kJpeg});
   for (uint32_t i = 0; i < msg->image.data._length; ++i) msg->image.data._buffer[i] = static_cast<uint8_t>(i * 17);
-  EXPECT_THAT(rejection(*msg), HasSubstr("image.data: JPEG does not decode"));
+  EXPECT_THAT(rejection(*msg), HasSubstr("image.data: not a JPEG (no image header)"));
+}
+
+// A small PNG can declare a huge image: the header is read before anything is decoded.
+TEST_F(MalformedHumanKeyframe, PngDeclaringAHugeImageIsRefusedBeforeDecoding) {
+  auto msg = to_msg(kf, ImageOptions{ImageEncoding::kPng});
+  ASSERT_EQ(png_size(msg->image.data._buffer, msg->image.data._length)->width, 640);
+  // IHDR width and height (big-endian at bytes 16 and 20) set to 20000 x 20000.
+  for (int off : {16, 20}) {
+    msg->image.data._buffer[off] = 0;
+    msg->image.data._buffer[off + 1] = 0;
+    msg->image.data._buffer[off + 2] = 20000 >> 8;
+    msg->image.data._buffer[off + 3] = 20000 & 0xff;
+  }
+  EXPECT_THAT(rejection(*msg), HasSubstr("PNG header declares 20000x20000, the image says 640x480"));
+}
+
+TEST_F(MalformedHumanKeyframe, ImageOverTheSizeLimit) {
+  auto msg = to_msg(kf);
+  msg->intrinsics.width = 20000;
+  msg->intrinsics.height = 20000;
+  EXPECT_THAT(rejection(*msg), HasSubstr("intrinsics: image size 20000x20000 over the limit of 4096 px a side"));
+}
+
+TEST(ImageHeader, SizesOfRealEncodings) {
+  for (const auto& [w, h] : {std::pair{640, 480}, std::pair{1, 4096}, std::pair{333, 17}}) {
+    const cv::Mat img = test::make_image(3, w, h);
+    std::vector<uchar> png, jpg;
+    ASSERT_TRUE(cv::imencode(".png", img, png));
+    ASSERT_TRUE(cv::imencode(".jpg", img, jpg));
+    const auto a = png_size(png.data(), png.size()), b = jpeg_size(jpg.data(), jpg.size());
+    ASSERT_TRUE(a && b) << w << "x" << h;
+    EXPECT_EQ(a->width, w);
+    EXPECT_EQ(a->height, h);
+    EXPECT_EQ(b->width, w);
+    EXPECT_EQ(b->height, h);
+    // Cut inside the header, or not an image: no size, and no read past the end (ASan).
+    EXPECT_FALSE(png_size(png.data(), 20));
+    EXPECT_FALSE(jpeg_size(jpg.data(), 10));
+    EXPECT_FALSE(png_size(jpg.data(), jpg.size()));
+    EXPECT_FALSE(jpeg_size(png.data(), png.size()));
+  }
 }
 
 TEST_F(MalformedHumanKeyframe, PngOfAnotherSize) {
@@ -343,7 +398,7 @@ TEST_F(MalformedHumanKeyframe, PngOfAnotherSize) {
   ASSERT_LE(small.size(), msg->image.data._maximum);
   std::memcpy(msg->image.data._buffer, small.data(), small.size());
   msg->image.data._length = static_cast<uint32_t>(small.size());
-  EXPECT_THAT(rejection(*msg), HasSubstr("PNG decodes to 320x240, header says 640x480"));
+  EXPECT_THAT(rejection(*msg), HasSubstr("PNG header declares 320x240, the image says 640x480"));
   msg->image.data._length = msg->image.data._maximum;
 }
 

@@ -17,6 +17,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "parallax/dds/image_header.hpp"
 #include "parallax/geometry/se3.hpp"
 
 namespace parallax::dds {
@@ -86,6 +87,14 @@ void check_seq(const Seq& seq, const Where& field) {
            std::to_string(seq._maximum));
   if (seq._length > 0 && seq._buffer == nullptr)
     reject(field.str() + ": length " + std::to_string(seq._length) + " but no buffer");
+}
+
+/// check_seq, and at most `limit` elements (the wire limits of convert.hpp).
+template <class Seq>
+void check_seq(const Seq& seq, const Where& field, std::size_t limit) {
+  check_seq(seq, field);
+  if (seq._length > limit)
+    reject(field.str() + ": " + std::to_string(seq._length) + " elements, over the limit of " + std::to_string(limit));
 }
 
 void check_finite(const double* a, int n, const Where& field) {
@@ -171,6 +180,9 @@ geometry::CameraIntrinsics get_intrinsics(const parallax_CameraIntrinsics& m, co
     case parallax_DISTORTION_CIVERA_RADIAL: k.model = geometry::DistortionModel::kCiveraRadial; break;
     default: reject(field.str() + ".model: invalid distortion model " + std::to_string(raw_enum(m.model)));
   }
+  if (m.width > kMaxImageSide || m.height > kMaxImageSide)
+    reject(field.str() + ": image size " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+           " over the limit of " + std::to_string(kMaxImageSide) + " px a side");
   k.width = m.width;
   k.height = m.height;
   k.fx = m.fx;
@@ -247,7 +259,7 @@ void put_image(const cv::Mat& img, const ImageOptions& opt, parallax_Image& m) {
 
 /// `required_w/h`: the size the image must have (the camera's), or -1 to only check it.
 cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, const Where& field) {
-  check_seq(m.data, field.child("data"));
+  check_seq(m.data, field.child("data"), kMaxImageBytes);
   if (m.width == 0 && m.height == 0 && m.data._length == 0) {
     if (required) reject(field.str() + ": missing (0x0, no data)");
     return {};
@@ -270,6 +282,14 @@ cv::Mat get_image(const parallax_Image& m, bool required, int cam_w, int cam_h, 
     case parallax_ENCODING_JPEG: {
       const char* name = raw_enum(m.encoding) == parallax_ENCODING_PNG ? "PNG" : "JPEG";
       if (m.data._length == 0) reject(field.str() + ".data: empty " + std::string(name));
+      // The header's size first: a small file can declare (and decode to) a huge image.
+      const auto declared = raw_enum(m.encoding) == parallax_ENCODING_PNG ? png_size(m.data._buffer, m.data._length)
+                                                                          : jpeg_size(m.data._buffer, m.data._length);
+      if (!declared) reject(field.str() + ".data: not a " + std::string(name) + " (no image header)");
+      if (declared->width != m.width || declared->height != m.height)
+        reject(field.str() + ".data: " + name + " header declares " + std::to_string(declared->width) + "x" +
+               std::to_string(declared->height) + ", the image says " + std::to_string(m.width) + "x" +
+               std::to_string(m.height));
       cv::Mat img;
       try {
         const cv::Mat buf(1, static_cast<int>(m.data._length), CV_8UC1, const_cast<uint8_t*>(m.data._buffer));
@@ -550,7 +570,7 @@ Decoded<RobotKeyframe> from_msg(const parallax_RobotKeyframe& m) {
     kf.stamp = m.stamp_ns;
     kf.intrinsics = get_intrinsics(m.intrinsics, root("intrinsics"));
     kf.pose = get_pose(m.pose, root("pose"));
-    check_seq(m.features, root("features"));
+    check_seq(m.features, root("features"), kMaxFeatures);
     kf.features.reserve(m.features._length);
     const Where features = root("features");
     for (uint32_t i = 0; i < m.features._length; ++i)
@@ -613,8 +633,8 @@ Decoded<LandmarkUpdate> from_msg(const parallax_LandmarkUpdate& m) {
     u.robot_id = m.robot_id;
     u.keyframe_seq = m.keyframe_seq;
     u.stamp = m.stamp_ns;
-    check_seq(m.views, root("views"));
-    check_seq(m.matches, root("matches"));
+    check_seq(m.views, root("views"), kMaxViews);
+    check_seq(m.matches, root("matches"), kMaxFeatures);
     u.views.reserve(m.views._length);
     const Where views = root("views");
     for (uint32_t i = 0; i < m.views._length; ++i) u.views.push_back(get_view(m.views._buffer[i], views.at(i)));

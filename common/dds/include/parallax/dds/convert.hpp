@@ -18,11 +18,14 @@
 ///  * invalid intrinsics (CameraIntrinsics::validate());
 ///  * images: size ≠ the intrinsics' width × height, RAW bytes ≠ width × height, PNG/JPEG
 ///    that does not decode to an 8-bit single-channel image of the declared size;
+///  * anything over the limits below (kMaxImageSide, kMaxImageBytes, kMaxFeatures, kMaxViews),
+///    an encoded image's header checked before it is decoded;
 ///  * duplicated feature ids; a landmark match whose view_index is outside [-1, views) or
 ///    that is initialized without a view.
 /// Round trip: from_msg(to_msg(x)) == x bit for bit for every field (RAW and PNG images
 /// too; JPEG is lossy). Only the active state of a feature's parametrization is sent, so
 /// the inactive one comes back zero.
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <utility>
@@ -33,6 +36,13 @@
 namespace parallax::dds {
 
 inline constexpr double kUnitQuaternionTol = 1e-6;
+
+/// Bounds on what one sample from a remote process can make a receiver allocate
+/// (docs/formats.md, "Limits"); a sample over one is rejected with the limit in the reason.
+inline constexpr int kMaxImageSide = 4096;                ///< intrinsics width and height, px
+inline constexpr std::size_t kMaxImageBytes = 32u << 20;  ///< an image's data, encoded or RAW
+inline constexpr std::size_t kMaxFeatures = 4096;         ///< per keyframe, matches per update
+inline constexpr std::size_t kMaxViews = 64;              ///< second views per landmark update
 
 /// A decoded domain value, or the reason the wire sample was rejected.
 template <class T>
