@@ -77,9 +77,30 @@ void InitializerNode::take_human_keyframes() {
         ++humans_back_;
         log().info("human {} is back: its history is kept", decoded.value().human_id);
       }
-      if (!service_.add_human_keyframe(std::move(decoded.value()))) ++duplicates_;
+      const AgentId id = decoded.value().human_id;
+      const KeyframeSeq seq = decoded.value().seq;
+      switch (service_.add_human_keyframe(std::move(decoded.value()))) {
+        case initializer::InitializerService::Added::kAdded: break;
+        case initializer::InitializerService::Added::kDuplicate: ++duplicates_; break;
+        case initializer::InitializerService::Added::kTooLarge:
+          refuse_human(id, seq, "over memory budget",
+                       fmt::format("alone over initializer.history_mb_per_human ({} MB)",
+                                   options_.config.service.max_bytes_per_human >> 20));
+          break;
+        case initializer::InitializerService::Added::kTooManyHumans:
+          refuse_human(
+              id, seq, "too many humans",
+              fmt::format("{} humans already held (initializer.max_humans)", options_.config.service.max_humans));
+          break;
+      }
     }
   }
+}
+
+void InitializerNode::refuse_human(AgentId id, KeyframeSeq seq, const std::string& key, const std::string& why) {
+  ++rejected_total_;
+  ++rejected_["human_keyframe." + key];
+  log().warn("refused a human keyframe (human {} seq {}): {}", id, seq, why);
 }
 
 void InitializerNode::take_robot_keyframes() {
@@ -356,6 +377,10 @@ void InitializerNode::write_metrics() const {
   j["views_matched_against_kept_alignment"] = c.aligned_reused;
   j["causal_selection"] = service_.options().causal;
   j["causal_cap_dropped"] = c.causal_cap_dropped;
+  j["history_budget_dropped"] = c.human_budget_dropped;  // oldest dropped at history_mb_per_human
+  std::size_t held = 0;
+  for (const AgentId h : service_.humans()) held += service_.history_bytes(h);
+  j["history_mb_held"] = static_cast<double>(held) / (1 << 20);
   j["matches_corrupted"] = c.corrupted;  // fault injection (initializer.corrupt_fraction)
   j["corrupt_fraction"] = service_.options().corruption.fraction;
   j["duplicates_ignored"] = duplicates_ + c.human_duplicates;
@@ -393,6 +418,7 @@ void InitializerNode::write_metrics() const {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   j["cpu_s"] = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
+  j["max_rss_mb"] = static_cast<double>(ru.ru_maxrss) / 1024.0;  // peak resident memory (Linux: KiB)
   agent::write_json(options_.out_dir / "metrics.json", j);
 }
 

@@ -54,6 +54,7 @@ class InitializerNode {
   /// Drops `id`'s history after config.human_grace_s unless it is heard from again first.
   void schedule_drop(AgentId id, const char* why);
   void drop_vanished_humans();
+  void refuse_human(AgentId id, KeyframeSeq seq, const std::string& key, const std::string& why);
   void take_robot_keyframes();
   bool ready(const Pending& p) const;
   void serve(Pending& p);

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "sim_pair.hpp"
 
@@ -62,7 +63,7 @@ TEST(InitializerService, KeptAlignmentIsUsedForTheSameRobotsLaterKeyframes) {
   without.remember_alignment = false;
   InitializerService a(with), b(without);
   for (InitializerService* s : {&a, &b}) {
-    ASSERT_TRUE(s->add_human_keyframe(p.big.human));
+    ASSERT_EQ(s->add_human_keyframe(p.big.human), InitializerService::Added::kAdded);
     coop::CoopDiagnostics d;
     s->process(p.big.robot, 1, &d);
     ASSERT_EQ(d.views.size(), 1u);
@@ -180,6 +181,54 @@ TEST(InitializerService, CausalSelectionGivesTheRealTimeAnswerWhateverTheHumanIs
   EXPECT_EQ(capped.history_size(101), 20u);
   EXPECT_EQ(capped.counters().causal_cap_dropped, 20);
   o.causal_cap_per_human = 8;
+  EXPECT_THROW(InitializerService{o}, std::invalid_argument);
+}
+
+// Memory bounds: a human's history is cut by bytes as well as by count (oldest first), a
+// keyframe alone over the budget is refused, and a human beyond max_humans is refused; the
+// counters say which. Sizes from the keyframe's own image (office: 640x480, patch scorer: the
+// prepared view shares the image).
+TEST(InitializerService, HistoryIsBoundedInBytesAndHumans) {
+  const auto stream = human_stream();
+  ServiceOptions o;
+  InitializerService probe(o);
+  ASSERT_EQ(probe.add_human_keyframe(stream[0]), InitializerService::Added::kAdded);
+  const std::size_t one = probe.history_bytes(101);
+  ASSERT_GE(one, stream[0].image.total());  // the image at least
+  ASSERT_LT(one, 2 * stream[0].image.total());
+
+  o.max_bytes_per_human = 3 * one + one / 2;  // room for 3 keyframes
+  o.max_humans = 2;
+  InitializerService s(o);
+  for (int k = 0; k < 10; ++k) EXPECT_EQ(s.add_human_keyframe(stream[k]), InitializerService::Added::kAdded) << k;
+  EXPECT_EQ(s.history_size(101), 3u);
+  EXPECT_LE(s.history_bytes(101), o.max_bytes_per_human);
+  EXPECT_EQ(s.find(101, 6), nullptr);  // the oldest went
+  EXPECT_NE(s.find(101, 7), nullptr);
+  EXPECT_EQ(s.counters().human_budget_dropped, 7);
+
+  // A keyframe alone over the budget (a 4x larger image) is refused, the history untouched.
+  HumanKeyframe big = stream[10];
+  cv::resize(stream[10].image, big.image, cv::Size(), 2.0, 2.0);
+  EXPECT_EQ(s.add_human_keyframe(big), InitializerService::Added::kTooLarge);
+  EXPECT_EQ(s.counters().human_refused_too_large, 1);
+  EXPECT_EQ(s.history_size(101), 3u);
+
+  // A second human is held, a third refused; the held ones go on.
+  HumanKeyframe second = stream[0], third = stream[0];
+  second.human_id = 102;
+  third.human_id = 103;
+  EXPECT_EQ(s.add_human_keyframe(second), InitializerService::Added::kAdded);
+  EXPECT_EQ(s.add_human_keyframe(third), InitializerService::Added::kTooManyHumans);
+  EXPECT_EQ(s.counters().human_refused_too_many, 1);
+  EXPECT_EQ(s.history_size(103), 0u);
+  EXPECT_EQ(s.add_human_keyframe(stream[10]), InitializerService::Added::kAdded);
+  // Once a human is dropped, another may take its place.
+  s.drop_human(102);
+  EXPECT_EQ(s.add_human_keyframe(third), InitializerService::Added::kAdded);
+  EXPECT_EQ(s.add_human_keyframe(third), InitializerService::Added::kDuplicate);
+
+  o.max_humans = 0;
   EXPECT_THROW(InitializerService{o}, std::invalid_argument);
 }
 

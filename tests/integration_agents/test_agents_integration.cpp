@@ -217,6 +217,35 @@ TEST(Agents, MalformedKeyframesAreRejectedAndCountedAndServiceGoesOn) {
   std::cout << "rejections by reason: " << m["rejected_by_reason"].dump() << "\n";
 }
 
+// One stranger cannot take the initializer down (it used to grow to 2.2 GB and die on
+// 20000x20000 PNG keyframes): images over the size limit, a PNG whose header declares more than
+// its sample says, and more humans than it holds are refused, counted by reason, and the
+// service answers a robot. Its peak memory stays far below one decoded 12000x12000 image held
+// per oversized keyframe (6 x 144 MB).
+TEST(Agents, OversizedAndTooManyHumansAreRefusedAndTheInitializerLives) {
+  const fs::path out = fresh_dir("oversized");
+  const int domain = 40;  // apart from test_domain() (2-9), the cooperation runs (20-39), the DDS tests (100-219)
+  ProcessGroup g;
+  g.spawn(ChildSpec{"initializer",
+                    {(kBin / "parallax-initializer").string(), "--id", "900", "--domain", std::to_string(domain),
+                     "--out", (out / "initializer").string()},
+                    (out / "initializer.log").string()});
+  const int code =
+      run({(kBin / "inject_human").string(), "--domain", std::to_string(domain), "--oversized", "6", "--humans", "20"},
+          out / "inject.log", std::chrono::seconds(90));
+  EXPECT_EQ(code, 0) << "the robot keyframe after the hostile human keyframes was not answered; see " << out;
+  g.terminate_all(std::chrono::seconds(10));
+  const auto m = read_json(out / "initializer" / "metrics.json");
+  const auto& r = m["rejected_by_reason"];
+  EXPECT_EQ(r.value("human_keyframe.intrinsics", 0LL), 6) << r.dump();       // over 4096 px a side
+  EXPECT_EQ(r.value("human_keyframe.image.data", 0LL), 6) << r.dump();       // header declares 12000x12000
+  EXPECT_EQ(r.value("human_keyframe.too many humans", 0LL), 4) << r.dump();  // 20 humans, 16 held
+  EXPECT_EQ(m["human_keyframes"].get<long long>(), 16);
+  EXPECT_EQ(m["updates_sent"].get<long long>(), 1);
+  EXPECT_LT(m["max_rss_mb"].get<double>(), 400.0);
+  std::cout << "initializer peak RSS " << m["max_rss_mb"].get<double>() << " MB; rejections " << r.dump() << "\n";
+}
+
 // An agent whose stdout reader is gone (the launcher killed) does not die of SIGPIPE on its
 // next status line: it carries on, and on SIGTERM it exits normally and writes its metrics.
 TEST(Agents, ClosedStdoutDoesNotKillAnAgent) {

@@ -65,6 +65,11 @@ AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::stri
   cfg.initializer.deterministic_wait_s = i.deterministic_wait_s();
   require(std::isfinite(i.human_grace_s()) && i.human_grace_s() >= 0, path, "initializer.human_grace_s", "must be ≥ 0");
   cfg.initializer.human_grace_s = i.human_grace_s();
+  require(i.history_mb_per_human() >= 1 && i.history_mb_per_human() <= (1 << 20), path,
+          "initializer.history_mb_per_human", "must be in [1, 1048576]");
+  require(i.max_humans() >= 1, path, "initializer.max_humans", "must be ≥ 1");
+  cfg.initializer.service.max_bytes_per_human = static_cast<std::size_t>(i.history_mb_per_human()) << 20;
+  cfg.initializer.service.max_humans = i.max_humans();
 
   const auto dir = std::filesystem::path(path).parent_path();
   auto resolve = [&](const std::string& rel, const std::string& field) {
@@ -113,6 +118,8 @@ proto::AgentConfig to_proto(const AgentConfig& cfg) {
   i->set_corrupt_seed(cfg.initializer.service.corruption.seed);
   i->set_corrupt_min_px(cfg.initializer.service.corruption.min_px);
   i->set_human_grace_s(cfg.initializer.human_grace_s);
+  i->set_history_mb_per_human(static_cast<int>(cfg.initializer.service.max_bytes_per_human >> 20));
+  i->set_max_humans(cfg.initializer.service.max_humans);
   if (!cfg.coop_config.empty()) p.set_coop_config(cfg.coop_config);
   return p;
 }

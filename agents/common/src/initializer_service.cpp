@@ -9,6 +9,8 @@ namespace parallax::initializer {
 InitializerService::InitializerService(ServiceOptions options) : options_(std::move(options)) {
   if (auto err = options_.coop.validate(); !err.empty()) throw std::invalid_argument("coop." + err);
   if (options_.history_per_human < 1) throw std::invalid_argument("history_per_human must be ≥ 1");
+  if (options_.max_humans < 1) throw std::invalid_argument("max_humans must be ≥ 1");
+  if (options_.max_bytes_per_human < 1) throw std::invalid_argument("max_bytes_per_human must be ≥ 1");
   if (options_.max_views < 1) throw std::invalid_argument("max_views must be ≥ 1");
   if (auto err = options_.corruption.validate(); !err.empty()) throw std::invalid_argument(err);
   if (options_.causal && options_.causal_cap_per_human < options_.history_per_human) {
@@ -16,25 +18,63 @@ InitializerService::InitializerService(ServiceOptions options) : options_(std::m
   }
 }
 
-bool InitializerService::add_human_keyframe(HumanKeyframe kf) {
-  auto& h = history_[kf.human_id];
-  for (const auto& held : h) {
-    if (held.kf.seq == kf.seq) {
-      ++counters_.human_duplicates;
-      return false;
+std::size_t InitializerService::held_bytes(const HumanKeyframe& kf, const coop::ViewImage& image) {
+  auto mat = [](const cv::Mat& m) { return m.empty() ? std::size_t{0} : m.total() * m.elemSize(); };
+  const bool shared = !kf.image.empty() && kf.image.data == image.gray.data;
+  return sizeof(HumanKeyframe) + mat(kf.image) + (shared ? 0 : mat(image.gray)) + mat(image.smoothed);
+}
+
+InitializerService::Added InitializerService::add_human_keyframe(HumanKeyframe kf) {
+  auto found = history_.find(kf.human_id);
+  const auto holding = std::count_if(history_.begin(), history_.end(), [](const auto& e) { return !e.second.empty(); });
+  if ((found == history_.end() || found->second.empty()) && holding >= options_.max_humans) {
+    ++counters_.human_refused_too_many;
+    return Added::kTooManyHumans;
+  }
+  if (found != history_.end()) {
+    for (const auto& held : found->second) {
+      if (held.kf.seq == kf.seq) {
+        ++counters_.human_duplicates;
+        return Added::kDuplicate;
+      }
     }
   }
+  auto image = std::make_shared<const coop::ViewImage>(coop::prepare_view_image(kf.image, options_.coop));
+  const std::size_t bytes = held_bytes(kf, *image);
+  if (bytes > options_.max_bytes_per_human) {
+    ++counters_.human_refused_too_large;
+    return Added::kTooLarge;
+  }
+  auto& h = history_[kf.human_id];
   // Keep the history sorted by seq (out-of-order arrival is harmless).
   auto pos = std::upper_bound(h.begin(), h.end(), kf.seq, [](KeyframeSeq s, const Held& x) { return s < x.kf.seq; });
-  auto image = std::make_shared<const coop::ViewImage>(coop::prepare_view_image(kf.image, options_.coop));
-  h.insert(pos, Held{std::move(kf), std::move(image), {}});
+  h.insert(pos, Held{std::move(kf), std::move(image), {}, bytes});
   if (options_.causal) {
     evict_causal();
   } else {
     while (static_cast<int>(h.size()) > options_.history_per_human) h.pop_front();
   }
+  enforce_budget(h);
   ++counters_.human_keyframes;
-  return true;
+  return Added::kAdded;
+}
+
+void InitializerService::enforce_budget(std::deque<Held>& h) {
+  std::size_t total = 0;
+  for (const auto& held : h) total += held.bytes;
+  while (total > options_.max_bytes_per_human && h.size() > 1) {
+    total -= h.front().bytes;
+    h.pop_front();
+    ++counters_.human_budget_dropped;
+  }
+}
+
+std::size_t InitializerService::history_bytes(AgentId human_id) const {
+  const auto it = history_.find(human_id);
+  std::size_t total = 0;
+  if (it != history_.end())
+    for (const auto& held : it->second) total += held.bytes;
+  return total;
 }
 
 void InitializerService::evict_causal() {

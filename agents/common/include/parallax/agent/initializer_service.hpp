@@ -54,12 +54,21 @@ struct ServiceOptions {
   bool causal = false;
   int causal_cap_per_human = 64;       ///< ~1.5 MB each (image + smoothed float copy): ~100 MB per human
   coop::CorruptionOptions corruption;  ///< fault injection (coop/fault_injection.hpp); off by default
+  /// Memory bounds against a stranger (or a misconfigured camera): a human's history is cut to
+  /// max_bytes_per_human (oldest first, as the count cap) and a keyframe alone over it is
+  /// refused; keyframes of humans beyond the first max_humans held are refused. The history
+  /// therefore never holds more than max_humans × max_bytes_per_human.
+  std::size_t max_bytes_per_human = std::size_t{256} << 20;
+  int max_humans = 16;
 };
 
 struct ServiceCounters {
   long long robot_keyframes = 0;
   long long human_keyframes = 0;
   long long human_duplicates = 0;
+  long long human_refused_too_large = 0;  ///< a keyframe alone over max_bytes_per_human
+  long long human_refused_too_many = 0;   ///< from a human beyond max_humans
+  long long human_budget_dropped = 0;     ///< dropped (oldest) to stay within max_bytes_per_human
   long long updates = 0;
   long long no_candidate = 0;    ///< robot keyframes without any human view with a common region
   long long alignments = 0;      ///< views aligned by coop::initialize()
@@ -76,8 +85,12 @@ class InitializerService {
   /// Throws std::invalid_argument when options are invalid (message names the field).
   explicit InitializerService(ServiceOptions options);
 
-  /// Adds a human keyframe; false if (human_id, seq) is already held.
-  bool add_human_keyframe(HumanKeyframe kf);
+  enum class Added { kAdded, kDuplicate, kTooLarge, kTooManyHumans };
+  /// Adds a human keyframe, or says why not: (human_id, seq) already held, the keyframe alone
+  /// over max_bytes_per_human, or a new human while max_humans are held.
+  Added add_human_keyframe(HumanKeyframe kf);
+  /// Bytes the history holds for a human (images, prepared images, the keyframe itself).
+  std::size_t history_bytes(AgentId human_id) const;
   /// Forgets a human (its process vanished).
   void drop_human(AgentId human_id);
   /// Latest stamp held for a human, if any.
@@ -103,7 +116,11 @@ class InitializerService {
     HumanKeyframe kf;
     std::shared_ptr<const coop::ViewImage> image;   ///< prepared once on arrival
     std::map<AgentId, PoseWithCovariance> aligned;  ///< per robot (remember_alignment)
+    std::size_t bytes = 0;                          ///< held_bytes() on arrival
   };
+  static std::size_t held_bytes(const HumanKeyframe& kf, const coop::ViewImage& image);
+  /// Drops a human's oldest keyframes while it holds more than max_bytes_per_human.
+  void enforce_budget(std::deque<Held>& h);
   /// Causal mode: drops each human's keyframes that no known robot can select any more.
   void evict_causal();
 
