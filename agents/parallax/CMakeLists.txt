@@ -3,7 +3,7 @@
 # that tests/launcher can test it directly.
 add_library(parallax_launcher STATIC process_group.cpp progress.cpp launch.cpp evaluate.cpp)
 target_include_directories(parallax_launcher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(parallax_launcher PUBLIC parallax::config parallax::base nlohmann_json::nlohmann_json
+target_link_libraries(parallax_launcher PUBLIC parallax::config parallax::base parallax::dds nlohmann_json::nlohmann_json
                       PRIVATE parallax::report)
 parallax_target_defaults(parallax_launcher)
 

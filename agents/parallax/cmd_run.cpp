@@ -39,6 +39,15 @@ std::string iso_now() {
   return buf;
 }
 
+/// The last non-empty line of an agent's log (its error message when it failed at start).
+std::string last_log_line(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+  return last.empty() ? "(no log: " + path.string() + ")" : last;
+}
+
 struct RunArgs {
   std::string scenario;
   std::string out;
@@ -55,13 +64,15 @@ struct RunArgs {
 
 int run_launcher(const RunArgs& args) {
   const auto scenario = config::load_scenario(args.scenario);
+  // Held until the run ends: a second launcher's probe then sees this domain in use.
+  const DomainClaim claim = claim_domain(args.domain);
   LaunchPlan plan =
       make_plan(scenario, LaunchSettings{
                               .bin_dir = agent_bin_dir(),
                               .run_dir = args.out.empty() ? default_run_dir(scenario) : std::filesystem::path(args.out),
                               .scenario_path = std::filesystem::absolute(args.scenario),
                               .config_path = args.config,
-                              .domain = args.domain >= 0 ? args.domain : default_domain(),
+                              .domain = claim.domain,
                               .solo = args.solo,
                               .deterministic = args.deterministic,
                               .realtime = args.realtime,
@@ -141,6 +152,8 @@ int run_launcher(const RunArgs& args) {
   bool services_stopping = false;
   bool interrupted = false;
   int failures = 0;
+  std::string abort_reason;  // set once: the run is being stopped because of it
+  bool aborting = false;
 
   auto on_line = [&](std::size_t gi, const std::string& line) {
     const std::size_t i = plan_index_of(gi);
@@ -159,8 +172,15 @@ int run_launcher(const RunArgs& args) {
         services_stopping && plan.agents[i].stage == AgentStage::kService && (code == 0 || code == 128 + SIGTERM);
     if (code != 0 && !expected_stop && !interrupted) {
       ++failures;
-      log().error("{} exited with code {} (log: {})", plan.agents[i].name, code,
-                  (plan.run_dir / plan.agents[i].dir / "log.txt").string());
+      const auto log_path = plan.run_dir / plan.agents[i].dir / "log.txt";
+      log().error("{} exited with code {} (log: {})", plan.agents[i].name, code, log_path.string());
+      // An agent refused at start (its id taken on the domain, a bad configuration: exit 2), or
+      // any service failing before the robots start, ends the whole run: robots must not run
+      // against someone else's services or none.
+      if (abort_reason.empty() && (!robots_started || code == kExitUsage)) {
+        abort_reason = plan.agents[i].name + " exited with code " + std::to_string(code) +
+                       (robots_started ? "" : " before the robots started") + ": " + last_log_line(log_path);
+      }
     }
   };
 
@@ -171,6 +191,15 @@ int run_launcher(const RunArgs& args) {
       interrupted = true;
       std::cerr << "\nparallax run: signal " << g_stop_signal.load() << " — stopping every agent\n";
       group.terminate_all(std::chrono::milliseconds(5000));
+      continue;
+    }
+    if (!abort_reason.empty() && !aborting) {
+      aborting = true;
+      group.terminate_all(std::chrono::milliseconds(5000));
+      continue;
+    }
+    if (aborting) {
+      if (!alive) break;
       continue;
     }
     if (!robots_started) {
@@ -198,6 +227,7 @@ int run_launcher(const RunArgs& args) {
 
   manifest["finished"] = iso_now();
   manifest["interrupted"] = interrupted;
+  if (!abort_reason.empty()) manifest["stopped_because"] = abort_reason;
   nlohmann::json agents = nlohmann::json::array();
   for (std::size_t i = 0; i < plan.agents.size(); ++i) {
     const auto& a = plan.agents[i];
@@ -213,6 +243,11 @@ int run_launcher(const RunArgs& args) {
   {
     std::ofstream out(plan.run_dir / "run.json");
     out << manifest.dump(2) << "\n";
+  }
+  if (aborting) {
+    std::cerr << "parallax run: stopped the run: " << abort_reason << "\n"
+              << "run folder (not evaluated): " << plan.run_dir.string() << "\n";
+    return kExitFailure;
   }
   if (interrupted) {
     std::cerr << "parallax run: interrupted; partial run folder " << plan.run_dir.string() << "\n";
@@ -239,7 +274,8 @@ const CommandRegistrar kRun{Command{
                    "Repeatable results: robots wait (bounded) for each keyframe's update; humans publish ahead");
       sub.add_flag("--realtime", args->realtime,
                    "Pace every agent at the scenario's frame rate (default: as fast as possible)");
-      sub.add_option("--domain", args->domain, "DDS domain id (default: derived from the process id, 1..200)")
+      sub.add_option("--domain", args->domain,
+                     "DDS domain id; refused if anyone is on it (default: a free one in 1..200, found by discovery)")
           ->check(CLI::Range(0, 232));
       sub.add_option("--frames", args->frames, "Limit every agent to its first N frames (0: all)")
           ->check(CLI::NonNegativeNumber);

@@ -4,7 +4,12 @@
 
 #include <algorithm>
 #include <ctime>
+#include <numeric>
+#include <random>
 #include <stdexcept>
+
+#include "parallax/base/errors.hpp"
+#include "parallax/base/log.hpp"
 
 namespace parallax::cli {
 
@@ -23,8 +28,33 @@ std::filesystem::path default_run_dir(const config::ScenarioFile& scenario) {
   return std::filesystem::path("runs") / (name + "-" + buf);
 }
 
-int default_domain() {
-  return 1 + static_cast<int>(getpid() % 200);
+std::vector<int> domain_candidates(std::uint32_t seed) {
+  std::vector<int> order(200);
+  std::iota(order.begin(), order.end(), 1);
+  std::shuffle(order.begin(), order.end(), std::mt19937(seed));
+  return order;
+}
+
+DomainClaim claim_domain(int requested, std::chrono::milliseconds discovery, std::uint32_t seed) {
+  auto try_domain = [&](int d, std::size_t* others) {
+    DomainClaim c{d, std::make_unique<dds::Participant>(d)};
+    *others = c.holder->count_other_participants(discovery);
+    return c;
+  };
+  std::size_t others = 0;
+  if (requested >= 0) {
+    DomainClaim c = try_domain(requested, &others);
+    if (others > 0)
+      throw ConfigError("DDS domain " + std::to_string(requested) + " is in use: " + std::to_string(others) +
+                        " other participant(s) on it (another run?); give another --domain, or none to get a free one");
+    return c;
+  }
+  for (const int d : domain_candidates(seed != 0 ? seed : static_cast<std::uint32_t>(getpid()))) {
+    DomainClaim c = try_domain(d, &others);
+    if (others == 0) return c;
+    log().info("DDS domain {} is in use ({} participants): trying another", d, others);
+  }
+  throw ConfigError("every DDS domain in 1..200 is in use; give one with --domain");
 }
 
 LaunchPlan make_plan(const config::ScenarioFile& scenario, const LaunchSettings& s) {

@@ -1,14 +1,17 @@
 #pragma once
 /// The launcher's plan: which processes `parallax run` starts for a scenario, with which
 /// command lines, in which order, and where each writes (docs/run_folder.md).
+#include <chrono>
 #include <filesystem>
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "parallax/config/scenario.hpp"
+#include "parallax/dds/entity.hpp"
 
 namespace parallax::cli {
 
@@ -51,8 +54,21 @@ LaunchPlan make_plan(const config::ScenarioFile& scenario, const LaunchSettings&
 std::filesystem::path agent_bin_dir();
 /// runs/<scenario name>-<UTC yyyymmdd-HHMMSS> under the current directory.
 std::filesystem::path default_run_dir(const config::ScenarioFile& scenario);
-/// A domain id in 1..200 derived from the process id (keeps concurrent runs apart).
-int default_domain();
+/// A DDS domain for one run, held by a participant of the launcher for as long as the claim
+/// lives, so that another launcher's probe sees it in use even before any agent has started.
+struct DomainClaim {
+  int domain = -1;
+  std::unique_ptr<dds::Participant> holder;
+};
+/// `requested` ≥ 0: that domain, or ConfigError when other participants are on it (another
+/// run, or anything else). `requested` < 0: the first domain in 1..200 on which discovery
+/// finds no one within `discovery`, tried in the order domain_candidates(seed) (seed: the
+/// process id by default, so that two launchers starting together part ways). ConfigError
+/// when all are in use.
+DomainClaim claim_domain(int requested, std::chrono::milliseconds discovery = std::chrono::milliseconds(1000),
+                         std::uint32_t seed = 0);
+/// 1..200 in an order drawn from `seed`.
+std::vector<int> domain_candidates(std::uint32_t seed);
 
 /// Evaluates the run folder (report.json, report.html) and returns the per-agent summary rows.
 nlohmann::json evaluate_and_summarize(const std::filesystem::path& run_dir);

@@ -224,7 +224,8 @@ TEST(Agents, MalformedKeyframesAreRejectedAndCountedAndServiceGoesOn) {
 // per oversized keyframe (6 x 144 MB).
 TEST(Agents, OversizedAndTooManyHumansAreRefusedAndTheInitializerLives) {
   const fs::path out = fresh_dir("oversized");
-  const int domain = 40;  // apart from test_domain() (2-9), the cooperation runs (20-39), the DDS tests (100-219)
+  const int domain = 40;  // 40-49: apart from test_domain() (2-9), the cooperation runs (20-39), the launcher test
+                          // (50-99), the DDS tests (100-219)
   ProcessGroup g;
   g.spawn(ChildSpec{"initializer",
                     {(kBin / "parallax-initializer").string(), "--id", "900", "--domain", std::to_string(domain),
@@ -402,6 +403,56 @@ TEST(Agents, AgentIdUsedTwiceIsRefused) {
   std::ifstream log(out / "second.log");
   const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("already used"), std::string::npos) << text;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Two runs on one domain used to mix (run A's initializer served run B's robot): a launcher now
+// refuses a domain someone is on, before it starts anything.
+TEST(Agents, RunOnADomainInUseIsRefusedBeforeAnythingStarts) {
+  const fs::path out = fresh_dir("busy_domain");
+  const int domain = 41;  // see the oversized-human test
+  ProcessGroup g;
+  g.spawn(ChildSpec{"other run's initializer",
+                    {(kBin / "parallax-initializer").string(), "--id", "3", "--domain", std::to_string(domain)},
+                    (out / "other.log").string()});
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const int code = run({(kBin / "parallax").string(), "run", (kSource / "deploy/scenarios/two_robots.pbtxt").string(),
+                        "--domain", std::to_string(domain), "--frames", "20", "--out", (out / "run").string()},
+                       out / "launcher.log", std::chrono::seconds(60));
+  g.terminate_all();
+  EXPECT_EQ(code, 2);
+  const std::string log = read_text(out / "launcher.log");
+  EXPECT_NE(log.find("DDS domain 41 is in use"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out / "run" / "robot-1")) << "an agent was started";
+}
+
+// An agent refused at start (here: a configuration only the agents read) stops the whole run
+// with one error naming it, before the robots start (they used to be started regardless).
+TEST(Agents, AnAgentRefusedAtStartStopsTheWholeRun) {
+  const fs::path out = fresh_dir("refused_agent");
+  {
+    std::ofstream cfg(out / "agents.pbtxt");
+    cfg << "initializer { max_humans: 0 }\n";
+  }
+  const int code =
+      run({(kBin / "parallax").string(), "run", (kSource / "deploy/scenarios/two_robots.pbtxt").string(), "--domain",
+           "42", "--frames", "20", "--config", (out / "agents.pbtxt").string(), "--out", (out / "run").string()},
+          out / "launcher.log", std::chrono::seconds(60));
+  EXPECT_EQ(code, 1);
+  const std::string log = read_text(out / "launcher.log");
+  EXPECT_NE(log.find("stopped the run: "), std::string::npos) << log;
+  EXPECT_NE(log.find("max_humans"), std::string::npos) << log;
+  const auto manifest = read_json(out / "run" / "run.json");
+  EXPECT_TRUE(manifest.contains("stopped_because")) << manifest.dump();
+  for (const auto& a : manifest["agents"]) {
+    if (a["role"] == "robot") {
+      EXPECT_EQ(a["exit_code"].get<int>(), -1) << a["name"] << " was started";
+    }
+  }
 }
 
 }  // namespace

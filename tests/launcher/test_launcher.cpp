@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -13,6 +14,8 @@
 #include "launch.hpp"
 #include "process_group.hpp"
 #include "progress.hpp"
+
+#include "parallax/base/errors.hpp"
 
 namespace parallax::cli {
 namespace {
@@ -189,6 +192,38 @@ TEST(LaunchPlan, StartsServicesFirstAndSoloTwins) {
   EXPECT_EQ(humans, 1);
   EXPECT_EQ(robots, 4);  // two robots, each cooperative and solo
   EXPECT_EQ(solo, 2);
+}
+
+// Runs cannot collide: a launcher takes a domain no one is on. Another participant (as another
+// run's launcher or agent would be) on the first candidate sends it to a later one, and an
+// explicitly requested busy domain is refused with the reason.
+TEST(LaunchPlan, ClaimsADomainNoOneIsOn) {
+  // A seed whose first candidate is in 50..99, a range no other test uses by design.
+  std::uint32_t seed = 1;
+  while (domain_candidates(seed)[0] < 50 || domain_candidates(seed)[0] > 99) ++seed;
+  const int busy = domain_candidates(seed)[0];
+  const auto order = domain_candidates(seed);
+  EXPECT_EQ(order.size(), 200u);
+  EXPECT_EQ(std::set<int>(order.begin(), order.end()).size(), 200u);
+  EXPECT_EQ(*std::min_element(order.begin(), order.end()), 1);
+  EXPECT_EQ(*std::max_element(order.begin(), order.end()), 200);
+  {
+    const DomainClaim free_claim = claim_domain(-1, std::chrono::milliseconds(500), seed);
+    EXPECT_EQ(free_claim.domain, busy) << "nobody on it yet: the first candidate";
+  }
+  dds::Participant other(busy);
+  const DomainClaim claim = claim_domain(-1, std::chrono::milliseconds(500), seed);
+  EXPECT_NE(claim.domain, busy);
+  ASSERT_TRUE(claim.holder);
+  EXPECT_EQ(claim.holder->domain_id(), claim.domain);
+  EXPECT_EQ(claim.holder->count_other_participants(std::chrono::milliseconds(200)), 0u);
+  try {
+    claim_domain(busy, std::chrono::milliseconds(500));
+    ADD_FAILURE() << "a busy requested domain was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("DDS domain " + std::to_string(busy) + " is in use"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -59,6 +59,31 @@ Qos partition_qos(const std::vector<std::string>& partitions) {
 Participant::Participant(dds_domainid_t domain, const Qos* qos)
     : Entity(create_participant(domain, qos)), domain_(domain) {}
 
+std::size_t Participant::count_other_participants(std::chrono::milliseconds wait) const {
+  const Entity reader(check(dds_create_reader(handle(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
+                            "dds_create_reader(DCPSParticipant)"));
+  dds_guid_t own;
+  check(dds_get_guid(handle(), &own), "dds_get_guid");
+  std::this_thread::sleep_for(wait);
+  std::size_t others = 0;
+  constexpr std::size_t kBatch = 64;
+  void* buf[kBatch] = {};
+  dds_sample_info_t info[kBatch];
+  while (true) {
+    const dds_return_t n = dds_take(reader.handle(), buf, info, kBatch, kBatch);
+    check(n, "dds_take(DCPSParticipant)");
+    if (n == 0) break;
+    for (dds_return_t i = 0; i < n; ++i) {
+      const auto* p = static_cast<const dds_builtintopic_participant_t*>(buf[i]);
+      if (info[i].valid_data && info[i].instance_state == DDS_IST_ALIVE &&
+          std::memcmp(p->key.v, own.v, sizeof own.v) != 0)
+        ++others;
+    }
+    dds_return_loan(reader.handle(), buf, n);
+  }
+  return others;
+}
+
 Publisher::Publisher(const Participant& p, const std::vector<std::string>& partitions)
     : Entity(check(
           dds_create_publisher(p.handle(), partitions.empty() ? nullptr : partition_qos(partitions).get(), nullptr),

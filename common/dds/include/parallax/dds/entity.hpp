@@ -24,6 +24,7 @@
 /// handles are InstanceHandle, wait-set tokens AttachToken, and the waits return a status
 /// (AckStatus, bool for matches) instead of a return code.
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -97,6 +98,9 @@ class Participant : public Entity {
   /// element, no such interface, domain id without free ports...).
   explicit Participant(dds_domainid_t domain, const Qos* qos = nullptr);
   dds_domainid_t domain_id() const { return domain_; }
+  /// Participants on this domain other than this one that discovery has found within `wait`
+  /// (the DCPSParticipant built-in topic): how a launcher tells a domain in use.
+  std::size_t count_other_participants(std::chrono::milliseconds wait) const;
 
  private:
   dds_domainid_t domain_;
