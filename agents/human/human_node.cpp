@@ -50,8 +50,10 @@ int HumanNode::run() {
   KeyframeSeq seq = 0;
   Mat6 last_cov = Mat6::Zero();
   long long frames = 0, no_pose = 0;
+  std::int64_t skipped = 0;
   while (!shutdown_.requested()) {
-    auto frame = source_->next();
+    auto frame = dataset::next_readable(*source_, &skipped,
+                                        [](const std::string& why) { log().warn("skipped a frame: {}", why); });
     if (!frame) break;
     ++frames;
     if (!stamp0) stamp0 = frame->stamp;
@@ -91,6 +93,8 @@ int HumanNode::run() {
     st.bytes_sent = static_cast<long long>(writer_.bytes_written());
     status_.publish();
   }
+  if (frames == 0 && skipped > 0)
+    throw ConfigError(source_->describe() + ": no frame could be read (" + std::to_string(skipped) + " unreadable)");
   const auto wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (no_pose > 0) log().warn("{} frames had no known pose and were not published", no_pose);
 
@@ -117,6 +121,7 @@ int HumanNode::run() {
     j["frames"] = frames;
     j["keyframes_sent"] = keyframes.size();
     j["frames_without_pose"] = no_pose;
+    j["frames_skipped"] = skipped;  // unreadable (missing or truncated image)
     j["duration_s"] = wall_s;
     j["sequence_s"] = stamp0 && !reported.empty() ? to_seconds(reported.back().stamp - *stamp0) : 0.0;
     j["bytes_sent"] = {{dds::kHumanKeyframeTopic, writer_.bytes_written()}};

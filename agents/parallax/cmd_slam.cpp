@@ -133,8 +133,9 @@ int run_slam(const SlamArgs& a) {
       a.frames > 0 ? std::min<std::int64_t>(a.frames, source->size().value_or(a.frames)) : source->size().value_or(-1);
   Progress progress(total);
   const auto t0 = std::chrono::steady_clock::now();
-  std::int64_t n = 0;
-  while (auto f = source->next()) {
+  std::int64_t n = 0, skipped = 0;
+  auto on_skip = [](const std::string& why) { log().warn("skipped a frame: {}", why); };
+  while (auto f = dataset::next_readable(*source, &skipped, on_skip)) {
     if (a.frames > 0 && n >= a.frames) break;
     ++n;
     if (!slam) {
@@ -153,13 +154,17 @@ int run_slam(const SlamArgs& a) {
     if (st.accepted) progress.update(st.frame, st.predicted, st.time_ms);
   }
   progress.done();
-  if (!slam) throw ConfigError(a.dataset.empty() ? a.scenario : a.dataset, "no frames");
+  if (!slam)
+    throw ConfigError(
+        a.dataset.empty() ? a.scenario : a.dataset,
+        skipped > 0 ? "no frame could be read (" + std::to_string(skipped) + " unreadable)" : "no frames");
   slam::RunSummary summary;
   summary.agent = agent_name;
   summary.mode = "solo";
   summary.duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  recorder.write(*slam, summary);
+  recorder.write(*slam, summary, {{"frames_skipped", skipped}});
   const auto& k = slam->counters();
+  if (skipped > 0) log().warn("slam: {} unreadable frames skipped", skipped);
   log().info("slam: {} frames ({} rejected), {} landmarks created, {} in the map, {:.1f} s → {}", k.frames_accepted,
              k.frames_rejected, k.features_created, slam->state().feature_count(), summary.duration_s, a.out);
   return kExitOk;

@@ -171,12 +171,13 @@ int RobotNode::run() {
 
   const auto wall0 = std::chrono::steady_clock::now();
   std::optional<TimestampNs> stamp0;
-  std::int64_t frames = 0, rejected_frames = 0;
+  std::int64_t frames = 0, rejected_frames = 0, skipped_frames = 0;
   double fps = 0.0;
   auto fps_t0 = std::chrono::steady_clock::now();
   std::int64_t fps_frames = 0;
   while (!shutdown_.requested()) {
-    auto frame = source_->next();
+    auto frame = dataset::next_readable(*source_, &skipped_frames,
+                                        [](const std::string& why) { log().warn("skipped a frame: {}", why); });
     if (!frame) break;
     if (!stamp0) stamp0 = frame->stamp;
     if (options_.realtime) {
@@ -235,6 +236,9 @@ int RobotNode::run() {
     status_->extra()["fps"] = fps;
     status_->publish();
   }
+  if (frames == 0 && skipped_frames > 0)
+    throw ConfigError(source_->describe() + ": no frame could be read (" + std::to_string(skipped_frames) +
+                      " unreadable)");
   // Collect the updates still in flight (bounded) so the last keyframes count too.
   const auto drain_until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
   while (transport_ && !awaiting_.empty() && initializer_matched() && std::chrono::steady_clock::now() < drain_until &&
@@ -248,6 +252,7 @@ int RobotNode::run() {
   j["id"] = options_.id;
   j["frames"] = frames;
   j["frames_rejected"] = rejected_frames;
+  j["frames_skipped"] = skipped_frames;  // unreadable (missing or truncated image): consumed, not processed
   j["keyframes_sent"] = keyframes_sent_;
   j["updates_applied"] = updates_applied_;
   j["updates_duplicate"] = updates_duplicate_;

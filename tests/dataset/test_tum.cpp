@@ -293,6 +293,39 @@ TEST(TumDataset, UnreadableImageAndWrongSizeAreErrors) {
   EXPECT_FALSE(src2.next());
 }
 
+// A missing, a truncated and an undecodable image among good ones: next_readable() skips and
+// counts exactly those (the docs promise the frame is consumed), the good frames come in order.
+TEST(TumDataset, UnreadableFramesAreSkippedAndCounted) {
+  const auto dir = fresh_dir();
+  const auto cam = small_camera();
+  {
+    TumDatasetWriter w(dir, cam);
+    for (const auto& f : make_frames(6, cam)) w.write(f);
+  }
+  const auto list = read_file_list(dir / "rgb.txt");
+  fs::remove(dir / list[1].path);
+  {
+    const std::string png = read_text(dir / list[3].path);
+    write_text(dir / list[3].path, png.substr(0, png.size() / 2));  // truncated
+  }
+  write_text(dir / list[4].path, "this is not a png");
+  TumDatasetSource src(dir);
+  std::int64_t skipped = 0;
+  std::vector<std::string> reasons;
+  std::vector<std::int64_t> read;
+  while (auto f = next_readable(src, &skipped, [&](const std::string& why) { reasons.push_back(why); }))
+    read.push_back(f->index);
+  EXPECT_EQ(read, (std::vector<std::int64_t>{0, 2, 5}));
+  EXPECT_EQ(skipped, 3);
+  ASSERT_EQ(reasons.size(), 3u);
+  EXPECT_THAT(reasons[0], HasSubstr((dir / list[1].path).string()));
+  EXPECT_THAT(reasons[1], StartsWith((dir / "rgb.txt").string() + ":" + std::to_string(list[3].line) + ": "));
+  // A wrong image size is not a skipped frame: the camera file is wrong for the dataset.
+  ASSERT_TRUE(cv::imwrite((dir / list[0].path).string(), cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))));
+  TumDatasetSource again(dir);
+  EXPECT_THROW(next_readable(again, &skipped), ConfigError);
+}
+
 TEST(TumDataset, MissingCameraFileOrFolderIsConfigError) {
   const auto dir = fresh_dir();
   EXPECT_THAT(config_error_of([&] { TumDatasetSource s(dir / "nope"); }), HasSubstr("dataset folder does not exist"));

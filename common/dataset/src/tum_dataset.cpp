@@ -105,7 +105,7 @@ std::optional<Frame> TumDatasetSource::next() {
   ++pos_;  // a bad frame is consumed: a caller may catch, count it and continue
   f.gray = read_gray_image(image);
   if (f.gray.empty()) {
-    throw ConfigError(at_line(dir_ / "rgb.txt", e.line), "image '" + image.string() + "' is missing or unreadable");
+    throw UnreadableFrame(at_line(dir_ / "rgb.txt", e.line), "image '" + image.string() + "' is missing or unreadable");
   }
   const auto& k = camera_.intrinsics;
   if (f.gray.cols != k.width || f.gray.rows != k.height) {
@@ -125,7 +125,7 @@ std::optional<Frame> TumDatasetSource::next() {
       try {
         f.depth = read_depth_image(dir_ / best->path);
       } catch (const std::runtime_error& err) {
-        throw ConfigError(at_line(dir_ / "depth.txt", best->line), err.what());
+        throw UnreadableFrame(at_line(dir_ / "depth.txt", best->line), err.what());
       }
       if (f.depth.size() != f.gray.size()) {
         throw ConfigError(at_line(dir_ / "depth.txt", best->line), "depth image size differs from the rgb image size");

@@ -5,13 +5,17 @@
 ///    parallax::sim (the built-in default source of every command);
 ///  * VideoSource (video_source.hpp) — a video file or a live camera through cv::VideoCapture.
 /// Sources throw ConfigError for bad input (naming file and line) and std::runtime_error for
-/// I/O failures; next() returns nullopt at the end of the sequence.
+/// I/O failures; next() returns nullopt at the end of the sequence. One frame that cannot be
+/// read (its image missing, truncated or undecodable) is UnreadableFrame, and is consumed:
+/// next_readable() skips and counts such frames.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
 #include <opencv2/core/mat.hpp>
 
+#include "parallax/base/errors.hpp"
 #include "parallax/config/camera_file.hpp"
 #include "parallax/geometry/se3.hpp"
 #include "parallax/types/keyframe.hpp"
@@ -45,5 +49,16 @@ class FrameSource {
   /// One line for logs ("TUM dataset /data/fr1_xyz (798 frames)").
   virtual std::string describe() const = 0;
 };
+
+/// One frame of a sequence could not be read; the source has consumed it and can go on.
+class UnreadableFrame : public ConfigError {
+ public:
+  using ConfigError::ConfigError;
+};
+
+/// source.next(), skipping the frames it cannot read: each is passed to `on_skip` (its
+/// message, naming file and line) and counted in `*skipped`. Any other error propagates.
+std::optional<Frame> next_readable(FrameSource& source, std::int64_t* skipped,
+                                   const std::function<void(const std::string&)>& on_skip = {});
 
 }  // namespace parallax::dataset

@@ -1,0 +1,72 @@
+// `parallax slam --dataset` on a dataset rendered by `parallax sim`, with images damaged on
+// disk: an unreadable frame is skipped and counted (it used to abort the run and leave the
+// output folder empty), a dataset with no readable frame is an error naming it (exit 2).
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include "parallax/dataset/tum.hpp"
+
+namespace parallax {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path out_dir(const std::string& name) {
+  const fs::path d = fs::path(PARALLAX_TEST_OUTPUT_DIR) / "cli" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int parallax(const std::string& args, const fs::path& log) {
+  const std::string cmd =
+      (fs::path(PARALLAX_BIN_DIR) / "parallax").string() + " " + args + " > " + log.string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(CliSlam, UnreadableFramesAreSkippedAndCountedNotFatal) {
+  const fs::path dir = out_dir("slam_damaged");
+  const std::string scenario = std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt";
+  ASSERT_EQ(parallax("sim --scenario " + scenario + " --agent robot-1 --frames 30 --out " + (dir / "sim").string(),
+                     dir / "sim.log"),
+            0)
+      << slurp(dir / "sim.log");
+  const fs::path data = dir / "sim" / "robot-1";
+  const auto list = dataset::read_file_list(data / "rgb.txt");
+  ASSERT_EQ(list.size(), 30u);
+  fs::remove(data / list[10].path);  // missing
+  const std::string png = slurp(data / list[20].path);
+  std::ofstream(data / list[20].path, std::ios::binary | std::ios::trunc) << png.substr(0, png.size() / 3);  // cut
+
+  const int code = parallax("slam --dataset " + data.string() + " --out " + (dir / "out").string(), dir / "slam.log");
+  const std::string log = slurp(dir / "slam.log");
+  ASSERT_EQ(code, 0) << log;
+  EXPECT_NE(log.find((data / list[10].path).string()), std::string::npos) << log;  // each skip is named
+  EXPECT_NE(log.find((data / list[20].path).string()), std::string::npos) << log;
+  std::ifstream m(dir / "out" / "metrics.json");
+  const auto metrics = nlohmann::json::parse(m);
+  EXPECT_EQ(metrics["frames_skipped"].get<long long>(), 2);
+  EXPECT_EQ(metrics["frames"].get<long long>(), 28) << metrics.dump();
+  EXPECT_GT(fs::file_size(dir / "out" / "trajectory.txt"), 0u);
+
+  // Nothing readable: an error naming the dataset, exit 2.
+  for (const auto& e : list) fs::remove(data / e.path);
+  EXPECT_EQ(parallax("slam --dataset " + data.string() + " --out " + (dir / "out2").string(), dir / "none.log"), 2);
+  EXPECT_NE(slurp(dir / "none.log").find("no frame could be read (30 unreadable)"), std::string::npos)
+      << slurp(dir / "none.log");
+}
+
+}  // namespace
+}  // namespace parallax
