@@ -3,6 +3,7 @@
 
 #include "command.hpp"
 
+#include "parallax/base/errors.hpp"
 #include "parallax/eval/alignment.hpp"
 #include "parallax/report/report.hpp"
 
@@ -41,7 +42,12 @@ const CommandRegistrar kEval{Command{
         const report::RunSummary s = report::evaluate_run(args->run_dir, args->out_dir, args->options);
         std::cout << s.text();
         std::cout << "wrote " << s.report_json.string() << "\n";
-        return 0;
+        if (!s.errors.empty()) {
+          std::cerr << "parallax eval: " << s.errors.size()
+                    << " error(s): results of this run are lost (listed above and in the report)\n";
+          return kExitFailure;
+        }
+        return kExitOk;
       };
     }}};
 

@@ -300,6 +300,29 @@ TEST(Report, CliExitCodes) {
   EXPECT_EQ(WEXITSTATUS(rc), 0) << slurp(log);
   EXPECT_TRUE(fs::exists(out / "report.html"));
   EXPECT_NE(slurp(log).find("robot-1 (coop): ATE"), std::string::npos) << slurp(log);
+
+  // A result file cut mid-row, or a required file gone: the report is still written, the error
+  // named, and the exit code says results are lost (it used to be 0).
+  for (const char* damage : {"cut", "gone"}) {
+    test::RunFixture g;
+    g.dir = out_dir(std::string("cli_run_") + damage);
+    g.robots = 1;
+    test::write_run_folder(g);
+    const fs::path map = g.dir / "robot-1" / "map.csv";
+    ASSERT_TRUE(fs::exists(map));
+    if (std::string(damage) == "cut") {
+      const std::string text = slurp(map);
+      std::ofstream(map, std::ios::trunc) << text.substr(0, text.size() - 7);
+    } else {
+      fs::remove(map);
+    }
+    rc = std::system((exe.string() + " eval " + g.dir.string() + " > " + log + " 2>&1").c_str());
+    ASSERT_TRUE(WIFEXITED(rc));
+    EXPECT_EQ(WEXITSTATUS(rc), 1) << damage << ": " << slurp(log);
+    EXPECT_NE(slurp(log).find("robot-1/map.csv"), std::string::npos) << slurp(log);
+    EXPECT_NE(slurp(log).find("error(s): results of this run are lost"), std::string::npos) << slurp(log);
+    EXPECT_TRUE(fs::exists(g.dir / "report.html"));
+  }
 }
 
 }  // namespace

@@ -187,12 +187,17 @@ std::string render_html(const Page& page) {
   if (r.problems_size() == 0) {
     h += "<p class=\"ok\">Every expected file was present and well-formed.</p>\n";
   } else {
-    h += "<div class=\"problems\"><p><b>" + std::to_string(r.problems_size()) +
-         " problem(s)</b> — the rest of the run is evaluated and drawn below.</p>\n<table id=\"problem-table\"><tr><th "
-         "class=\"l\">file</th><th>line</th><th class=\"l\">reason</th></tr>\n";
+    int errors = 0;
+    for (const auto& p : r.problems()) errors += p.error();
+    h += "<div class=\"problems\"><p><b>" + std::to_string(r.problems_size()) + " problem(s), " +
+         std::to_string(errors) +
+         " of them errors</b> (results lost: a file missing, unreadable or cut, an agent failed) — the rest of the run "
+         "is evaluated and drawn below.</p>\n<table id=\"problem-table\"><tr><th class=\"l\">file</th><th>line</th><th "
+         "class=\"l\">kind</th><th class=\"l\">reason</th></tr>\n";
     for (const auto& p : r.problems()) {
       h += "<tr>" + td("<code>" + escape(p.file()) + "</code>", true) +
-           td(p.has_line() ? std::to_string(p.line()) : "") + td(escape(p.reason()), true) + "</tr>\n";
+           td(p.has_line() ? std::to_string(p.line()) : "") + td(p.error() ? "error" : "note", true) +
+           td(escape(p.reason()), true) + "</tr>\n";
     }
     h += "</table></div>\n";
   }

@@ -153,7 +153,12 @@ std::string RunSummary::text() const {
     o << "\n";
   }
   o << problems.size() << " problem(s)";
-  if (!problems.empty()) o << ", first: " << problems.front();
+  if (!errors.empty()) {
+    o << ", " << errors.size() << " of them errors (results lost: a file missing, unreadable or cut, an agent failed):";
+    for (const auto& e : errors) o << "\n  " << e;
+  } else if (!problems.empty()) {
+    o << ", first: " << problems.front();
+  }
   o << "\nreport: " << report_html.string() << "\n";
   return o.str();
 }
@@ -583,7 +588,9 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
     pp->set_file(p.file);
     pp->set_reason(p.reason);
     if (p.line) pp->set_line(p.line);
+    pp->set_error(p.error);
     summary.problems.push_back(p.file + (p.line ? ":" + std::to_string(p.line) : "") + ": " + p.reason);
+    if (p.error) summary.errors.push_back(summary.problems.back());
   }
   page.match_png = run.match_png;
   rep.set_match_image(!run.match_png.empty());

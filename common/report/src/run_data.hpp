@@ -20,12 +20,19 @@ struct Problem {
   std::string file;  ///< relative to the run folder
   std::string reason;
   std::size_t line = 0;
+  /// Results are lost: a required file missing, a file unreadable, rows rejected or cut, an
+  /// agent that failed. Otherwise a note (something not judged, a fallback criterion).
+  bool error = false;
 };
 
 class ProblemList {
  public:
+  /// A note (see Problem::error).
   void add(std::string file, std::string reason, std::size_t line = 0) {
-    items_.push_back({std::move(file), std::move(reason), line});
+    items_.push_back({std::move(file), std::move(reason), line, false});
+  }
+  void add_error(std::string file, std::string reason, std::size_t line = 0) {
+    items_.push_back({std::move(file), std::move(reason), line, true});
   }
   /// Rejected rows of one file: the first `max_listed` individually, then a count.
   void add_rows(const std::string& file, const std::vector<eval::RowProblem>& rows, std::size_t max_listed = 5);

@@ -17,10 +17,10 @@ using nlohmann::json;
 
 void ProblemList::add_rows(const std::string& file, const std::vector<eval::RowProblem>& rows, std::size_t max_listed) {
   for (std::size_t i = 0; i < rows.size() && i < max_listed; ++i)
-    add(file, "row rejected: " + rows[i].reason, rows[i].line);
+    add_error(file, "row rejected: " + rows[i].reason, rows[i].line);
   if (rows.size() > max_listed) {
-    add(file, std::to_string(rows.size() - max_listed) + " more rows rejected (" + std::to_string(rows.size()) +
-                  " in total)");
+    add_error(file, std::to_string(rows.size() - max_listed) + " more rows rejected (" + std::to_string(rows.size()) +
+                        " in total)");
   }
 }
 
@@ -41,11 +41,18 @@ class Loader {
     return msg;
   }
 
-  /// Runs `f` if `path` exists; a missing file or any exception becomes a problem.
+  enum class Need { kRequired, kOptional };
+  /// Runs `f` if `path` exists; a missing file or any exception becomes a problem: an error,
+  /// except an optional file's absence (a note).
   template <class F>
-  bool load(const fs::path& path, const std::string& why_needed, F&& f) {
+  bool load(const fs::path& path, const std::string& why_needed, F&& f, Need need = Need::kRequired) {
     if (!fs::exists(path)) {
-      run_.problems.add(rel(path), "missing" + (why_needed.empty() ? std::string() : " (" + why_needed + ")"));
+      std::string reason = "missing" + (why_needed.empty() ? std::string() : " (" + why_needed + ")");
+      if (need == Need::kRequired) {
+        run_.problems.add_error(rel(path), std::move(reason));
+      } else {
+        run_.problems.add(rel(path), std::move(reason));
+      }
       return false;
     }
     try {
@@ -56,7 +63,7 @@ class Loader {
       // ConfigError messages start with the file name; keep only the reason.
       const std::string r = rel(path);
       if (msg.rfind(r + ": ", 0) == 0) msg = msg.substr(r.size() + 2);
-      run_.problems.add(r, msg);
+      run_.problems.add_error(r, msg);
       return false;
     }
   }
@@ -69,19 +76,20 @@ class Loader {
     try {
       j = json::parse(ss.str());
     } catch (const json::parse_error& e) {
-      run_.problems.add("run.json", std::string("not valid JSON (") + e.what() + "); agent folders found by name");
+      run_.problems.add_error("run.json",
+                              std::string("not valid JSON (") + e.what() + "); agent folders found by name");
       discover_agents();
       return;
     }
     if (!j.is_object()) {
-      run_.problems.add("run.json", "not a JSON object; agent folders found by name");
+      run_.problems.add_error("run.json", "not a JSON object; agent folders found by name");
       discover_agents();
       return;
     }
     auto str = [&](const json& o, const char* k, const std::string& ctx) -> std::string {
       if (!o.contains(k)) return {};
       if (!o[k].is_string()) {
-        run_.problems.add("run.json", ctx + "field '" + k + "' is not a string");
+        run_.problems.add_error("run.json", ctx + "field '" + k + "' is not a string");
         return {};
       }
       return o[k].get<std::string>();
@@ -91,7 +99,7 @@ class Loader {
     run_.finished = str(j, "finished", "");
     if (j.contains("solo") && j["solo"].is_boolean()) run_.solo = j["solo"].get<bool>();
     if (!j.contains("agents") || !j["agents"].is_array()) {
-      run_.problems.add("run.json", "no 'agents' array; agent folders found by name");
+      run_.problems.add_error("run.json", "no 'agents' array; agent folders found by name");
       discover_agents();
       return;
     }
@@ -99,7 +107,7 @@ class Loader {
     for (const auto& a : j["agents"]) {
       const std::string ctx = "agents[" + std::to_string(k++) + "]: ";
       if (!a.is_object()) {
-        run_.problems.add("run.json", ctx + "not an object");
+        run_.problems.add_error("run.json", ctx + "not an object");
         continue;
       }
       AgentEntry e;
@@ -112,8 +120,8 @@ class Loader {
       if (e.name.empty()) e.name = e.dir;
       if (e.dir.empty()) e.dir = e.name;
       if (e.name.empty() || (e.role != "robot" && e.role != "human" && e.role != "initializer")) {
-        run_.problems.add("run.json",
-                          ctx + "needs a name/dir and role robot, human or initializer (got role '" + e.role + "')");
+        run_.problems.add_error(
+            "run.json", ctx + "needs a name/dir and role robot, human or initializer (got role '" + e.role + "')");
         continue;
       }
       if (e.role == "robot" && e.mode.empty()) e.mode = e.name.ends_with("-solo") ? "solo" : "coop";
@@ -175,7 +183,7 @@ class Loader {
         if (j[k].is_number_unsigned() || (j[k].is_number_integer() && j[k].get<long long>() >= 0)) {
           out = j[k].get<std::uint64_t>();
         } else {
-          run_.problems.add(r, std::string("field '") + k + "' is not a non-negative integer");
+          run_.problems.add_error(r, std::string("field '") + k + "' is not a non-negative integer");
         }
       };
       u64("frames", m.frames);
@@ -187,20 +195,20 @@ class Loader {
         if (j["duration_s"].is_number()) {
           m.duration_s = j["duration_s"].get<double>();
         } else {
-          run_.problems.add(r, "field 'duration_s' is not a number");
+          run_.problems.add_error(r, "field 'duration_s' is not a number");
         }
       }
       auto bytes = [&](const char* k, std::map<std::string, std::uint64_t>& out) {
         if (!j.contains(k)) return;
         if (!j[k].is_object()) {
-          run_.problems.add(r, std::string("field '") + k + "' is not an object of topic: bytes");
+          run_.problems.add_error(r, std::string("field '") + k + "' is not an object of topic: bytes");
           return;
         }
         for (const auto& [topic, v] : j[k].items()) {
           if (v.is_number_integer() && v.get<long long>() >= 0) {
             out[topic] = v.get<std::uint64_t>();
           } else {
-            run_.problems.add(r, std::string("field '") + k + "." + topic + "' is not a byte count");
+            run_.problems.add_error(r, std::string("field '") + k + "." + topic + "' is not a byte count");
           }
         }
       };
@@ -208,7 +216,7 @@ class Loader {
       bytes("bytes_received", m.bytes_received);
       if (j.contains("latency_ms")) {
         if (!j["latency_ms"].is_array()) {
-          run_.problems.add(r, "field 'latency_ms' is not an array");
+          run_.problems.add_error(r, "field 'latency_ms' is not an array");
         } else {
           std::size_t bad = 0;
           for (const auto& v : j["latency_ms"]) {
@@ -218,7 +226,7 @@ class Loader {
               ++bad;
             }
           }
-          if (bad) run_.problems.add(r, "latency_ms: " + std::to_string(bad) + " entries are not numbers");
+          if (bad) run_.problems.add_error(r, "latency_ms: " + std::to_string(bad) + " entries are not numbers");
         }
       }
     });
@@ -246,29 +254,33 @@ class Loader {
     });
   }
 
-  void load_trajectory(const fs::path& path, std::optional<eval::Trajectory>& out, const std::string& why) {
-    load(path, why, [&](const std::string& p) {
-      eval::TumFile f = eval::read_tum(p);
-      run_.problems.add_rows(rel(path), f.rejected);
-      if (f.trajectory.empty()) throw std::runtime_error("no valid poses");
-      out = std::move(f.trajectory);
-    });
+  void load_trajectory(const fs::path& path, std::optional<eval::Trajectory>& out, const std::string& why,
+                       Need need = Need::kRequired) {
+    load(
+        path, why,
+        [&](const std::string& p) {
+          eval::TumFile f = eval::read_tum(p);
+          run_.problems.add_rows(rel(path), f.rejected);
+          if (f.trajectory.empty()) throw std::runtime_error("no valid poses");
+          out = std::move(f.trajectory);
+        },
+        need);
   }
 
   void load_agent(AgentData& a) {
     const fs::path d = run_.dir / a.entry.dir;
     if (a.entry.exit_code && *a.entry.exit_code != 0) {
-      run_.problems.add(a.entry.dir, "process exited with code " + std::to_string(*a.entry.exit_code));
+      run_.problems.add_error(a.entry.dir, "process exited with code " + std::to_string(*a.entry.exit_code));
     }
     if (!fs::is_directory(d)) {
-      run_.problems.add(a.entry.dir, "agent folder missing");
+      run_.problems.add_error(a.entry.dir, "agent folder missing");
       return;
     }
     const std::string& role = a.entry.role;
     load_metrics(a, d / "metrics.json");
     if (role == "robot") {
       load_trajectory(d / "trajectory.txt", a.estimate, "no estimated trajectory");
-      load_trajectory(d / "groundtruth.txt", a.truth, "no ground truth: ATE/RPE not computed");
+      load_trajectory(d / "groundtruth.txt", a.truth, "no ground truth: ATE/RPE not computed", Need::kOptional);
       load(d / "map.csv", "final landmarks", [&](const std::string& p) {
         a.map = eval::read_map_csv(p);
         run_.problems.add_rows(rel(d / "map.csv"), a.map->rejected);
@@ -303,7 +315,7 @@ class Loader {
         });
       }
     } else if (role == "human") {
-      load_trajectory(d / "groundtruth.txt", a.truth, "the human's true path");
+      load_trajectory(d / "groundtruth.txt", a.truth, "the human's true path", Need::kOptional);
       load_trajectory(d / "trajectory.txt", a.estimate, "the pose the human reported");
       load(d / "keyframes.csv", "human keyframe stamps for the match ground truth", [&](const std::string& p) {
         const eval::CsvTable t = eval::CsvTable::read(p, {"seq", "stamp"});
@@ -320,8 +332,9 @@ class Loader {
         }
         run_.problems.add_rows(rel(d / "keyframes.csv"), bad);
       });
-      load(d / "camera.pbtxt", "human camera intrinsics: matches judged by the 3-D criterion",
-           [&](const std::string& p) { a.camera = config::load_camera_file(p).intrinsics; });
+      load(
+          d / "camera.pbtxt", "human camera intrinsics: matches judged by the 3-D criterion",
+          [&](const std::string& p) { a.camera = config::load_camera_file(p).intrinsics; }, Need::kOptional);
     } else if (role == "initializer") {
       load(d / "matches.csv", "match precision/recall", [&](const std::string& p) {
         run_.matches = eval::read_matches_csv(p);
@@ -346,7 +359,7 @@ RunData load_run(const fs::path& run_dir) {
   run.dir = fs::weakly_canonical(run_dir);
   Loader loader(run);
   loader.parse_run_json(run.dir / "run.json");
-  if (run.agents.empty()) run.problems.add("run.json", "lists no agents");
+  if (run.agents.empty()) run.problems.add_error("run.json", "lists no agents");
   for (auto& a : run.agents) loader.load_agent(a);
   // The match picture: RUN_DIR/match.png if the user put one there, else the one the
   // initializer drew (initializer folder), the first initializer's when there are several.

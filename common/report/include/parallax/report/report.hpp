@@ -71,6 +71,7 @@ struct RunSummary {
   std::vector<AgentSummary> agents;
   std::vector<ComparisonSummary> comparisons;
   std::vector<std::string> problems;  ///< "file[:line]: reason"
+  std::vector<std::string> errors;    ///< the problems that lose results (see report.proto Problem.error)
   /// A few human-readable lines (per-agent ATE, problem count) for a console.
   std::string text() const;
 };
