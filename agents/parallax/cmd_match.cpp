@@ -9,14 +9,10 @@
 // with it, o is the anchor and d the direction in world coordinates). Bad input → exit 2
 // naming the file and row; a feature outside image 1 or too close to its border is kept and
 // ends with status invalid_feature.
-#include <charconv>
 #include <cmath>
-#include <filesystem>
 #include <fstream>
-#include <map>
 #include <numbers>
 #include <set>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -32,6 +28,7 @@
 #include "parallax/coop/fault_injection.hpp"
 #include "parallax/coop/initializer.hpp"
 #include "parallax/coop/scorer.hpp"
+#include "parallax/dataset/features_csv.hpp"
 
 namespace parallax::cli {
 namespace {
@@ -72,151 +69,6 @@ PoseWithCovariance fixed_pose(const config::CameraSpec& spec, const std::string&
   return {spec.known_pose->T_w_c, spec.known_pose->cov};
 }
 
-double parse_number(const std::string& s, const std::string& file, int row, const char* column) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(s, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  while (used < s.size() && std::isspace(static_cast<unsigned char>(s[used]))) ++used;
-  if (used != s.size() || s.empty()) {
-    throw ConfigError(file + ": row " + std::to_string(row) + ": column " + column + " is not a number ('" + s + "')");
-  }
-  return v;
-}
-
-/// A feature id: a whole number in [0, 2⁶³) written as digits (not through a double, which
-/// would round or wrap a large one).
-FeatureId parse_id(const std::string& cell, const std::string& file, int row) {
-  const auto b = cell.find_first_not_of(" \t"), e = cell.find_last_not_of(" \t");
-  long long v = -1;
-  const char* first = b == std::string::npos ? cell.data() : cell.data() + b;
-  const char* last = b == std::string::npos ? cell.data() : cell.data() + e + 1;
-  const auto [end, ec] = std::from_chars(first, last, v);
-  if (b == std::string::npos || ec != std::errc() || end != last || v < 0) {
-    throw ConfigError(file + ": row " + std::to_string(row) + ": id '" + cell +
-                      "' is not a whole number in [0, 9223372036854775807]");
-  }
-  return static_cast<FeatureId>(v);
-}
-
-/// The next CSV row of `in` that is not blank or a `#` comment, split at commas; `row` counts
-/// every line read (1-based, for error messages). false at the end of the file.
-bool next_csv_row(std::istream& in, int& row, std::vector<std::string>& cells) {
-  std::string line;
-  while (std::getline(in, line)) {
-    ++row;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto first = line.find_first_not_of(" \t");
-    if (first == std::string::npos || line[first] == '#') continue;
-    cells.clear();
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
-    return true;
-  }
-  return false;
-}
-
-std::vector<KeyframeFeature> read_features(const std::string& path, const geometry::Camera& cam1,
-                                           const geometry::SE3& T_w_c1) {
-  if (std::filesystem::is_directory(path)) throw ConfigError(path, "is a directory, not a features file");
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path, "cannot read the features file");
-  static const char* kCols[] = {"id", "u",  "v", "inverse_depth", "sigma_inverse_depth", "ox", "oy", "oz",
-                                "dx", "dy", "dz"};
-  std::vector<KeyframeFeature> out;
-  std::set<long long> ids;
-  int row = 0;
-  std::vector<std::string> cells;
-  while (next_csv_row(in, row, cells)) {
-    if (row == 1 && !cells.empty() && cells[0].find_first_of("0123456789") == std::string::npos) continue;  // header
-    auto err = [&](const std::string& what) {
-      return ConfigError(path + ": row " + std::to_string(row) + ": " + what);
-    };
-    if (cells.size() != 5 && cells.size() != 11) {
-      throw err("expected 5 columns (id,u,v,inverse_depth,sigma_inverse_depth) or 11 (+ox,oy,oz,dx,dy,dz), got " +
-                std::to_string(cells.size()));
-    }
-    double v[11];
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      v[i] = parse_number(cells[i], path, row, kCols[i]);
-      if (!std::isfinite(v[i])) throw err(std::string("column ") + kCols[i] + " is not finite");
-    }
-    const FeatureId id = parse_id(cells[0], path, row);
-    if (!ids.insert(static_cast<long long>(id)).second) throw err("duplicate id " + cells[0]);
-    if (!(v[4] >= 0)) throw err("sigma_inverse_depth must be >= 0");
-    KeyframeFeature f;
-    f.id = id;
-    f.uv = Vec2(v[1], v[2]);
-    Vec3 o = T_w_c1.translation(), d;
-    if (cells.size() == 11) {
-      o = Vec3(v[5], v[6], v[7]);
-      d = Vec3(v[8], v[9], v[10]);
-      if (!(d.norm() > 0)) throw err("ray direction (dx,dy,dz) is zero");
-    } else {
-      Vec3 r;
-      if (!cam1.unproject(f.uv, r)) r = Vec3::UnitZ();  // outside the model: rejected later (outside image 1)
-      d = T_w_c1.rotation() * r;
-    }
-    d.normalize();
-    f.inverse_depth << o, std::atan2(d.x(), d.z()), std::atan2(-d.y(), std::hypot(d.x(), d.z())), v[3];
-    f.inverse_depth_cov(5, 5) = v[4] * v[4];
-    out.push_back(f);
-  }
-  if (out.empty()) throw ConfigError(path, "no features");
-  return out;
-}
-
-/// The features' patches from a CSV file instead of the robot image: rows
-/// `id,level,v0,...,v(n-1)` with level full, half or quarter and n = side² grey levels
-/// (row-major; every row the same side, odd, 9..63). Returns the side.
-int read_patches(const std::string& path, RobotKeyframe& robot) {
-  if (std::filesystem::is_directory(path)) throw ConfigError(path, "is a directory, not a patches file");
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path, "cannot read the patches file");
-  std::map<FeatureId, std::size_t> index;
-  for (std::size_t i = 0; i < robot.features.size(); ++i) index[robot.features[i].id] = i;
-  int row = 0, side = 0, first_row = 0;
-  std::vector<std::string> cells;
-  while (next_csv_row(in, row, cells)) {
-    if (row == 1 && !cells.empty() && cells[0] == "id") continue;  // header
-    auto err = [&](const std::string& what) {
-      return ConfigError(path + ": row " + std::to_string(row) + ": " + what);
-    };
-    if (cells.size() < 3) throw err("expected id,level,values...");
-    const auto it = index.find(parse_id(cells[0], path, row));
-    if (it == index.end()) throw err("feature id " + cells[0] + " is not in the features file");
-    const std::size_t n = cells.size() - 2;
-    const int s = static_cast<int>(std::lround(std::sqrt(static_cast<double>(n))));
-    if (static_cast<std::size_t>(s) * static_cast<std::size_t>(s) != n || s % 2 == 0 || s < 9 || s > 63) {
-      throw err(std::to_string(n) + " grey levels: not an odd square side in [9, 63] (side² values)");
-    }
-    if (side == 0) side = s, first_row = row;
-    if (s != side) {
-      throw err(std::to_string(n) + " grey levels, but row " + std::to_string(first_row) + " has " +
-                std::to_string(side * side) + " (every patch must have the same side)");
-    }
-    KeyframeFeature& f = robot.features[it->second];
-    std::vector<std::uint8_t>* level = cells[1] == "full"      ? &f.patch
-                                       : cells[1] == "half"    ? &f.patch_half
-                                       : cells[1] == "quarter" ? &f.patch_quarter
-                                                               : nullptr;
-    if (!level) throw err("level '" + cells[1] + "' is not full, half or quarter");
-    if (!level->empty()) throw err("a second " + cells[1] + " patch for feature " + cells[0]);
-    level->resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const double v = parse_number(cells[k + 2], path, row, "value");
-      if (!(v >= 0 && v <= 255) || v != std::floor(v))
-        throw err("value " + cells[k + 2] + " is not a grey level 0..255");
-      (*level)[k] = static_cast<std::uint8_t>(v);
-    }
-  }
-  if (side == 0) throw ConfigError(path, "no patches");
-  return side;
-}
-
 nlohmann::json vec(const Eigen::Ref<const Eigen::VectorXd>& v) {
   nlohmann::json j = nlohmann::json::array();
   for (Eigen::Index i = 0; i < v.size(); ++i)
@@ -252,7 +104,7 @@ int run_match(const MatchArgs& a) {
   human.pose = fixed_pose(hc, a.human_camera);
   human.image = read_gray(a.human_image, hc.intrinsics, a.human_camera);
   const geometry::Camera cam1(rc.intrinsics);
-  robot.features = read_features(a.features, cam1, robot.pose.T_w_c);
+  robot.features = dataset::read_features_csv(a.features, cam1, robot.pose.T_w_c);
 
   // Descriptors: features outside image 1 or too close to its border get none and are
   // marked invalid (their uv is moved to NaN so the initializer rejects them).
@@ -266,7 +118,7 @@ int run_match(const MatchArgs& a) {
     if (reason[i].empty()) reason[i] = "BRIEF patch leaves image 1";
   }
   if (!a.patches.empty()) {
-    robot.patch_side = read_patches(a.patches, robot);
+    robot.patch_side = dataset::read_patches_csv(a.patches, robot);
     for (const auto& f : robot.features) {
       if (f.patch.empty() && f.patch_half.empty() && f.patch_quarter.empty() && cam1.in_image(f.uv)) {
         log().warn("{}: feature {} has no patch: it is answered invalid_feature", a.patches, f.id);

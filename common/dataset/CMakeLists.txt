@@ -2,7 +2,7 @@
 # and the TUM dataset writer. No protobuf header in its public API: the camera file is read
 # through parallax::config's protobuf-free camera_file.hpp.
 file(GLOB _dataset_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-set(_dataset_links parallax::base parallax::geometry parallax::config opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio)
+set(_dataset_links parallax::base parallax::geometry parallax::types parallax::config opencv_core opencv_imgcodecs opencv_imgproc opencv_videoio)
 if(TARGET parallax_sim)
   list(APPEND _dataset_links parallax::sim)
 endif()
