@@ -15,6 +15,9 @@ endif()
 
 option(PARALLAX_BUILD_TESTS "Build the gtest suites and integration tests" ON)
 option(PARALLAX_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
+# libFuzzer targets in fuzz/ (clang only; the `fuzz` preset): Parallax's own code is then
+# compiled with -fsanitize=fuzzer-no-link for coverage (docs/DEVELOPING.md, "Fuzzing").
+option(PARALLAX_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 # ISA level passed as -march= to Parallax's own targets (never 'native': the binaries must run on
 # any machine of the level). x86-64-v3 = AVX2 + FMA (+ BMI2, POPCNT): Eigen's GEMM kernels run
 # ~2× faster than with SSE only, which the EKF update needs (README, "EKF per-frame cost").
@@ -55,4 +58,7 @@ endif()
 if(PARALLAX_BUILD_BENCHMARKS)
   find_package(benchmark CONFIG REQUIRED)
   add_subdirectory(bench)
+endif()
+if(PARALLAX_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

@@ -11,8 +11,13 @@ function(parallax_target_defaults tgt)
   endif()
   target_compile_definitions(${tgt} PRIVATE $<$<CONFIG:Debug>:EIGEN_INITIALIZE_MATRICES_BY_NAN>)
   if(PARALLAX_SANITIZE)
+    # (UBSan reports end the process only with UBSAN_OPTIONS=halt_on_error=1, as deploy/test.sh
+    # and deploy/fuzz.sh set it.)
     target_compile_options(${tgt} PRIVATE -fsanitize=${PARALLAX_SANITIZE} -fno-omit-frame-pointer)
     target_link_options(${tgt} PRIVATE -fsanitize=${PARALLAX_SANITIZE})
+  endif()
+  if(PARALLAX_BUILD_FUZZERS)
+    target_compile_options(${tgt} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 

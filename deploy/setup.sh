@@ -13,6 +13,8 @@ PACKAGES=(
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   iproute2 procps
   clang-format
+  # libFuzzer targets (deploy/fuzz.sh): clang++-14 and its runtimes (libFuzzer, ASan, UBSan)
+  clang-14 libclang-rt-14-dev
   # Real photographs with ground truth for the matcher's tests and its comparison table
   # (OpenCV's sample data: a stereo pair with true disparity, a chessboard stereo set, a
   # planar wall under a viewpoint change with its true homography).
