@@ -18,5 +18,3 @@ target_include_directories(parallax PRIVATE ${PARALLAX_SOURCE_DIR}/agents/common
 target_compile_definitions(parallax PRIVATE
   PARALLAX_SOURCE_DIR="${PARALLAX_SOURCE_DIR}"
   PARALLAX_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-# GCC 12 false -Warray-bounds (PR 106247) with AVX: Eigen comma initialiser of a Vec3 (cmd_match.cpp).
-parallax_gcc_pr106247_workaround(cmd_match.cpp)

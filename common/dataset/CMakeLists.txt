@@ -9,3 +9,5 @@ endif()
 parallax_library(dataset
   SOURCES ${_dataset_sources}
   PUBLIC_LINKS ${_dataset_links})
+# GCC 12 false -Warray-bounds (PR 106247) with AVX: Eigen comma initialiser of a Vec3 (features_csv.cpp).
+parallax_gcc_pr106247_workaround(src/features_csv.cpp)
