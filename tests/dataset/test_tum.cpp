@@ -72,6 +72,25 @@ TEST(Stamp, ParsesExactly) {
   EXPECT_FALSE(parse_stamp("."));
 }
 
+// A 10-digit second count times 10⁹ overflowed int64 (UB; a wrapped, negative stamp), and
+// two far-apart stamps overflowed Trajectory::lookup's differences: stamps are kept below
+// kMaxStampSeconds (2⁶² ns) in magnitude.
+TEST(Stamp, TenDigitSecondsBeyondTheRangeAreRejected) {
+  EXPECT_FALSE(parse_stamp("9999999999.999999999"));
+  EXPECT_FALSE(parse_stamp("-9223372037"));
+  EXPECT_FALSE(parse_stamp("4611686018"));
+  EXPECT_EQ(parse_stamp("4611686017.999999999"), 4'611'686'017'999'999'999LL);
+  EXPECT_EQ(parse_stamp("-4611686017"), -4'611'686'017'000'000'000LL);
+  const auto dir = fresh_dir();
+  write_text(dir / "gt.txt", "-4611686017 0 0 0 0 0 0 1\n4611686017 1 0 0 0 0 0 1\n");
+  const Trajectory t(read_trajectory(dir / "gt.txt"));
+  EXPECT_FALSE(t.lookup(0).has_value());  // 146 years from either sample
+  EXPECT_TRUE(t.lookup(4'611'686'017'000'000'000LL).has_value());
+  write_text(dir / "bad.txt", "1 0 0 0 0 0 0 1\n9999999999.5 0 0 0 0 0 0 1\n");
+  EXPECT_THAT([&] { read_trajectory(dir / "bad.txt"); },
+              ::testing::ThrowsMessage<ConfigError>(HasSubstr("bad.txt:2: bad timestamp '9999999999.5'")));
+}
+
 TEST(Stamp, FormatParseRoundTrip) {
   std::mt19937_64 rng(7);
   for (int i = 0; i < 1000; ++i) {

@@ -94,6 +94,9 @@ std::vector<KeyframeFeature> parse_features_csv(std::istream& in, const std::str
     const FeatureId id = parse_id(cells[0], path, row);
     if (!ids.insert(static_cast<long long>(id)).second) throw err("duplicate id " + cells[0]);
     if (!(v[4] >= 0)) throw err("sigma_inverse_depth must be >= 0");
+    // Its square is the variance: a finite sigma whose square overflows is no covariance.
+    if (!std::isfinite(v[4] * v[4]))
+      throw err("sigma_inverse_depth " + cells[4] + " is too large (its square is not finite)");
     KeyframeFeature f;
     f.id = id;
     f.uv = Vec2(v[1], v[2]);
@@ -101,13 +104,16 @@ std::vector<KeyframeFeature> parse_features_csv(std::istream& in, const std::str
     if (cells.size() == 11) {
       o = Vec3(v[5], v[6], v[7]);
       d = Vec3(v[8], v[9], v[10]);
-      if (!(d.norm() > 0)) throw err("ray direction (dx,dy,dz) is zero");
+      // stableNorm: the plain norm overflows (1e200) or underflows (1e-200) where the
+      // direction is still well defined.
+      const double n = d.stableNorm();
+      if (!(n > 0)) throw err("ray direction (dx,dy,dz) is zero");
+      d /= n;
     } else {
       Vec3 r;
       if (!cam1.unproject(f.uv, r)) r = Vec3::UnitZ();  // outside the model: rejected later (outside image 1)
-      d = T_w_c1.rotation() * r;
+      d = (T_w_c1.rotation() * r).normalized();
     }
-    d.normalize();
     f.inverse_depth << o, std::atan2(d.x(), d.z()), std::atan2(-d.y(), std::hypot(d.x(), d.z())), v[3];
     f.inverse_depth_cov(5, 5) = v[4] * v[4];
     out.push_back(f);

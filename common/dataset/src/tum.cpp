@@ -97,6 +97,7 @@ std::optional<TimestampNs> parse_stamp(std::string_view s) {
     frac = frac * 10 + (c - '0');
   }
   for (std::size_t k = fp.size(); k < 9; ++k) frac *= 10;
+  if (secs >= kMaxStampSeconds) return std::nullopt;  // 10 digits would overflow int64 ns
   const std::int64_t ns = secs * 1'000'000'000 + frac;
   return negative ? -ns : ns;
 }
@@ -118,7 +119,9 @@ std::vector<ListEntry> read_file_list(const fs::path& path) {
       line_error(path, line, "expected 'timestamp path' (2 fields), got " + std::to_string(f.size()) + " fields");
     }
     const auto t = parse_stamp(f[0]);
-    if (!t) line_error(path, line, "bad timestamp '" + std::string(f[0]) + "' (seconds, at most 9 decimals)");
+    if (!t)
+      line_error(path, line,
+                 "bad timestamp '" + std::string(f[0]) + "' (seconds, at most 9 decimals, |t| < 4611686018)");
     if (!out.empty() && *t <= out.back().stamp) {
       line_error(path, line,
                  "timestamp " + std::string(f[0]) + " is not after the previous one (line " +
@@ -144,7 +147,9 @@ std::vector<StampedPose> read_trajectory(const fs::path& path) {
                  "expected 'timestamp tx ty tz qx qy qz qw' (8 fields), got " + std::to_string(f.size()) + " fields");
     }
     const auto t = parse_stamp(f[0]);
-    if (!t) line_error(path, line, "bad timestamp '" + std::string(f[0]) + "' (seconds, at most 9 decimals)");
+    if (!t)
+      line_error(path, line,
+                 "bad timestamp '" + std::string(f[0]) + "' (seconds, at most 9 decimals, |t| < 4611686018)");
     double v[7];
     static const char* names[7] = {"tx", "ty", "tz", "qx", "qy", "qz", "qw"};
     for (int i = 0; i < 7; ++i) {

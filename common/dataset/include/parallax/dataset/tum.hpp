@@ -29,8 +29,12 @@ struct ListEntry {
   int line = 0;      ///< 1-based line in the list file
 };
 
+/// Stamps read from files are below this in magnitude (2⁶² ns, about 146 years): the
+/// difference of any two of them fits in TimestampNs.
+inline constexpr std::int64_t kMaxStampSeconds = 4'611'686'018;
+
 /// Seconds as decimal text → ns, exactly. Returns nullopt if `text` is not a decimal number
-/// with at most 9 fractional digits.
+/// with at most 9 fractional digits, or its magnitude is kMaxStampSeconds or more.
 std::optional<TimestampNs> parse_stamp(std::string_view text);
 /// ns → "<seconds>.<9 digits>" (e.g. 1.5 s → "1.500000000").
 std::string format_stamp(TimestampNs t);
