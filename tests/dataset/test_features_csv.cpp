@@ -1,5 +1,11 @@
 // The CSV readers of `parallax match` (dataset/features_csv.hpp): what they accept, and bad
 // input found by fuzz/fuzz_features_csv as a ConfigError naming the file and row.
+
+// GCC 12 reports a false -Wrestrict inside std::string operator+ at -O3 (GCC PR 105651).
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 #include <cmath>
 #include <numbers>
 #include <sstream>

@@ -198,9 +198,9 @@ TEST(LaunchPlan, StartsServicesFirstAndSoloTwins) {
 // run's launcher or agent would be) on the first candidate sends it to a later one, and an
 // explicitly requested busy domain is refused with the reason.
 TEST(LaunchPlan, ClaimsADomainNoOneIsOn) {
-  // A seed whose first candidate is in 50..99, a range no other test uses by design.
+  // A seed whose first candidate is in 60..99, a range no other test uses by design.
   std::uint32_t seed = 1;
-  while (domain_candidates(seed)[0] < 50 || domain_candidates(seed)[0] > 99) ++seed;
+  while (domain_candidates(seed)[0] < 60 || domain_candidates(seed)[0] > 99) ++seed;
   const int busy = domain_candidates(seed)[0];
   const auto order = domain_candidates(seed);
   EXPECT_EQ(order.size(), 200u);
