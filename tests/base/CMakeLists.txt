@@ -1,1 +1,1 @@
-parallax_gtest(base SOURCES test_printf.cpp LINKS parallax::base)
+parallax_gtest(base SOURCES test_printf.cpp test_out_file.cpp LINKS parallax::base parallax::test_support)
