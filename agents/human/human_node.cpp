@@ -1,7 +1,6 @@
 #include "human_node.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <thread>
 
 #include "parallax/agent/metrics.hpp"
@@ -25,7 +24,54 @@ HumanNode::HumanNode(NodeOptions options, std::unique_ptr<dataset::FrameSource> 
   if (!(options_.keyframe_period_s > 0)) throw std::invalid_argument("keyframe_period_s must be > 0");
 }
 
+void HumanNode::open_outputs() {
+  if (options_.out_dir.empty()) return;
+  std::filesystem::create_directories(options_.out_dir);
+  reported_ = OutFile::streaming(options_.out_dir / "trajectory.txt");
+  reported_ << "# T_w_c as the human's sensors report it\n";
+  keyframes_csv_ = OutFile::streaming(options_.out_dir / "keyframes.csv");
+  keyframes_csv_ << "seq,stamp\n";
+  keyframes_csv_.flush();
+}
+
+void HumanNode::log_pose(OutFile& f, TimestampNs stamp, const geometry::SE3& T_w_c) {
+  if (!f.is_open()) return;
+  f << dataset::format_pose_line({stamp, T_w_c}) << '\n';
+  f.flush();
+}
+
+void HumanNode::write_camera_file(const Mat6& cov) const {
+  if (options_.out_dir.empty()) return;
+  // The camera file of this camera with known pose: its intrinsics and the reported poses.
+  config::CameraSpec spec = source_->camera();
+  config::KnownPoseSpec known;
+  known.source = config::KnownPoseSpec::Source::kGroundtruth;
+  known.groundtruth = std::filesystem::absolute(options_.out_dir / "trajectory.txt");
+  known.cov = cov;
+  spec.known_pose = known;
+  config::save_camera_file((options_.out_dir / "camera.pbtxt").string(), spec);
+}
+
+void HumanNode::write_metrics() const {
+  if (options_.out_dir.empty()) return;
+  nlohmann::json j;
+  j["agent"] = options_.name;
+  j["role"] = "human";
+  j["id"] = options_.id;
+  j["frames"] = frames_;
+  j["keyframes_sent"] = keyframes_sent_;
+  j["frames_without_pose"] = no_pose_;
+  j["duration_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  j["sequence_s"] = stamp0_ && last_reported_ ? to_seconds(*last_reported_ - *stamp0_) : 0.0;
+  j["bytes_sent"] = {{dds::kHumanKeyframeTopic, writer_.bytes_written()}};
+  j["image_encoding"] = options_.image.encoding == ImageEncoding::kRaw   ? "raw"
+                        : options_.image.encoding == ImageEncoding::kPng ? "png"
+                                                                         : "jpeg";
+  agent::write_json(options_.out_dir / "metrics.json", j);
+}
+
 int HumanNode::run() {
+  open_outputs();
   status_.claim_id();
   status_.status().state = "running";
   const auto total = source_->size();
@@ -42,32 +88,37 @@ int HumanNode::run() {
              : options_.image.encoding == ImageEncoding::kPng ? "PNG"
                                                               : "JPEG");
 
-  std::vector<dataset::StampedPose> truth, reported;
-  std::vector<std::pair<KeyframeSeq, TimestampNs>> keyframes;
   const auto& intrinsics = source_->camera().intrinsics;
-  const auto wall0 = std::chrono::steady_clock::now();
-  std::optional<TimestampNs> stamp0, next_keyframe;
+  wall0_ = std::chrono::steady_clock::now();
+  std::optional<TimestampNs> next_keyframe;
   KeyframeSeq seq = 0;
   Mat6 last_cov = Mat6::Zero();
-  long long frames = 0, no_pose = 0;
+  bool camera_written = false;
   while (!shutdown_.requested()) {
     auto frame = source_->next();
     if (!frame) break;
-    ++frames;
-    if (!stamp0) stamp0 = frame->stamp;
+    ++frames_;
+    if (!stamp0_) stamp0_ = frame->stamp;
     if (options_.realtime) {
-      const auto due = wall0 + std::chrono::nanoseconds(frame->stamp - *stamp0);
+      const auto due = wall0_ + std::chrono::nanoseconds(frame->stamp - *stamp0_);
       while (std::chrono::steady_clock::now() < due && !shutdown_.requested()) {
         std::this_thread::sleep_until(std::min(due, std::chrono::steady_clock::now() + std::chrono::milliseconds(50)));
       }
     }
     const auto pose = pose_(*frame);
-    if (frame->T_w_c) truth.push_back({frame->stamp, *frame->T_w_c});
+    if (frame->T_w_c && !options_.out_dir.empty() && !truth_.is_open()) {  // a source with ground truth
+      truth_ = OutFile::streaming(options_.out_dir / "groundtruth.txt");
+      truth_ << "# true T_w_c of the human camera\n";
+    }
+    if (frame->T_w_c) log_pose(truth_, frame->stamp, *frame->T_w_c);
     if (!pose) {
-      ++no_pose;
+      ++no_pose_;
     } else {
-      reported.push_back({frame->stamp, pose->T_w_c});
+      log_pose(reported_, frame->stamp, pose->T_w_c);
+      last_reported_ = frame->stamp;
       last_cov = pose->cov;
+      if (!camera_written) write_camera_file(last_cov);
+      camera_written = true;
       if (!next_keyframe || frame->stamp >= *next_keyframe) {
         HumanKeyframe kf;
         kf.human_id = options_.id;
@@ -81,53 +132,33 @@ int HumanNode::run() {
           throw std::runtime_error("human keyframe " + std::to_string(kf.seq) +
                                    ": not acknowledged by the matched readers within 5 s");
         }
-        keyframes.emplace_back(kf.seq, kf.stamp);
+        ++keyframes_sent_;
+        if (keyframes_csv_.is_open()) {
+          keyframes_csv_ << kf.seq << ',' << dataset::format_stamp(kf.stamp) << '\n';
+          keyframes_csv_.flush();
+        }
         next_keyframe = frame->stamp + from_seconds(options_.keyframe_period_s) - from_seconds(1e-4);
       }
     }
+    if (metrics_timer_.due()) write_metrics();
     auto& st = status_.status();
-    st.frames = frames;
-    st.keyframes_sent = static_cast<long long>(keyframes.size());
+    st.frames = frames_;
+    st.keyframes_sent = keyframes_sent_;
     st.bytes_sent = static_cast<long long>(writer_.bytes_written());
     status_.publish();
   }
-  const auto wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (no_pose > 0) log().warn("{} frames had no known pose and were not published", no_pose);
+  if (no_pose_ > 0) log().warn("{} frames had no known pose and were not published", no_pose_);
 
   if (!options_.out_dir.empty()) {
-    std::filesystem::create_directories(options_.out_dir);
-    if (!truth.empty())
-      dataset::write_trajectory(options_.out_dir / "groundtruth.txt", truth, "true T_w_c of the human camera");
-    dataset::write_trajectory(options_.out_dir / "trajectory.txt", reported, "T_w_c as the human's sensors report it");
-    // The camera file of this camera with known pose: its intrinsics and the reported poses.
-    config::CameraSpec spec = source_->camera();
-    config::KnownPoseSpec known;
-    known.source = config::KnownPoseSpec::Source::kGroundtruth;
-    known.groundtruth = std::filesystem::absolute(options_.out_dir / "trajectory.txt");
-    known.cov = last_cov;
-    spec.known_pose = known;
-    config::save_camera_file((options_.out_dir / "camera.pbtxt").string(), spec);
-    std::ofstream kcsv(options_.out_dir / "keyframes.csv");
-    kcsv << "seq,stamp\n";
-    for (const auto& [s, t] : keyframes) kcsv << s << ',' << dataset::format_stamp(t) << '\n';
-    nlohmann::json j;
-    j["agent"] = options_.name;
-    j["role"] = "human";
-    j["id"] = options_.id;
-    j["frames"] = frames;
-    j["keyframes_sent"] = keyframes.size();
-    j["frames_without_pose"] = no_pose;
-    j["duration_s"] = wall_s;
-    j["sequence_s"] = stamp0 && !reported.empty() ? to_seconds(reported.back().stamp - *stamp0) : 0.0;
-    j["bytes_sent"] = {{dds::kHumanKeyframeTopic, writer_.bytes_written()}};
-    j["image_encoding"] = options_.image.encoding == ImageEncoding::kRaw   ? "raw"
-                          : options_.image.encoding == ImageEncoding::kPng ? "png"
-                                                                           : "jpeg";
-    agent::write_json(options_.out_dir / "metrics.json", j);
+    if (truth_.is_open()) truth_.commit();
+    reported_.commit();
+    keyframes_csv_.commit();
+    write_camera_file(last_cov);
+    write_metrics();
   }
   status_.status().state = "finished";
   status_.publish(true);
-  log().info("human {}: {} frames, {} keyframes, {:.2f} MB sent", options_.id, frames, keyframes.size(),
+  log().info("human {}: {} frames, {} keyframes, {:.2f} MB sent", options_.id, frames_, keyframes_sent_,
              writer_.bytes_written() / 1e6);
   // Linger so that a (re)started initializer still receives the last keyframes.
   while (!options_.exit_at_end && !shutdown_.requested()) {

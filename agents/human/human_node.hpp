@@ -8,12 +8,18 @@
 /// by the matched readers before the next, so none is overwritten in a history).
 /// After the sequence the node stays alive (its transient-local keyframes remain available
 /// to a restarted initializer) until SIGTERM, unless exit_at_end is set.
+///
+/// Output folder: groundtruth.txt, trajectory.txt and keyframes.csv are streamed (a row per
+/// frame or keyframe as it happens), metrics.json is rewritten every 2 s and camera.pbtxt at
+/// the first pose and at the end (both atomically): a killed human leaves all of them.
 #include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
 
+#include "parallax/agent/metrics.hpp"
 #include "parallax/agent/status.hpp"
+#include "parallax/base/out_file.hpp"
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
@@ -44,6 +50,12 @@ class HumanNode {
   int run();
 
  private:
+  /// The output folder's files (nothing without options_.out_dir).
+  void open_outputs();
+  void log_pose(OutFile& f, TimestampNs stamp, const geometry::SE3& T_w_c);
+  void write_camera_file(const Mat6& cov) const;
+  void write_metrics() const;
+
   NodeOptions options_;
   std::unique_ptr<dataset::FrameSource> source_;
   PoseLookup pose_;
@@ -52,6 +64,12 @@ class HumanNode {
   agent::StatusReporter status_;
   dds::Topic<parallax_HumanKeyframe> topic_;
   dds::Writer<parallax_HumanKeyframe> writer_;
+  OutFile truth_, reported_, keyframes_csv_;
+  agent::PeriodicWriter metrics_timer_;
+  // Counters for metrics.json.
+  long long frames_ = 0, no_pose_ = 0, keyframes_sent_ = 0;
+  std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
+  std::optional<TimestampNs> stamp0_, last_reported_;
 };
 
 }  // namespace parallax::human

@@ -45,10 +45,10 @@ InitializerNode::InitializerNode(NodeOptions options, dds::ShutdownSignal& shutd
                     }) {
   if (!options_.out_dir.empty()) {
     std::filesystem::create_directories(options_.out_dir);
-    matches_csv_.open(options_.out_dir / "matches.csv");
-    if (!matches_csv_) throw std::runtime_error("cannot write " + (options_.out_dir / "matches.csv").string());
+    matches_csv_ = OutFile::streaming(options_.out_dir / "matches.csv");
     matches_csv_
         << "robot_id,keyframe_seq,human_id,human_seq,feature_id,status,u2,v2,cost,parallax_deg,x,y,z,corrupted\n";
+    matches_csv_.flush();
   }
 }
 
@@ -223,7 +223,7 @@ void InitializerNode::serve(Pending& p) {
   for (std::size_t i = 0; i < update.matches.size(); ++i) {
     const LandmarkMatch& m = update.matches[i];
     if (m.status == MatchStatus::kInitialized) ++matched;
-    if (!matches_csv_) continue;
+    if (!matches_csv_.is_open()) continue;
     // The view that decided the feature's status (the matched one, or the one where it got
     // furthest), so the evaluator can judge rejections too; none when no view was tried.
     const int vi = m.view_index >= 0 ? m.view_index : (i < diag.features.size() ? diag.features[i].view_index : -1);
@@ -234,13 +234,14 @@ void InitializerNode::serve(Pending& p) {
                  << (v ? v->seq : -1) << ',' << m.feature_id << ',' << to_string(m.status);
     if (m.status == MatchStatus::kInitialized || m.status == MatchStatus::kLowParallax ||
         m.status == MatchStatus::kBehindCamera) {
-      matches_csv_ << fmt::format(",{:.3f},{:.3f},{:.4g},{:.4f},{:.6f},{:.6f},{:.6f},{:d}\n", m.uv_second.x(),
-                                  m.uv_second.y(), m.cost, m.parallax_rad * 180.0 / std::numbers::pi, m.p_w.x(),
-                                  m.p_w.y(), m.p_w.z(), corrupted_set.count(m.feature_id) ? 1 : 0);
+      matches_csv_.print(",{:.3f},{:.3f},{:.4g},{:.4f},{:.6f},{:.6f},{:.6f},{:d}\n", m.uv_second.x(), m.uv_second.y(),
+                         m.cost, m.parallax_rad * 180.0 / std::numbers::pi, m.p_w.x(), m.p_w.y(), m.p_w.z(),
+                         corrupted_set.count(m.feature_id) ? 1 : 0);
     } else {
       matches_csv_ << ",nan,nan,nan,nan,nan,nan,nan,0\n";
     }
   }
+  if (matches_csv_.is_open()) matches_csv_.flush();  // the keyframe's rows, whole
   features_matched_ += matched;
   if (matched > picture_.initialized && !p.kf.image.empty() && !options_.out_dir.empty()) {
     keep_picture(p.kf, update, diag);
@@ -271,13 +272,14 @@ void InitializerNode::keep_picture(const RobotKeyframe& kf, const LandmarkUpdate
                   kf.robot_id, kf.seq, sv.agent_id, sv.seq, initialized, kf.features.size());
   try {
     const cv::Mat canvas = coop::draw_match(kf, *human, view, update, diag, caption);
-    // Written beside, then renamed: a reader (the report) never sees half a file.
-    const auto tmp = options_.out_dir / "match.png.tmp.png";
-    if (!cv::imwrite(tmp.string(), canvas, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
-      log().warn("cannot write {}", tmp.string());
+    // Encoded in memory, written beside and renamed: a reader (the report) never sees half a file.
+    std::vector<std::uint8_t> png;
+    if (!cv::imencode(".png", canvas, png, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+      log().warn("cannot encode the match picture");
       return;
     }
-    std::filesystem::rename(tmp, options_.out_dir / "match.png");
+    write_file_atomic(options_.out_dir / "match.png",
+                      std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
   } catch (const std::exception& e) {
     log().warn("match picture for robot {} keyframe {} not drawn: {}", kf.robot_id, kf.seq, e.what());
     return;
@@ -326,9 +328,11 @@ int InitializerNode::run() {
     status_.extra()["features_matched"] = features_matched_;
     status_.extra()["backlog"] = pending_.size();
     status_.publish();
+    if (metrics_timer_.due()) write_metrics();
   }
   status_.status().state = "finished";
   status_.publish(true);
+  if (matches_csv_.is_open()) matches_csv_.commit();
   write_metrics();
   log().info("initializer: {} robot keyframes served, {} features initialized, {} messages rejected",
              service_.counters().robot_keyframes, features_matched_, rejected_total_);

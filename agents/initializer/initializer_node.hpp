@@ -10,11 +10,12 @@
 /// A human whose writer lost liveliness (process gone) is dropped from the history.
 /// With an output folder, match.png shows the best-matched robot keyframe that carried its
 /// image (coop::draw_match; robots attach it to every keyframe_image_every-th keyframe).
+/// matches.csv is streamed and metrics.json rewritten every 2 s, so a killed initializer
+/// leaves both whole (docs/run_folder.md).
 /// Deterministic mode: a robot keyframe at time t waits (bounded) until every known human has
 /// delivered keyframes up to t, so the candidate set — and the result — repeats run to run.
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -22,7 +23,9 @@
 
 #include "parallax/agent/agent_config.hpp"
 #include "parallax/agent/initializer_service.hpp"
+#include "parallax/agent/metrics.hpp"
 #include "parallax/agent/status.hpp"
+#include "parallax/base/out_file.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/wire.hpp"
 
@@ -103,7 +106,8 @@ class InitializerNode {
   std::vector<double> wait_ms_;     ///< per robot keyframe: time from receipt to publish
   std::vector<double> selection_ms_, matching_ms_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
-  std::ofstream matches_csv_;
+  OutFile matches_csv_;                  ///< streamed: a keyframe's rows are flushed once it is served
+  agent::PeriodicWriter metrics_timer_;  ///< metrics.json rewritten every 2 s (a kill leaves the last)
   /// match.png: the robot keyframe (among those carrying their image) with the most features
   /// initialized so far, drawn against the view that initialized most of them.
   struct Picture {

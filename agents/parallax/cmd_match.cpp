@@ -26,6 +26,7 @@
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/base/out_file.hpp"
 #include "parallax/config/camera_file.hpp"
 #include "parallax/config/coop_config.hpp"
 #include "parallax/coop/draw.hpp"
@@ -354,16 +355,16 @@ int run_match(const MatchArgs& a) {
                      {"matching", d.timings.matching_ms},
                      {"triangulation", d.timings.triangulation_ms},
                      {"total", d.timings.total_ms}};
-  std::ofstream out(a.out);
-  if (!out) throw std::runtime_error(a.out + ": cannot write");
-  out << j.dump(2) << "\n";
-  if (!out) throw std::runtime_error(a.out + ": write failed");
+  write_file_atomic(a.out, j.dump(2) + "\n");
   log().info("match: {} features, {} initialized; common region {} ({} vertices); {} ms", u.matches.size(),
              d.status_counts[0], v.empty ? "empty" : "non-empty", v.vertices.size(), d.timings.total_ms);
 
   if (!a.draw.empty()) {
     const cv::Mat canvas = coop::draw_match(robot, human, 0, u, d);
-    if (!cv::imwrite(a.draw, canvas)) throw std::runtime_error(a.draw + ": cannot write the image");
+    std::vector<std::uint8_t> bytes;
+    if (!cv::imencode(std::filesystem::path(a.draw).extension().string(), canvas, bytes))
+      throw ConfigError(a.draw, "cannot encode the image (unknown extension?)");
+    write_file_atomic(a.draw, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   }
   return kExitOk;
 }

@@ -10,7 +10,6 @@
 #include <chrono>
 #include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
@@ -22,6 +21,7 @@
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/base/out_file.hpp"
 #include "parallax/config/scenario.hpp"
 
 namespace parallax::cli {
@@ -210,10 +210,7 @@ int run_launcher(const RunArgs& args) {
                       {"argv", a.argv}});
   }
   manifest["agents"] = agents;
-  {
-    std::ofstream out(plan.run_dir / "run.json");
-    out << manifest.dump(2) << "\n";
-  }
+  write_file_atomic(plan.run_dir / "run.json", manifest.dump(2) + "\n");
   if (interrupted) {
     std::cerr << "parallax run: interrupted; partial run folder " << plan.run_dir.string() << "\n";
     return 128 + g_stop_signal.load();

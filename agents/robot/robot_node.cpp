@@ -169,18 +169,17 @@ int RobotNode::run() {
     }
   }
 
-  const auto wall0 = std::chrono::steady_clock::now();
-  std::optional<TimestampNs> stamp0;
-  std::int64_t frames = 0, rejected_frames = 0;
+  wall0_ = std::chrono::steady_clock::now();
+  std::int64_t frames = 0;
   double fps = 0.0;
   auto fps_t0 = std::chrono::steady_clock::now();
   std::int64_t fps_frames = 0;
   while (!shutdown_.requested()) {
     auto frame = source_->next();
     if (!frame) break;
-    if (!stamp0) stamp0 = frame->stamp;
+    if (!stamp0_) stamp0_ = frame->stamp;
     if (options_.realtime) {
-      const auto due = wall0 + std::chrono::nanoseconds(frame->stamp - *stamp0);
+      const auto due = wall0_ + std::chrono::nanoseconds(frame->stamp - *stamp0_);
       while (std::chrono::steady_clock::now() < due && !shutdown_.requested()) {
         poll_updates(
             true, std::chrono::duration_cast<std::chrono::milliseconds>(std::min<std::chrono::steady_clock::duration>(
@@ -210,8 +209,9 @@ int RobotNode::run() {
     ++frames;
     frames_processed_ = frames;
     if (recorder_) recorder_->on_frame(slam_, stats, frame->T_w_c, frame->depth);
+    maybe_write_metrics();
     if (!stats.accepted) {
-      ++rejected_frames;
+      ++frames_rejected_;
       ++rejected_["frame." + agent::rejection_key(stats.reject_reason)];
       log().warn("frame {} rejected: {}", frame->index, stats.reject_reason);
       continue;
@@ -230,7 +230,7 @@ int RobotNode::run() {
     st.features = stats.features_in_state;
     st.keyframes_sent = keyframes_sent_;
     st.updates_applied = updates_applied_;
-    st.messages_rejected = updates_rejected_ + updates_foreign_ + rejected_frames;
+    st.messages_rejected = updates_rejected_ + updates_foreign_ + frames_rejected_;
     st.bytes_sent = transport_ ? static_cast<long long>(transport_->keyframe_writer.bytes_written()) : 0;
     status_->extra()["fps"] = fps;
     status_->publish();
@@ -242,12 +242,30 @@ int RobotNode::run() {
     poll_updates(true, std::chrono::milliseconds(50));
   }
   apply_parked(frames, true);  // the last keyframes' updates count too
-  const double duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (recorder_) recorder_->write(slam_, run_summary(), node_metrics());
 
+  status_->status().state = "finished";
+  status_->publish(true);
+  log().info("robot {}: {} frames in {:.1f} s, {} keyframes sent, {} updates applied ({} features)", options_.id,
+             frames, run_summary().duration_s, keyframes_sent_, updates_applied_, coop_features_applied_);
+  return 0;
+}
+
+slam::RunSummary RobotNode::run_summary() const {
+  slam::RunSummary summary;
+  summary.agent = options_.name;
+  summary.mode = options_.solo ? "solo" : "coop";
+  summary.keyframes_sent = keyframes_sent_;
+  summary.messages_rejected = updates_rejected_ + updates_foreign_ + frames_rejected_;
+  summary.duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  return summary;
+}
+
+nlohmann::json RobotNode::node_metrics() const {
   nlohmann::json j;
   j["id"] = options_.id;
-  j["frames"] = frames;
-  j["frames_rejected"] = rejected_frames;
+  j["frames"] = frames_processed_;
+  j["frames_rejected"] = frames_rejected_;
   j["keyframes_sent"] = keyframes_sent_;
   j["updates_applied"] = updates_applied_;
   j["updates_duplicate"] = updates_duplicate_;
@@ -257,33 +275,23 @@ int RobotNode::run() {
   j["coop_ignored_deleted"] = slam_.counters().coop.ignored_deleted;
   j["coop_gated"] = slam_.counters().coop.gated;
   j["coop_rejected"] = slam_.counters().coop.rejected;
-  j["messages_rejected"] = updates_rejected_ + updates_foreign_ + rejected_frames;
+  j["messages_rejected"] = updates_rejected_ + updates_foreign_ + frames_rejected_;
   j["rejected_by_reason"] = rejected_;
   j["deterministic_waits_timed_out"] = waits_timed_out_;
   j["keyframes_unanswered"] = awaiting_.size();
   j["bytes_sent"] = nlohmann::json::object();
   if (transport_) j["bytes_sent"][dds::kRobotKeyframeTopic] = transport_->keyframe_writer.bytes_written();
-  j["duration_s"] = duration_s;
-  j["sequence_s"] = stamp0 ? to_seconds(slam_.last_stamp() - *stamp0) : 0.0;
+  j["duration_s"] = run_summary().duration_s;
+  j["sequence_s"] = stamp0_ ? to_seconds(slam_.last_stamp() - *stamp0_) : 0.0;
   j["latency_ms"] = latency_ms_;
   j["updates_log"] = nlohmann::json::array();
   for (const auto& [seq, at] : applied_log_) j["updates_log"].push_back({{"keyframe_seq", seq}, {"frame", at}});
   j["latency"] = agent::summarize(latency_ms_);
-  if (recorder_) {
-    slam::RunSummary summary;
-    summary.agent = options_.name;
-    summary.mode = options_.solo ? "solo" : "coop";
-    summary.keyframes_sent = keyframes_sent_;
-    summary.messages_rejected = updates_rejected_ + updates_foreign_ + rejected_frames;
-    summary.duration_s = duration_s;
-    recorder_->write(slam_, summary, j);
-  }
+  return j;
+}
 
-  status_->status().state = "finished";
-  status_->publish(true);
-  log().info("robot {}: {} frames in {:.1f} s, {} keyframes sent, {} updates applied ({} features)", options_.id,
-             frames, duration_s, keyframes_sent_, updates_applied_, coop_features_applied_);
-  return 0;
+void RobotNode::maybe_write_metrics() {
+  if (recorder_ && metrics_timer_.due()) recorder_->write_metrics(slam_, run_summary(), node_metrics());
 }
 
 }  // namespace parallax::robot

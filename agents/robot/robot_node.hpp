@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "parallax/agent/agent_config.hpp"
+#include "parallax/agent/metrics.hpp"
 #include "parallax/agent/status.hpp"
 #include "parallax/coop/initializer.hpp"
 #include "parallax/dataset/frame_source.hpp"
@@ -57,6 +58,11 @@ class RobotNode {
   /// The keyframe of the last frame: selected from the filter, described from its image.
   RobotKeyframe build_keyframe(const cv::Mat& gray, bool with_image);
   bool initializer_matched() const;
+  /// metrics.json's content so far (the recorder's counters and the node's).
+  slam::RunSummary run_summary() const;
+  nlohmann::json node_metrics() const;
+  /// Rewrites metrics.json (atomically) every agent::kMetricsPeriod: a kill leaves the last one.
+  void maybe_write_metrics();
 
   NodeOptions options_;
   std::unique_ptr<dataset::FrameSource> source_;
@@ -84,7 +90,10 @@ class RobotNode {
   std::set<KeyframeSeq> answered_;                                 ///< updates applied (duplicates ignored)
   std::vector<double> latency_ms_;                                 ///< keyframe publish → update receipt
   std::vector<std::pair<KeyframeSeq, std::int64_t>> applied_log_;  ///< (keyframe seq, frames processed at receipt)
-  std::int64_t frames_processed_ = 0;
+  std::int64_t frames_processed_ = 0, frames_rejected_ = 0;
+  std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
+  std::optional<TimestampNs> stamp0_;  ///< the first frame's stamp
+  agent::PeriodicWriter metrics_timer_;
   void apply_update(const LandmarkUpdate& update);
   void apply_parked(std::int64_t frames, bool all);
   long long updates_applied_ = 0, updates_duplicate_ = 0, updates_rejected_ = 0, updates_foreign_ = 0;

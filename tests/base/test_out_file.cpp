@@ -2,7 +2,6 @@
 // IoError naming the file and the OS error — on a real full filesystem (a small tmpfs, root
 // only) and on /dev/full — and neither mode leaves a half file behind.
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -10,6 +9,7 @@
 #include <iterator>
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include "full_tmpfs.hpp"
 

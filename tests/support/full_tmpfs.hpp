@@ -4,7 +4,6 @@
 /// GTEST_SKIP), filled up by fill() to the last byte. Unmounted (and the folder removed) by the
 /// destructor, whatever the test did.
 #include <fcntl.h>
-#include <sys/mount.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -12,6 +11,8 @@
 #include <filesystem>
 #include <string>
 #include <vector>
+
+#include <sys/mount.h>
 
 namespace parallax::test {
 

@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numeric>
 #include <stdexcept>
+
+#include "parallax/base/out_file.hpp"
 
 namespace parallax::agent {
 
@@ -33,14 +34,14 @@ std::string rejection_key(const std::string& reason) {
 }
 
 void write_json(const std::filesystem::path& path, const nlohmann::json& j) {
-  const auto tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error("write failed: " + tmp);
-  }
-  std::filesystem::rename(tmp, path);
+  write_file_atomic(path, j.dump(2) + "\n");
+}
+
+bool PeriodicWriter::due() {
+  const auto now = std::chrono::steady_clock::now();
+  if (now < next_) return false;
+  next_ = now + period_;
+  return true;
 }
 
 }  // namespace parallax::agent

@@ -12,6 +12,7 @@
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/base/out_file.hpp"
 
 namespace parallax::config {
 namespace {
@@ -148,15 +149,13 @@ std::string to_text(const pb::Message& msg, bool include_defaults) {
 }
 
 void save_text_proto(const std::string& path, const pb::Message& msg, const std::string& header_comment) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path + ": cannot open for writing");
+  OutFile out = OutFile::atomic(path);
   if (!header_comment.empty()) {
     std::istringstream lines(header_comment);
     for (std::string l; std::getline(lines, l);) out << "# " << l << "\n";
   }
   out << to_text(msg, false);
-  out.flush();
-  if (!out) throw std::runtime_error(path + ": write error");
+  out.commit();
 }
 
 void log_effective_config(const std::string& what, const pb::Message& msg) {

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "parallax/base/errors.hpp"
+#include "parallax/base/out_file.hpp"
 
 namespace parallax::dataset {
 namespace {
@@ -60,17 +61,11 @@ std::string shortest(double v) {
   return ec == std::errc() ? std::string(buf, p) : std::to_string(v);
 }
 
-std::ofstream open_out(const fs::path& path, const std::string& header) {
-  std::ofstream out(path, std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
+OutFile open_out(const fs::path& path, const std::string& header) {
+  OutFile out = OutFile::atomic(path);
   std::istringstream lines(header);
   for (std::string l; std::getline(lines, l);) out << "# " << l << "\n";
   return out;
-}
-
-void close_out(std::ofstream& out, const fs::path& path) {
-  out.flush();
-  if (!out) throw std::runtime_error(path.string() + ": write error");
 }
 
 }  // namespace
@@ -130,9 +125,9 @@ std::vector<ListEntry> read_file_list(const fs::path& path) {
 }
 
 void write_file_list(const fs::path& path, const std::vector<ListEntry>& entries, const std::string& header) {
-  std::ofstream out = open_out(path, header);
+  OutFile out = open_out(path, header);
   for (const auto& e : entries) out << format_stamp(e.stamp) << ' ' << e.path << '\n';
-  close_out(out, path);
+  out.commit();
 }
 
 std::vector<StampedPose> read_trajectory(const fs::path& path) {
@@ -182,9 +177,9 @@ std::string format_pose_line(const StampedPose& p) {
 }
 
 void write_trajectory(const fs::path& path, const std::vector<StampedPose>& poses, const std::string& header) {
-  std::ofstream out = open_out(path, header);
+  OutFile out = open_out(path, header);
   for (const auto& p : poses) out << format_pose_line(p) << '\n';
-  close_out(out, path);
+  out.commit();
 }
 
 Trajectory::Trajectory(std::vector<StampedPose> poses) : poses_(std::move(poses)) {

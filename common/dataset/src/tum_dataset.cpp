@@ -57,6 +57,17 @@ cv::Mat read_depth_image(const fs::path& path) {
   return out;
 }
 
+namespace {
+/// Encodes in memory (the format from the extension), then writes atomically with every write
+/// checked: cv::imwrite does not report a full disk.
+bool write_image(const fs::path& path, const cv::Mat& image) {
+  std::vector<std::uint8_t> bytes;
+  if (!cv::imencode(path.extension().string(), image, bytes)) return false;
+  write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  return true;
+}
+}  // namespace
+
 void write_depth_image(const fs::path& path, const cv::Mat& depth_m, DepthFormat format) {
   if (depth_m.type() != CV_32FC1) throw std::invalid_argument("write_depth_image: depth must be CV_32FC1 metres");
   bool ok = false;
@@ -70,9 +81,9 @@ void write_depth_image(const fs::path& path, const cv::Mat& depth_m, DepthFormat
         o[c] = static_cast<std::uint16_t>(std::min(v, 65535.0));  // beyond 13.107 m: saturated
       }
     }
-    ok = cv::imwrite(path.string(), d16);
+    ok = write_image(path, d16);
   } else {
-    ok = cv::imwrite(path.string(), depth_m);
+    ok = write_image(path, depth_m);
   }
   if (!ok) throw std::runtime_error(path.string() + ": cannot write depth image");
 }
@@ -159,9 +170,8 @@ TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec
     if (ec) throw std::runtime_error((dir_ / "depth").string() + ": cannot create folder: " + ec.message());
   }
   config::save_camera_file((dir_ / "camera.pbtxt").string(), camera);
-  auto open = [&](std::ofstream& out, const char* name, const char* header) {
-    out.open(dir_ / name, std::ios::trunc);
-    if (!out) throw std::runtime_error((dir_ / name).string() + ": cannot open for writing");
+  auto open = [&](OutFile& out, const char* name, const char* header) {
+    out = OutFile::streaming(dir_ / name);
     out << header;
   };
   open(rgb_, "rgb.txt", "# gray images (Parallax, TUM RGB-D convention)\n# timestamp filename\n");
@@ -169,8 +179,7 @@ TumDatasetWriter::TumDatasetWriter(const fs::path& dir, const config::CameraSpec
        "# ground truth T_w_c (Parallax, TUM RGB-D convention)\n# timestamp tx ty tz qx qy qz qw\n");
   if (write_known) {
     const fs::path kp = camera.known_pose->groundtruth;
-    known_.open(kp, std::ios::trunc);
-    if (!known_) throw std::runtime_error(kp.string() + ": cannot open for writing");
+    known_ = OutFile::streaming(kp);
     known_ << "# pose reported by the camera's own sensors, T_w_c (Parallax, TUM convention)\n"
               "# timestamp tx ty tz qx qy qz qw\n";
   }
@@ -201,7 +210,7 @@ void TumDatasetWriter::write(const Frame& frame) {
   }
   const std::string stamp = format_stamp(frame.stamp);
   const std::string rgb_name = "rgb/" + stamp + ".png";
-  if (!cv::imwrite((dir_ / rgb_name).string(), frame.gray))
+  if (!write_image(dir_ / rgb_name, frame.gray))
     throw std::runtime_error((dir_ / rgb_name).string() + ": cannot write image");
   rgb_ << stamp << ' ' << rgb_name << '\n';
   if (options_.write_depth && !frame.depth.empty()) {
@@ -211,8 +220,8 @@ void TumDatasetWriter::write(const Frame& frame) {
   }
   if (frame.T_w_c) gt_ << format_pose_line({frame.stamp, *frame.T_w_c}) << '\n';
   if (known_.is_open() && frame.known_pose) known_ << format_pose_line({frame.stamp, frame.known_pose->T_w_c}) << '\n';
-  if (!rgb_ || !gt_ || (options_.write_depth && !depth_) || (known_.is_open() && !known_))
-    throw std::runtime_error(dir_.string() + ": write error in list files");
+  for (OutFile* f : {&rgb_, &gt_, &depth_, &known_})
+    if (f->is_open()) f->flush();
   last_stamp_ = frame.stamp;
   ++count_;
 }
@@ -220,12 +229,8 @@ void TumDatasetWriter::write(const Frame& frame) {
 void TumDatasetWriter::close() {
   if (closed_) return;
   closed_ = true;
-  for (std::ofstream* f : {&rgb_, &gt_, &depth_, &known_}) {
-    if (f->is_open()) {
-      f->close();
-      if (f->fail()) throw std::runtime_error(dir_.string() + ": error closing list files");
-    }
-  }
+  for (OutFile* f : {&rgb_, &gt_, &depth_, &known_})
+    if (f->is_open()) f->commit();
 }
 
 }  // namespace parallax::dataset

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "parallax/base/errors.hpp"
+#include "parallax/base/out_file.hpp"
 
 namespace parallax::eval {
 
@@ -130,8 +131,7 @@ Trajectory read_tum_strict(const std::string& path) {
 }
 
 void write_tum(const std::string& path, const Trajectory& trajectory) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write TUM trajectory file");
+  OutFile out = OutFile::atomic(path);
   char buf[256];
   for (std::size_t i = 0; i < trajectory.size(); ++i) {
     const TimestampNs t = trajectory.stamps[i];
@@ -143,7 +143,7 @@ void write_tum(const std::string& path, const Trajectory& trajectory) {
                   p.y(), p.z(), q.x(), q.y(), q.z(), q.w());
     out << buf;
   }
-  if (!out) throw std::runtime_error(path + ": write failed");
+  out.commit();
 }
 
 Association associate(const Trajectory& ref, const Trajectory& est, const AssociationOptions& options) {

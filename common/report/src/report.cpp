@@ -16,6 +16,7 @@
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/base/out_file.hpp"
 #include "parallax/base/printf.hpp"
 #include "parallax/eval/cooperation.hpp"
 #include "parallax/eval/map_metrics.hpp"
@@ -602,13 +603,8 @@ RunSummary evaluate_run(const fs::path& run_dir, const fs::path& out_dir_in, con
   if (!status.ok()) throw std::runtime_error("report.json: " + status.ToString());
   summary.report_json = out_dir / "report.json";
   summary.report_html = out_dir / "report.html";
-  auto write = [](const fs::path& p, const std::string& text) {
-    std::ofstream o(p, std::ios::binary);
-    o << text;
-    if (!o) throw std::runtime_error(p.string() + ": cannot write");
-  };
-  write(summary.report_json, json);
-  write(summary.report_html, render_html(page));
+  write_file_atomic(summary.report_json, json);
+  write_file_atomic(summary.report_html, render_html(page));
   log().info("eval: {} agents, {} problems → {}", rep.agents_size(), rep.problems_size(), summary.report_html.string());
   return summary;
 }

@@ -4,20 +4,15 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
 
+#include "parallax/base/out_file.hpp"
+
 namespace parallax::slam {
 
 namespace {
-
-std::ofstream open_out(const std::string& path) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(path + ": cannot open for writing");
-  return f;
-}
 
 std::string num(double v, const char* fmt = "%.6g") {
   if (!std::isfinite(v)) return "nan";
@@ -30,17 +25,13 @@ std::string frame_or_nan(std::int64_t f) {
   return f < 0 ? "nan" : std::to_string(f);
 }
 
-void write_tum(const std::string& path, const std::vector<std::pair<TimestampNs, geometry::SE3>>& poses) {
-  auto f = open_out(path);
-  f << "# timestamp tx ty tz qx qy qz qw\n";
-  char buf[256];
-  for (const auto& [t, T] : poses) {
-    const Quat& q = T.quaternion();
-    const Vec3& p = T.translation();
-    std::snprintf(buf, sizeof buf, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", to_seconds(t), p.x(), p.y(), p.z(),
-                  q.x(), q.y(), q.z(), q.w());
-    f << buf;
-  }
+constexpr const char* kTumHeader = "# timestamp tx ty tz qx qy qz qw\n";
+
+void tum_row(OutFile& f, TimestampNs t, const geometry::SE3& T) {
+  const Quat& q = T.quaternion();
+  const Vec3& p = T.translation();
+  f.print("{:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f}\n", to_seconds(t), p.x(), p.y(), p.z(), q.x(), q.y(),
+          q.z(), q.w());
 }
 
 /// Relative depth step between neighbouring pixels taken as an occlusion boundary. A plane
@@ -74,6 +65,31 @@ SlamRecorder::SlamRecorder(std::string out_dir, double converged_sigma_ratio)
   if (ec || !std::filesystem::is_directory(dir_)) {
     throw std::runtime_error(dir_ + ": cannot create output folder (" + ec.message() + ")");
   }
+  const std::filesystem::path dir(dir_);
+  trajectory_ = OutFile::streaming(dir / "trajectory.txt");
+  trajectory_ << kTumHeader;
+  frames_csv_ = OutFile::streaming(dir / "frames.csv");
+  frames_csv_ << "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,"
+                 "coop_reverted,nees_position\n";
+  frames_csv_.flush();
+}
+
+void SlamRecorder::log_frame(const MonoSlam& slam, const FrameStats& st, const std::optional<geometry::SE3>& T_gt) {
+  tum_row(trajectory_, st.stamp, slam.state().pose());
+  trajectory_.flush();
+  if (T_gt) {
+    if (!groundtruth_.is_open()) {
+      groundtruth_ = OutFile::streaming(std::filesystem::path(dir_) / "groundtruth.txt");
+      groundtruth_ << kTumHeader;
+    }
+    tum_row(groundtruth_, st.stamp, *T_gt);
+    groundtruth_.flush();
+  }
+  frames_csv_ << st.frame << ',' << num(to_seconds(st.stamp), "%.9f") << ',' << st.features_in_state << ','
+              << st.predicted << ',' << st.matched << ',' << st.inliers << ',' << st.new_features << ',' << st.deleted
+              << ',' << st.coop_applied << ',' << num(st.time_ms, "%.3f") << ',' << st.coop_reverted << ','
+              << num(nees_.back(), "%.4g") << '\n';
+  frames_csv_.flush();
 }
 
 void SlamRecorder::on_frame(const MonoSlam& slam, const FrameStats& st, const std::optional<geometry::SE3>& T_gt,
@@ -81,7 +97,6 @@ void SlamRecorder::on_frame(const MonoSlam& slam, const FrameStats& st, const st
   if (!st.accepted) return;
   ledger_.on_frame(slam);
   frames_.push_back(st);
-  trajectory_.emplace_back(st.stamp, slam.state().pose());
   if (T_gt) {
     // Position NEES against the truth (3 dof): the filter's consistency (metrics.json).
     const Vec3 e = slam.state().r() - T_gt->translation();
@@ -91,7 +106,7 @@ void SlamRecorder::on_frame(const MonoSlam& slam, const FrameStats& st, const st
   } else {
     nees_.push_back(std::nan(""));
   }
-  if (T_gt) groundtruth_.emplace_back(st.stamp, *T_gt);
+  log_frame(slam, st, T_gt);
   if (depth.empty() || depth.type() != CV_32FC1) return;
   for (const auto& born : slam.events().born) {
     const FeatureId id = born.id;
@@ -130,12 +145,13 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
   ledger_.on_cooperative(slam);  // updates applied after the last frame
   namespace fs = std::filesystem;
   const fs::path dir(dir_);
-  write_tum((dir / "trajectory.txt").string(), trajectory_);
-  if (!groundtruth_.empty()) write_tum((dir / "groundtruth.txt").string(), groundtruth_);
+  trajectory_.commit();
+  if (groundtruth_.is_open()) groundtruth_.commit();
+  frames_csv_.commit();
 
   const auto& records = ledger_.records();
   {  // map.csv: landmarks in the state at the end
-    auto f = open_out((dir / "map.csv").string());
+    auto f = OutFile::atomic(dir / "map.csv");
     f << "id,x,y,z,cxx,cxy,cxz,cyy,cyz,czz,parametrization,birth_frame,coop_updates,gt_x,gt_y,gt_z\n";
     if (slam.initialized()) {
       const State& s = slam.state();
@@ -153,10 +169,11 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
           << num(g.y(), "%.9g") << ',' << num(g.z(), "%.9g") << '\n';
       }
     }
+    f.commit();
   }
   {  // landmarks.csv and convergence.csv: every landmark ever created
-    auto f = open_out((dir / "landmarks.csv").string());
-    auto c = open_out((dir / "convergence.csv").string());
+    auto f = OutFile::atomic(dir / "landmarks.csv");
+    auto c = OutFile::atomic(dir / "convergence.csv");
     f << "id,birth_frame,birth_u,birth_v,deleted_frame,frames_to_converge,coop_frame,depth,depth_sigma,gt_depth,gt_x,"
          "gt_y,gt_z,coop_reverts\n";
     c << "id,age,depth_sigma,depth_error\n";
@@ -174,71 +191,67 @@ void SlamRecorder::write(const MonoSlam& slam, const RunSummary& summary, const 
         c << r.id << ',' << age << ',' << num(r.history[age].second) << ',' << num(r.history[age].first - gt) << '\n';
       }
     }
+    f.commit();
+    c.commit();
   }
   if (!keyframe_truth_.empty()) {  // keyframe_truth.csv
-    auto f = open_out((dir / "keyframe_truth.csv").string());
+    auto f = OutFile::atomic(dir / "keyframe_truth.csv");
     f << "keyframe_seq,feature_id,u,v,gt_x,gt_y,gt_z\n";
     for (const auto& t : keyframe_truth_) {
       f << t.seq << ',' << t.id << ',' << num(t.uv.x(), "%.3f") << ',' << num(t.uv.y(), "%.3f") << ','
         << num(t.p_gt.x(), "%.9g") << ',' << num(t.p_gt.y(), "%.9g") << ',' << num(t.p_gt.z(), "%.9g") << '\n';
     }
+    f.commit();
   }
-  {  // frames.csv
-    auto f = open_out((dir / "frames.csv").string());
-    f << "frame,stamp,features_in_state,predicted,matched,inliers,new_features,deleted,coop_applied,time_ms,coop_"
-         "reverted,"
-         "nees_position\n";
-    for (std::size_t k = 0; k < frames_.size(); ++k) {
-      const auto& st = frames_[k];
-      f << st.frame << ',' << num(to_seconds(st.stamp), "%.9f") << ',' << st.features_in_state << ',' << st.predicted
-        << ',' << st.matched << ',' << st.inliers << ',' << st.new_features << ',' << st.deleted << ','
-        << st.coop_applied << ',' << num(st.time_ms, "%.3f") << ',' << st.coop_reverted << ',' << num(nees_[k], "%.4g")
-        << '\n';
+  write_metrics(slam, summary, extra);
+}
+
+nlohmann::json SlamRecorder::metrics(const MonoSlam& slam, const RunSummary& summary,
+                                     const nlohmann::json& extra) const {
+  const auto& k = slam.counters();
+  nlohmann::json j;
+  j["agent"] = summary.agent;
+  j["role"] = "robot";
+  j["mode"] = summary.mode;
+  j["frames"] = k.frames_accepted;
+  j["frames_rejected"] = k.frames_rejected;
+  j["keyframes_sent"] = summary.keyframes_sent;
+  j["updates_applied"] = k.coop.applied;
+  j["updates_ignored"] = k.coop.ignored_deleted;
+  j["updates_rejected"] = k.coop.rejected;
+  j["updates_gated"] = k.coop.gated;
+  j["coop_refused"] = k.coop.refused;  // feature already failed its probation
+  j["coop_on_probation_skipped"] = k.coop.on_probation;
+  j["coop_little_gain"] = k.coop.little_gain;      // the robot already knew the feature about as well
+  j["coop_reverted"] = k.coop_reverted;            // probation failed: information removed
+  j["coop_revert_failed"] = k.coop_revert_failed;  // … could not be removed: feature deleted
+  j["coop_confirmed"] = k.coop_confirmed;
+  j["messages_rejected"] = summary.messages_rejected;
+  j["bytes_sent"] = nlohmann::json::object();
+  j["bytes_received"] = nlohmann::json::object();
+  j["duration_s"] = summary.duration_s;
+  j["latency_ms"] = nlohmann::json::array();
+  j["features_created"] = k.features_created;
+  j["features_deleted"] = k.features_deleted;
+  j["features_converted"] = k.features_converted;
+  j["landmarks_gt_undefined"] = gt_undefined_;
+  double total_ms = 0;
+  for (const auto& st : frames_) total_ms += st.time_ms;
+  j["mean_frame_ms"] = frames_.empty() ? 0.0 : total_ms / frames_.size();
+  {  // mean position NEES (3 dof) over the frames with ground truth
+    double sum = 0;
+    std::size_t n = 0;
+    for (double v : nees_) {
+      if (std::isfinite(v)) sum += v, ++n;
     }
+    if (n > 0) j["mean_nees_position"] = sum / static_cast<double>(n);
   }
-  {  // metrics.json
-    const auto& k = slam.counters();
-    nlohmann::json j;
-    j["agent"] = summary.agent;
-    j["role"] = "robot";
-    j["mode"] = summary.mode;
-    j["frames"] = k.frames_accepted;
-    j["frames_rejected"] = k.frames_rejected;
-    j["keyframes_sent"] = summary.keyframes_sent;
-    j["updates_applied"] = k.coop.applied;
-    j["updates_ignored"] = k.coop.ignored_deleted;
-    j["updates_rejected"] = k.coop.rejected;
-    j["updates_gated"] = k.coop.gated;
-    j["coop_refused"] = k.coop.refused;  // feature already failed its probation
-    j["coop_on_probation_skipped"] = k.coop.on_probation;
-    j["coop_little_gain"] = k.coop.little_gain;      // the robot already knew the feature about as well
-    j["coop_reverted"] = k.coop_reverted;            // probation failed: information removed
-    j["coop_revert_failed"] = k.coop_revert_failed;  // … could not be removed: feature deleted
-    j["coop_confirmed"] = k.coop_confirmed;
-    j["messages_rejected"] = summary.messages_rejected;
-    j["bytes_sent"] = nlohmann::json::object();
-    j["bytes_received"] = nlohmann::json::object();
-    j["duration_s"] = summary.duration_s;
-    j["latency_ms"] = nlohmann::json::array();
-    j["features_created"] = k.features_created;
-    j["features_deleted"] = k.features_deleted;
-    j["features_converted"] = k.features_converted;
-    j["landmarks_gt_undefined"] = gt_undefined_;
-    double total_ms = 0;
-    for (const auto& st : frames_) total_ms += st.time_ms;
-    j["mean_frame_ms"] = frames_.empty() ? 0.0 : total_ms / frames_.size();
-    {  // mean position NEES (3 dof) over the frames with ground truth
-      double sum = 0;
-      std::size_t n = 0;
-      for (double v : nees_) {
-        if (std::isfinite(v)) sum += v, ++n;
-      }
-      if (n > 0) j["mean_nees_position"] = sum / static_cast<double>(n);
-    }
-    if (extra.is_object()) j.merge_patch(extra);
-    auto f = open_out((dir / "metrics.json").string());
-    f << j.dump(2) << '\n';
-  }
+  if (extra.is_object()) j.merge_patch(extra);
+  return j;
+}
+
+void SlamRecorder::write_metrics(const MonoSlam& slam, const RunSummary& summary, const nlohmann::json& extra) const {
+  write_file_atomic(std::filesystem::path(dir_) / "metrics.json", metrics(slam, summary, extra).dump(2) + "\n");
 }
 
 }  // namespace parallax::slam

@@ -56,8 +56,7 @@ class OutFile {
   OutFile& operator<<(char c) { return *this << std::string_view(&c, 1); }
   /// Integers in decimal. (Floating point has no operator: say how many digits with print().)
   template <std::integral T>
-    requires(!std::same_as<T, char> && !std::same_as<T, bool>)
-  OutFile& operator<<(T v) {
+  requires(!std::same_as<T, char> && !std::same_as<T, bool>) OutFile& operator<<(T v) {
     fmt::format_to(std::back_inserter(buf_), "{}", v);
     maybe_flush();
     return *this;

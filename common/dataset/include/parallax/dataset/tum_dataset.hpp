@@ -19,6 +19,7 @@
 #include <fstream>
 #include <memory>
 
+#include "parallax/base/out_file.hpp"
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/dataset/known_pose.hpp"
 #include "parallax/dataset/tum.hpp"
@@ -71,7 +72,7 @@ class TumDatasetSource : public FrameSource {
 /// in the frame) as `depth/<stamp>.png|.tiff`; groundtruth.txt gets a line for every frame
 /// with T_w_c. If the camera's known_pose is a groundtruth file (a relative path is relative
 /// to DIR), Frame::known_pose of every frame is written to it. close() (or the destructor)
-/// finishes the list files.
+/// finishes the list files. I/O failures (a full disk) throw IoError naming the file.
 class TumDatasetWriter {
  public:
   struct Options {
@@ -95,10 +96,12 @@ class TumDatasetWriter {
   Options options_;
   int width_ = 0;
   int height_ = 0;
-  std::ofstream rgb_;
-  std::ofstream depth_;
-  std::ofstream gt_;
-  std::ofstream known_;
+  // Streamed (docs/formats.md): each frame's lines are flushed once its images are written,
+  // so an interrupted writer leaves a dataset of the frames written so far.
+  OutFile rgb_;
+  OutFile depth_;
+  OutFile gt_;
+  OutFile known_;
   std::int64_t count_ = 0;
   TimestampNs last_stamp_ = 0;
   bool closed_ = false;
