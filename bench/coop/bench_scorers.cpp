@@ -22,6 +22,8 @@
 #include "real_pairs.hpp"
 #include "scorer_eval.hpp"
 
+#include "parallax/base/out_file.hpp"
+
 using namespace parallax;
 
 namespace {
@@ -202,10 +204,10 @@ int main(int argc, char** argv) {
   }
   std::cout << "\n" << md.str().substr(md.str().find("| configuration (all")) << std::flush;
   if (!out_path.empty()) {
-    std::ofstream f(out_path);
-    f << preamble(note) << md.str();
-    if (!f) {
-      std::cerr << out_path << ": cannot write\n";
+    try {
+      parallax::write_file_atomic(out_path, preamble(note) + md.str());
+    } catch (const parallax::IoError& e) {
+      std::cerr << "error: " << e.what() << "\n";
       return 1;
     }
   }

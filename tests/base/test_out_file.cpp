@@ -68,6 +68,17 @@ TEST(OutFile, AtomicWithoutCommitKeepsTheOldFileAndRemovesTheTemp) {
   EXPECT_FALSE(fs::exists(d / "m.csv.tmp"));
 }
 
+TEST(OutFile, MoveAssignmentFinishesTheFileItReplaces) {
+  const fs::path d = fresh_dir("move");
+  OutFile f = OutFile::streaming(d / "a.csv");
+  f << "a\n";
+  f = OutFile::atomic(d / "b.csv");  // a.csv: flushed and closed; b.csv pending
+  f << "b\n";
+  EXPECT_EQ(text_of(d / "a.csv"), "a\n");
+  f.commit();
+  EXPECT_EQ(text_of(d / "b.csv"), "b\n");
+}
+
 TEST(OutFile, OpenFailureNamesTheFileAndTheReason) {
   const fs::path d = fresh_dir("open");
   const std::string e = io_error([&] { OutFile::streaming(d / "no" / "such" / "f.csv"); });

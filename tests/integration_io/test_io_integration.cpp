@@ -87,9 +87,9 @@ void expect_full_disk_failure(const std::string& name, std::vector<std::string> 
   const int code = run(argv, log, std::chrono::seconds(120));
   const std::string text = text_of(log);
   EXPECT_EQ(code, 1) << text;
-  EXPECT_NE(text.find("error: " + out.string() + "/"), std::string::npos) << "no error naming a file in " << out
-                                                                           << ":\n"
-                                                                           << text;
+  EXPECT_NE(text.find("error: " + out.string() + "/"), std::string::npos)
+      << "no error naming a file in " << out << ":\n"
+      << text;
   EXPECT_NE(text.find(": No space left on device"), std::string::npos) << text;
   if (const auto at = text.rfind("error: "); at != std::string::npos) std::cout << "message: " << text.substr(at);
 }
@@ -107,10 +107,10 @@ TEST(FullDisk, SlamExitsOneNamingTheFile) {
 
 TEST(FullDisk, LauncherExitsOneNamingTheFile) {
   // Every agent fails on its first write (exit 1); the launcher then cannot write run.json.
-  expect_full_disk_failure("full-run",
-                           {(kBin / "parallax").string(), "run", kOffice, "--frames", "20", "--domain",
-                            std::to_string(test_domain(1))},
-                           "run");
+  expect_full_disk_failure(
+      "full-run",
+      {(kBin / "parallax").string(), "run", kOffice, "--frames", "20", "--domain", std::to_string(test_domain(1))},
+      "run");
 }
 
 // --- killed agents ------------------------------------------------------------------------
@@ -198,7 +198,8 @@ TEST(Kill, KilledAgentsLeaveWholeFiles) {
   for (const fs::path& d : {robot, human, init}) {
     const std::string m = text_of(d / "metrics.json");
     const auto j = nlohmann::json::parse(m, nullptr, false);
-    EXPECT_TRUE(j.is_object()) << d / "metrics.json" << " is not whole JSON: " << m;
+    EXPECT_TRUE(j.is_object()) << d / "metrics.json"
+                               << " is not whole JSON: " << m;
   }
   const auto rm = nlohmann::json::parse(text_of(robot / "metrics.json"), nullptr, false);
   if (rm.is_object()) {

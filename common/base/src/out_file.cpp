@@ -19,6 +19,10 @@ OutFile::OutFile(std::filesystem::path path, Mode mode) : path_(std::move(path))
 }
 
 OutFile::~OutFile() {
+  release();
+}
+
+void OutFile::release() noexcept {
   if (fd_ < 0) return;
   if (mode_ == Mode::kStreaming) {
     try {
@@ -36,7 +40,7 @@ OutFile::OutFile(OutFile&& o) noexcept
 
 OutFile& OutFile::operator=(OutFile&& o) noexcept {
   if (this != &o) {
-    this->~OutFile();
+    release();
     path_ = std::move(o.path_);
     tmp_ = std::move(o.tmp_);
     mode_ = o.mode_;

@@ -78,6 +78,7 @@ class OutFile {
   void maybe_flush();
   void write_out(std::size_t n);  ///< the first n buffered bytes
   void discard() noexcept;        ///< close without committing (atomic: remove the temp file)
+  void release() noexcept;        ///< what the destructor does (streaming: flush, ignoring errors)
 
   std::filesystem::path path_;  ///< the final name
   std::filesystem::path tmp_;   ///< atomic mode: the name written
