@@ -22,6 +22,7 @@
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/base/out_file.hpp"
 #include "parallax/config/scenario.hpp"
 
 namespace parallax::cli {
@@ -240,10 +241,7 @@ int run_launcher(const RunArgs& args) {
                       {"argv", a.argv}});
   }
   manifest["agents"] = agents;
-  {
-    std::ofstream out(plan.run_dir / "run.json");
-    out << manifest.dump(2) << "\n";
-  }
+  write_file_atomic(plan.run_dir / "run.json", manifest.dump(2) + "\n");
   if (aborting) {
     std::cerr << "parallax run: stopped the run: " << abort_reason << "\n"
               << "run folder (not evaluated): " << plan.run_dir.string() << "\n";
