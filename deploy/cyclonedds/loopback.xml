@@ -9,6 +9,9 @@
     * MaxMessageSize / FragmentSize raised to ~64 KB (defaults 14720 B / 1344 B): a 300 KB
       raw image then goes out in 5 fragments instead of ~230, which on loopback halves the
       latency of image-sized samples (see README, "DDS transport benchmark").
+  Sockets: a transmit socket on 127.0.0.1 and Cyclone's two unicast receive sockets on 0.0.0.0
+  (0.10.2 cannot bind those to the interface address; docs/DEVELOPING.md, "Sockets", and the
+  test Sockets.AgentsListenOnlyWhereLoopbackXmlSays).
   For several machines use lan.xml instead.
 -->
 <CycloneDDS xmlns="https://cdds.io/config"
