@@ -57,6 +57,38 @@ SecondViewLinearization fuse(FarFeature& f, int iterations, StateHelper::Iterate
   return lin;
 }
 
+// A caller that must be able to take the update back checks it can before the state changes:
+// refused there, the state is exactly as before; accepted, the update is the one without the
+// check, and the check saw the linearisation point the update then reports.
+TEST(SecondView, UpdateRefusedBeforeCommitLeavesTheStateUntouched) {
+  FarFeature f = far_feature(0.5, 0.3);
+  const State before = f.s;
+  const auto refused =
+      StateHelper::iterated_feature_update(f.s, f.feature, second_view_model(f.s, f.feature, f.m), f.m.z, f.m.R, 20,
+                                           1e9, [](const Eigen::VectorXd&) { return false; });
+  EXPECT_FALSE(refused.applied);
+  EXPECT_TRUE(refused.refused_before_commit);
+  EXPECT_EQ(f.s.feature_mean(f.feature), before.feature_mean(f.feature));
+  EXPECT_EQ(f.s.feature_covariance(f.feature), before.feature_covariance(f.feature));
+  EXPECT_EQ(f.s.camera_covariance(), before.camera_covariance());
+
+  FarFeature g = far_feature(0.5, 0.3);
+  Eigen::VectorXd seen;
+  const auto checked = StateHelper::iterated_feature_update(g.s, g.feature, second_view_model(g.s, g.feature, g.m),
+                                                            g.m.z, g.m.R, 20, 1e9, [&](const Eigen::VectorXd& y) {
+                                                              seen = y;
+                                                              return true;
+                                                            });
+  FarFeature h = far_feature(0.5, 0.3);
+  const auto plain = StateHelper::iterated_feature_update(h.s, h.feature, second_view_model(h.s, h.feature, h.m), h.m.z,
+                                                          h.m.R, 20, 1e9);
+  ASSERT_TRUE(checked.applied && plain.applied);
+  EXPECT_EQ(seen, checked.y_lin);
+  EXPECT_EQ(g.s.feature_mean(g.feature), h.s.feature_mean(h.feature));
+  EXPECT_EQ(g.s.feature_covariance(g.feature), h.s.feature_covariance(h.feature));
+  EXPECT_NE(g.s.feature_mean(g.feature), before.feature_mean(f.feature));  // it did move
+}
+
 // A fresh feature (ρ = 0.5 ± 0.3, truth 0.067): the update takes a long step, converged or not
 // (3, 5 or 20 iterations). Right after it, the delayed test is the fusion's own χ² against the
 // prior and has no teeth; the measurement holds nearly all that is known of ρ, so the removal

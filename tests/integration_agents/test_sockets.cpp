@@ -6,7 +6,6 @@
 // so this pins what it does: a multicast socket, a TCP listener, IPv6, or any other wildcard
 // socket fails the test.
 #include <signal.h>
-#include <sys/types.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -19,6 +18,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <sys/types.h>
 
 #include "process_group.hpp"
 

@@ -209,9 +209,9 @@ void StateHelper::convert_to_xyz(State& s, int feature) {
   remove_rows_cols(s, o + 3, 3);
 }
 
-StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int feature, const FeatureModel& model,
-                                                                 const Vec2& z, const Mat2& R, int max_iterations,
-                                                                 double gate_chi2) {
+StateHelper::IteratedResult StateHelper::iterated_feature_update(
+    State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R, int max_iterations,
+    double gate_chi2, const std::function<bool(const Eigen::VectorXd&)>& before_commit) {
   IteratedResult res;
   if (feature < 0 || feature >= s.feature_count() || !z.allFinite() || !R.allFinite()) return res;
   const FeatureBlock f = s.features_[feature];
@@ -262,6 +262,10 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(State& s, int f
   }
   if (!(res.chi2 <= gate_chi2)) {
     res.gated_out = true;
+    return res;
+  }
+  if (before_commit && !before_commit(res.y_lin)) {
+    res.refused_before_commit = true;
     return res;
   }
   // Full-state update with the final linearisation H (feature columns only).

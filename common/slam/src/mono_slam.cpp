@@ -571,18 +571,22 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
       return false;
     }
   }
-  const auto r = StateHelper::iterated_feature_update(*state_, idx, ekf::second_view_model(*state_, idx, m), m.z, m.R,
-                                                      options_.coop_iterations, options_.coop_gate_chi2);
+  // With probation on, an update whose fused linearisation cannot be kept (to test and take it
+  // back later) is not applied at all: nothing is fused unguarded.
+  ekf::SecondViewLinearization lin;
+  const bool probation = options_.coop_probation_frames > 0;
+  const auto r = StateHelper::iterated_feature_update(
+      *state_, idx, ekf::second_view_model(*state_, idx, m), m.z, m.R, options_.coop_iterations,
+      options_.coop_gate_chi2, [&](const Eigen::VectorXd& y_lin) {
+        return !probation || ekf::linearize_second_view(*state_, idx, m, y_lin, lin);
+      });
   if (!r.applied) {
     ++(r.gated_out ? cs.gated : cs.rejected);
     return false;
   }
   ++cs.applied;
   ++coop_fused_[match.feature_id];
-  ekf::SecondViewLinearization lin;
-  if (options_.coop_probation_frames > 0 && ekf::linearize_second_view(*state_, idx, m, r.y_lin, lin)) {
-    probation_[match.feature_id] = Probation{m, lin, param_before, y_before, P_before, 0, 0};
-  }
+  if (probation) probation_[match.feature_id] = Probation{m, lin, param_before, y_before, P_before, 0, 0};
   pending_.coop_applied.push_back({match.feature_id, frame_, ++coop_event_seq_});
   return true;
 }

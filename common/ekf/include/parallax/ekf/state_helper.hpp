@@ -73,11 +73,16 @@ class StateHelper {
     /// The linearisation point of the update that was applied (the last iterate before the
     /// final estimate): z ≈ h(y_lin) + H (y − y_lin) is the linear measurement fused.
     Eigen::VectorXd y_lin;
+    bool refused_before_commit = false;  ///< `before_commit` said no: the state is unchanged
   };
   using FeatureModel =
       std::function<bool(const Eigen::VectorXd& y, Vec2& h, Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y)>;
-  static IteratedResult iterated_feature_update(State& s, int feature, const FeatureModel& model, const Vec2& z,
-                                                const Mat2& R, int max_iterations, double gate_chi2);
+  /// `before_commit` (optional) is called with y_lin after the gate and before the state is
+  /// touched; false leaves the state unchanged (a caller that must be able to take the update
+  /// back checks here that it can).
+  static IteratedResult iterated_feature_update(
+      State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R, int max_iterations,
+      double gate_chi2, const std::function<bool(const Eigen::VectorXd& y_lin)>& before_commit = {});
 
   /// Removes the information of such a measurement again (a revert): the EKF update with −R,
   /// with the given Jacobian H_y (2×size of the feature's block) and innovation ν = z − h(ŷ):
