@@ -1,3 +1,3 @@
 parallax_library(base
-  SOURCES src/log.cpp src/out_file.cpp src/printf.cpp
+  SOURCES src/image_header.cpp src/log.cpp src/out_file.cpp src/printf.cpp
   PUBLIC_LINKS spdlog::spdlog)

@@ -345,6 +345,27 @@ TEST(TumDataset, UnreadableFramesAreSkippedAndCounted) {
   EXPECT_THROW(next_readable(again, &skipped), ConfigError);
 }
 
+// An image file of the wrong size is refused from its header, before it is decoded: here a
+// 64x48 PNG whose header declares 20000x20000 (decoding would allocate 400 MB).
+TEST(TumDataset, WrongSizeIsRefusedFromTheHeaderBeforeDecoding) {
+  const auto dir = fresh_dir();
+  const auto cam = small_camera();
+  {
+    TumDatasetWriter w(dir, cam);
+    for (const auto& f : make_frames(1, cam)) w.write(f);
+  }
+  const auto list = read_file_list(dir / "rgb.txt");
+  const fs::path png = dir / list[0].path;
+  ASSERT_EQ(encoded_image_size(png)->width, 64);
+  std::string bytes = read_text(png);
+  for (int off : {16, 20}) bytes.replace(static_cast<std::size_t>(off), 4, std::string("\x00\x00\x4e\x20", 4));
+  write_text(png, bytes);
+  ASSERT_EQ(encoded_image_size(png)->height, 20000);
+  TumDatasetSource src(dir);
+  EXPECT_THAT(config_error_of([&] { src.next(); }), HasSubstr("is 20000x20000 but the camera file says 64x48"));
+  EXPECT_FALSE(encoded_image_size(dir / "no-such.png"));
+}
+
 TEST(TumDataset, MissingCameraFileOrFolderIsConfigError) {
   const auto dir = fresh_dir();
   EXPECT_THAT(config_error_of([&] { TumDatasetSource s(dir / "nope"); }), HasSubstr("dataset folder does not exist"));

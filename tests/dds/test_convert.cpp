@@ -10,8 +10,8 @@
 
 #include "sample_data.hpp"
 
+#include "parallax/base/image_header.hpp"
 #include "parallax/dds/convert.hpp"
-#include "parallax/dds/image_header.hpp"
 
 namespace parallax::dds {
 namespace {

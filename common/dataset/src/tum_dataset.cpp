@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <stdexcept>
 
 #include <opencv2/imgcodecs.hpp>
@@ -39,6 +40,16 @@ cv::Mat read_gray_image(const fs::path& path) {
     return {};
   }
   return gray;
+}
+
+std::optional<PixelSize> encoded_image_size(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::vector<std::uint8_t> head(64 * 1024);
+  in.read(reinterpret_cast<char*>(head.data()), static_cast<std::streamsize>(head.size()));
+  const auto n = static_cast<std::size_t>(in.gcount());
+  if (auto png = png_size(head.data(), n)) return png;
+  return jpeg_size(head.data(), n);
 }
 
 cv::Mat read_depth_image(const fs::path& path) {
@@ -114,17 +125,21 @@ std::optional<Frame> TumDatasetSource::next() {
   f.stamp = e.stamp;
   const fs::path image = dir_ / e.path;
   ++pos_;  // a bad frame is consumed: a caller may catch, count it and continue
+  const auto& k = camera_.intrinsics;
+  auto wrong_size = [&](std::int64_t w, std::int64_t h) {
+    return ConfigError(at_line(dir_ / "rgb.txt", e.line), "image '" + image.string() + "' is " + std::to_string(w) +
+                                                              "x" + std::to_string(h) + " but the camera file says " +
+                                                              std::to_string(k.width) + "x" + std::to_string(k.height));
+  };
+  // The header first: an image of the wrong size is refused before it is decoded.
+  if (const auto declared = encoded_image_size(image);
+      declared && (declared->width != k.width || declared->height != k.height))
+    throw wrong_size(declared->width, declared->height);
   f.gray = read_gray_image(image);
   if (f.gray.empty()) {
     throw UnreadableFrame(at_line(dir_ / "rgb.txt", e.line), "image '" + image.string() + "' is missing or unreadable");
   }
-  const auto& k = camera_.intrinsics;
-  if (f.gray.cols != k.width || f.gray.rows != k.height) {
-    throw ConfigError(at_line(dir_ / "rgb.txt", e.line),
-                      "image '" + image.string() + "' is " + std::to_string(f.gray.cols) + "x" +
-                          std::to_string(f.gray.rows) + " but the camera file says " + std::to_string(k.width) + "x" +
-                          std::to_string(k.height));
-  }
+  if (f.gray.cols != k.width || f.gray.rows != k.height) throw wrong_size(f.gray.cols, f.gray.rows);
   if (!depth_.empty()) {
     const auto it = std::lower_bound(depth_.begin(), depth_.end(), e.stamp,
                                      [](const ListEntry& d, TimestampNs s) { return d.stamp < s; });

@@ -17,7 +17,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "parallax/dds/image_header.hpp"
+#include "parallax/base/image_header.hpp"
 #include "parallax/geometry/se3.hpp"
 
 namespace parallax::dds {

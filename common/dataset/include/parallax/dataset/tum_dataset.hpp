@@ -18,7 +18,9 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 
+#include "parallax/base/image_header.hpp"
 #include "parallax/base/out_file.hpp"
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/dataset/known_pose.hpp"
@@ -110,6 +112,11 @@ class TumDatasetWriter {
 /// An image file as CV_8UC1: colour (BGR/BGRA) converted with cv::cvtColor, 16-bit scaled
 /// by 1/257. Empty if the file is missing, unreadable or of another type.
 cv::Mat read_gray_image(const std::filesystem::path& path);
+/// The pixel size a PNG or JPEG file declares in its header, read without decoding it (the
+/// first 64 KiB of the file); empty for other formats, a JPEG whose frame header lies beyond
+/// that, or an unreadable file. Lets a reader refuse an image of the wrong size before
+/// decoding it (a small file can declare a huge image).
+std::optional<PixelSize> encoded_image_size(const std::filesystem::path& path);
 
 /// Depth image (CV_32FC1 metres) ↔ file. Reading accepts a 16-bit PNG (TUM scale) or a 32-bit
 /// float image (TIFF/EXR, metres); throws std::runtime_error naming the file.

@@ -1,9 +1,9 @@
-#include "parallax/dds/image_header.hpp"
+#include "parallax/base/image_header.hpp"
 
 #include <array>
 #include <cstring>
 
-namespace parallax::dds {
+namespace parallax {
 namespace {
 
 std::uint32_t be32(const std::uint8_t* p) {
@@ -52,4 +52,4 @@ std::optional<PixelSize> jpeg_size(const std::uint8_t* data, std::size_t size) {
   return std::nullopt;
 }
 
-}  // namespace parallax::dds
+}  // namespace parallax

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <optional>
 
-namespace parallax::dds {
+namespace parallax {
 
 struct PixelSize {
   std::int64_t width = 0;
@@ -21,4 +21,4 @@ std::optional<PixelSize> png_size(const std::uint8_t* data, std::size_t size);
 /// marker segments from SOI. Empty when no frame header is found within `data`.
 std::optional<PixelSize> jpeg_size(const std::uint8_t* data, std::size_t size);
 
-}  // namespace parallax::dds
+}  // namespace parallax
