@@ -15,6 +15,11 @@ function(parallax_target_defaults tgt)
     # and deploy/fuzz.sh set it.)
     target_compile_options(${tgt} PRIVATE -fsanitize=${PARALLAX_SANITIZE} -fno-omit-frame-pointer)
     target_link_options(${tgt} PRIVATE -fsanitize=${PARALLAX_SANITIZE})
+    # GCC 12's -Wmaybe-uninitialized is not reliable under the sanitizers' instrumentation (a
+    # false positive inside std::regex's own headers); the release build keeps the warning.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${tgt} PRIVATE -Wno-maybe-uninitialized)
+    endif()
   endif()
   if(PARALLAX_BUILD_FUZZERS)
     target_compile_options(${tgt} PRIVATE -fsanitize=fuzzer-no-link)

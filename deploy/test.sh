@@ -22,7 +22,9 @@ SECONDS=0
 cmake --preset asan
 cmake --build --preset asan -j "$jobs" --target "${asan_tests[@]}"
 # halt_on_error: a UBSan report fails the test (it only prints otherwise).
-UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
+# OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0: OpenCV's gphoto2 backend, probed when a video file does not
+# open, leaks in libgphoto2/libusb (third-party; LeakSanitizer would fail VideoSource's tests).
+OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
   ctest --preset asan -j "$jobs" --timeout 900 -E '_NOT_BUILT$'
 echo "test.sh: sanitizer build + unit tests: ${SECONDS} s"
 SECONDS=0

@@ -214,7 +214,8 @@ TEST(Office, CooperativeUpdateWithLittleGainIsRefusedAndCounted) {
   const CoopCase c = true_second_view_update(seq, *slam, landmarks);
   ASSERT_GE(c.before.size(), 5u);
   auto mean = [](const State& st) {
-    std::vector<double> x(st.camera().data(), st.camera().data() + st.camera().size());
+    const ekf::Vec13 camera = st.camera();  // by value: one copy, not two temporaries
+    std::vector<double> x(camera.data(), camera.data() + camera.size());
     for (int i = 0; i < st.feature_count(); ++i) {
       const Eigen::VectorXd y = st.feature_mean(i);
       x.insert(x.end(), y.data(), y.data() + y.size());
