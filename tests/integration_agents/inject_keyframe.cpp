@@ -10,6 +10,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "inject_support.hpp"
+
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
 #include "parallax/dds/topics.hpp"
@@ -77,24 +79,7 @@ int main(int argc, char** argv) {
     // 5) A valid keyframe: it must be answered.
     kf.seq = 4;
     writer.write(*dds::to_msg(kf));
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < deadline) {
-      for (auto& s : reader.take()) {
-        if (!s.info.valid_data) continue;
-        auto u = dds::from_msg(*s.data);
-        if (!u.ok()) continue;
-        std::cout << "update for keyframe " << u.value().keyframe_seq << " with " << u.value().matches.size()
-                  << " matches\n";
-        if (u.value().keyframe_seq != 4) {
-          std::cerr << "an update answered malformed keyframe " << u.value().keyframe_seq << "\n";
-          return 1;
-        }
-        return u.value().matches.size() == kf.features.size() ? 0 : 1;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    std::cerr << "no update for the valid keyframe within " << timeout_s << " s\n";
-    return 1;
+    return test::await_update(reader, kf.seq, kf.features.size(), timeout_s);
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
