@@ -28,14 +28,5 @@ OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace
   ctest --preset asan -j "$jobs" --timeout 900 -E '_NOT_BUILT$'
 echo "test.sh: sanitizer build + unit tests: ${SECONDS} s"
 SECONDS=0
-# dds_convert is left out until its finding is understood: a heap-buffer-overflow read inside
-# Cyclone 0.10.2's dds_stream_read() of a RobotKeyframe (XCDR2) that dds_stream_normalize_data()
-# accepted; the input is fuzz/known/dds_convert-heap-overflow-in-dds_stream_read.bin
-# (fuzz/known/README.md). Run it with: deploy/fuzz.sh 30 dds_convert
-fuzz_targets=()
-for d in fuzz/corpus/*/; do
-  t="$(basename "$d")"
-  [[ "$t" == "dds_convert" ]] || fuzz_targets+=("$t")
-done
-deploy/fuzz.sh "${PARALLAX_FUZZ_SECONDS:-30}" "${fuzz_targets[@]}"
+deploy/fuzz.sh "${PARALLAX_FUZZ_SECONDS:-30}"
 echo "test.sh: fuzzers (build + run): ${SECONDS} s"

@@ -1,7 +1,8 @@
-// The DDS sample converters (common/dds/src/convert.cpp, from_msg) on wire samples built by
-// Cyclone's own CDR deserializer from a fuzzed buffer, exactly as a reader gets them from
-// the network: dds_stream_normalize_data() validates the buffer (what ddsi_serdata_from_ser
-// does on receipt), dds_stream_read() turns it into the C sample that from_msg() sees.
+// The DDS sample converters (common/dds/src/convert.cpp, from_msg) on wire samples built from
+// a fuzzed buffer exactly as a Reader gets them from the network: dds_stream_normalize_data()
+// validates the buffer (what Cyclone's ddsi_serdata_from_ser does on receipt), then
+// detail::read_cdr() (common/dds/src/checked_read.cpp, what Reader<T> runs on every sample it
+// takes) turns it into the C sample that from_msg() sees, or refuses it with a reason.
 // Input: byte 0 selects the topic (low 2 bits: RobotKeyframe, HumanKeyframe, LandmarkUpdate,
 // AgentStatus), byte 1 the encoding (bit 0: XCDR2, bit 1: byte-swapped), the rest is the
 // CDR payload. An accepted sample must survive to_msg() and be accepted again.
@@ -14,6 +15,7 @@
 
 #include "fuzz_support.hpp"
 
+#include "parallax/dds/checked_read.hpp"
 #include "parallax/dds/convert.hpp"
 
 namespace {
@@ -27,10 +29,9 @@ void decode(std::vector<unsigned char>& buf, std::uint32_t xcdr, bool bswap) {
   std::uint32_t off = 0;
   if (!dds_stream_normalize_data(reinterpret_cast<char*>(buf.data()), &off, size, bswap, xcdr, desc->m_ops)) return;
   dds::Owned<T> sample;
-  dds_istream_t is;
-  dds_istream_init(&is, size, buf.data(), xcdr);
-  dds_stream_read(&is, reinterpret_cast<char*>(sample.get()), desc->m_ops);
-  dds_istream_fini(&is);
+  std::vector<unsigned char> scratch;
+  const std::string refused = dds::detail::read_cdr(buf.data(), size, xcdr, desc->m_ops, sample.get(), scratch);
+  if (!refused.empty()) return;
   auto decoded = dds::from_msg(*sample);
   if (!decoded) {
     if (decoded.reason().empty()) __builtin_trap();  // a rejection always says why

@@ -65,6 +65,12 @@ void InitializerNode::take_human_keyframes() {
         if (s.info.instance_state != dds::InstanceState::kAlive) schedule_drop(s.data->human_id, "no live writer");
         continue;
       }
+      if (!s.rejected.empty()) {
+        ++rejected_total_;
+        ++rejected_["human_keyframe." + agent::rejection_key(s.rejected)];
+        log().warn("rejected a human keyframe: {}", s.rejected);
+        continue;
+      }
       auto decoded = dds::from_msg(*s.data);
       if (!decoded.ok()) {
         ++rejected_total_;
@@ -109,6 +115,12 @@ void InitializerNode::take_robot_keyframes() {
     if (samples.empty()) return;
     for (auto& s : samples) {
       if (!s.info.valid_data) continue;  // a robot went away: nothing to keep for it
+      if (!s.rejected.empty()) {
+        ++rejected_total_;
+        ++rejected_["robot_keyframe." + agent::rejection_key(s.rejected)];
+        log().warn("rejected a robot keyframe: {}", s.rejected);
+        continue;
+      }
       auto decoded = dds::from_msg(*s.data);
       if (!decoded.ok()) {
         ++rejected_total_;

@@ -67,6 +67,12 @@ void RobotNode::poll_updates(bool block, std::chrono::milliseconds timeout) {
     if (samples.empty()) return;
     for (auto& s : samples) {
       if (!s.info.valid_data) continue;
+      if (!s.rejected.empty()) {
+        ++updates_rejected_;
+        ++rejected_["landmark_update." + agent::rejection_key(s.rejected)];
+        log().warn("rejected a landmark update: {}", s.rejected);
+        continue;
+      }
       auto decoded = dds::from_msg(*s.data);
       if (!decoded.ok()) {
         ++updates_rejected_;

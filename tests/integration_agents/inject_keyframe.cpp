@@ -1,6 +1,7 @@
 // Test helper: publishes malformed robot keyframes (NaN pose, raw image of the wrong size,
-// duplicated feature ids, no patches for the default warped-patch matcher) and then a valid
-// one on a domain, and waits for the initializer's
+// duplicated feature ids, no patches for the default warped-patch matcher, a message cut
+// inside a double array that Cyclone 0.10.2's receive validation lets through) and then a
+// valid one on a domain, and waits for the initializer's
 // landmark update to the valid one. Exit 0 iff that update arrives (the service kept serving
 // after the malformed samples), 1 otherwise, 2 on usage errors.
 #include <chrono>
@@ -11,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "inject_support.hpp"
+#include "raw_cdr.hpp"
 
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
@@ -31,6 +33,20 @@ int main(int argc, char** argv) {
     dds::Topic<parallax_RobotKeyframe> kf_topic(participant, dds::kRobotKeyframeTopic);
     dds::Topic<parallax_LandmarkUpdate> up_topic(participant, dds::kLandmarkUpdateTopic);
     dds::Writer<parallax_RobotKeyframe> writer(participant, kf_topic, dds::robot_keyframe_qos());
+    // The topic's sertype, for raw messages: from a sample on a partition only this process uses.
+    test::SertypeRef sertype;
+    {
+      dds::Publisher probe_pub(participant, {"inject_keyframe_probe"});
+      dds::Subscriber probe_sub(participant, {"inject_keyframe_probe"});
+      dds::Writer<parallax_RobotKeyframe> probe_writer(probe_pub, kf_topic, dds::robot_keyframe_qos());
+      dds::Reader<parallax_RobotKeyframe> probe_reader(probe_sub, kf_topic, dds::robot_keyframe_qos());
+      if (!probe_writer.wait_for_readers(1, std::chrono::seconds(5))) {
+        std::cerr << "the probe reader did not match\n";
+        return 1;
+      }
+      probe_writer.write(*dds::to_msg(RobotKeyframe{}));
+      sertype = test::sertype_of(probe_reader);
+    }
     dds::Subscriber sub(participant, {dds::robot_partition(robot_id)});
     dds::Reader<parallax_LandmarkUpdate> reader(sub, up_topic, dds::landmark_update_qos());
     if (!writer.wait_for_readers(1, std::chrono::seconds(static_cast<int>(timeout_s)))) {
@@ -76,6 +92,14 @@ int main(int argc, char** argv) {
     auto dup = dds::to_msg(kf);
     dup->features._buffer[1].id = dup->features._buffer[0].id;
     writer.write(*dup);
+    // 6) The next keyframe cut inside pose.cov (a remote writer's bytes, sent as they are).
+    kf.seq = 5;
+    if (!test::write_raw_xcdr2(
+            writer.handle(), sertype.get(),
+            test::cut_appendable(test::xcdr2(*dds::to_msg(kf)), test::kRobotKeyframePoseCov + 200))) {
+      std::cerr << "Cyclone refused the cut message before sending it\n";
+      return 1;
+    }
     // 5) A valid keyframe: it must be answered.
     kf.seq = 4;
     writer.write(*dds::to_msg(kf));

@@ -210,8 +210,9 @@ TEST(Agents, MalformedKeyframesAreRejectedAndCountedAndServiceGoesOn) {
   EXPECT_EQ(code, 0) << "the valid keyframe after the malformed ones was not answered; see " << out;
   g.terminate_all(std::chrono::seconds(10));
   const auto m = read_json(out / "initializer" / "metrics.json");
-  EXPECT_EQ(m["messages_rejected"].get<long long>(), 4);
+  EXPECT_EQ(m["messages_rejected"].get<long long>(), 5);
   EXPECT_EQ(m["rejected_by_reason"].value("robot_keyframe.patches missing", 0LL), 1) << m["rejected_by_reason"].dump();
+  EXPECT_EQ(m["rejected_by_reason"].value("robot_keyframe.truncated sample", 0LL), 1) << m["rejected_by_reason"].dump();
   EXPECT_EQ(m["robot_keyframes"].get<long long>(), 1);
   EXPECT_EQ(m["updates_sent"].get<long long>(), 1);
   std::cout << "rejections by reason: " << m["rejected_by_reason"].dump() << "\n";

@@ -45,7 +45,7 @@ void StatusReporter::claim_id(std::chrono::milliseconds discovery) {
   const dds::InstanceHandle own = writer_->publication_handle();
   while (std::chrono::steady_clock::now() < deadline) {
     for (auto& s : reader_->read(256)) {
-      if (!s.info.valid_data || s.info.publication_handle == own) continue;
+      if (!s.info.valid_data || !s.rejected.empty() || s.info.publication_handle == own) continue;
       if (s.info.instance_state != dds::InstanceState::kAlive) continue;
       auto decoded = dds::from_msg(*s.data);
       if (!decoded.ok() || decoded.value().agent_id != status_.agent_id) continue;

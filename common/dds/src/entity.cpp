@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include <dds/ddsi/ddsi_cdrstream.h>
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
@@ -257,6 +258,23 @@ bool wait_matched(const EndpointState& s, bool writer, int n, Duration timeout) 
   std::unique_lock lock(const_cast<EndpointState&>(s).mu);
   return const_cast<EndpointState&>(s).cv.wait_for(
       lock, timeout, [&] { return (writer ? s.writer.matched_readers : s.reader.matched_writers) >= n; });
+}
+
+// ---------------------------------------------------------------------------------------
+// Serialized samples taken from a reader
+// ---------------------------------------------------------------------------------------
+std::size_t take_serdata(dds_entity_t reader, bool take, std::vector<ddsi_serdata*>& sds,
+                         std::vector<dds_sample_info_t>& infos, const std::string& topic) {
+  infos.resize(sds.size());
+  const auto max = static_cast<uint32_t>(sds.size());
+  const dds_return_t rc = take ? dds_takecdr(reader, sds.data(), max, infos.data(), DDS_ANY_STATE)
+                               : dds_readcdr(reader, sds.data(), max, infos.data(), DDS_ANY_STATE);
+  if (rc < 0) check(rc, (take ? "dds_takecdr(" : "dds_readcdr(") + topic + ")");
+  return static_cast<std::size_t>(rc);
+}
+
+SerdataRefs::~SerdataRefs() {
+  for (std::size_t i = 0; i < n; ++i) ddsi_serdata_unref(sds[i]);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -36,6 +36,7 @@
 
 #include <dds/dds.h>
 
+#include "parallax/dds/checked_read.hpp"
 #include "parallax/dds/error.hpp"
 #include "parallax/dds/qos.hpp"
 #include "parallax/dds/wire.hpp"
@@ -289,7 +290,22 @@ template <WireType T>
 struct Sample {
   Owned<T> data;
   SampleInfo info;
+  /// Empty, or why the received message could not be deserialized (then `data` is not to be
+  /// used; see checked_read.hpp). Count and log it like a from_msg() rejection.
+  std::string rejected;
 };
+
+namespace detail {
+/// dds_takecdr / dds_readcdr; throws DdsError naming the topic on failure.
+std::size_t take_serdata(dds_entity_t reader, bool take, std::vector<ddsi_serdata*>& sds,
+                         std::vector<dds_sample_info_t>& infos, const std::string& topic);
+/// Releases the serdata references taken (also when a deserialization threw).
+struct SerdataRefs {
+  std::vector<ddsi_serdata*>& sds;
+  std::size_t n;
+  ~SerdataRefs();
+};
+}  // namespace detail
 
 template <WireType T>
 class Reader {
@@ -300,25 +316,22 @@ class Reader {
         entity_(detail::create_reader(parent.handle(), topic.handle(), qos, state_.get())),
         topic_(topic.name()) {}
 
-  /// Removes up to max samples from the reader cache; Cyclone deserializes them straight
-  /// into Owned<T> buffers (no loan is kept).
+  /// Removes up to max samples from the reader cache, deserialized into Owned<T> buffers
+  /// (no loan is kept) through detail::read_serdata: a message that is not a whole sample
+  /// comes back with Sample::rejected set.
   std::vector<Sample<T>> take(std::size_t max = 64) { return fetch(max, true); }
   /// Same, leaving the samples in the cache (marked read).
   std::vector<Sample<T>> read(std::size_t max = 64) { return fetch(max, false); }
 
   /// Hot path without allocation: takes up to buf.size() samples into the caller's samples,
-  /// whose sequence buffers Cyclone reuses when large enough (as its own loans do). Returns
-  /// the number taken: buf[0..n) are valid, the rest keep their old contents.
+  /// whose sequence buffers are reused when large enough (as Cyclone's own loans do).
+  /// Returns the number taken: buf[0..n) are valid, the rest keep their old contents.
   std::size_t take_into(std::vector<Sample<T>>& buf) {
     std::lock_guard lock(mu_);
-    ptrs_.resize(buf.size());
-    infos_.resize(buf.size());
-    for (std::size_t i = 0; i < buf.size(); ++i) ptrs_[i] = buf[i].data.get();
-    const dds_return_t rc =
-        dds_take(entity_.handle(), ptrs_.data(), infos_.data(), buf.size(), static_cast<uint32_t>(buf.size()));
-    if (rc < 0) check(rc, "dds_take(" + topic_ + ")");
-    const auto n = static_cast<std::size_t>(rc);
-    for (std::size_t i = 0; i < n; ++i) buf[i].info = to_sample_info(infos_[i]);
+    sds_.resize(buf.size());
+    const std::size_t n = detail::take_serdata(entity_.handle(), true, sds_, infos_, topic_);
+    const detail::SerdataRefs refs{sds_, n};
+    for (std::size_t i = 0; i < n; ++i) deserialize(i, buf[i]);
     return n;
   }
 
@@ -333,33 +346,28 @@ class Reader {
   const std::string& topic_name() const { return topic_; }
 
  private:
-  // Cyclone deserializes into the buffers it is given; a pool of zeroed samples is kept so
-  // that a take of max samples does not create and free max samples each time (only the n
-  // samples handed out are replaced by fresh ones: moving an Owned<T> zeroes the source).
   std::vector<Sample<T>> fetch(std::size_t max, bool take) {
     std::lock_guard lock(mu_);
-    if (pool_.size() < max) pool_.resize(max);
-    ptrs_.resize(max);
-    infos_.resize(max);
-    for (std::size_t i = 0; i < max; ++i) ptrs_[i] = pool_[i].get();
-    const dds_return_t rc =
-        take ? dds_take(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max))
-             : dds_read(entity_.handle(), ptrs_.data(), infos_.data(), max, static_cast<uint32_t>(max));
-    if (rc < 0) check(rc, (take ? "dds_take(" : "dds_read(") + topic_ + ")");
-    const auto n = static_cast<std::size_t>(rc);
-    std::vector<Sample<T>> out;
-    out.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) out.push_back(Sample<T>{std::move(pool_[i]), to_sample_info(infos_[i])});
+    sds_.resize(max);
+    const std::size_t n = detail::take_serdata(entity_.handle(), take, sds_, infos_, topic_);
+    const detail::SerdataRefs refs{sds_, n};
+    std::vector<Sample<T>> out(n);
+    for (std::size_t i = 0; i < n; ++i) deserialize(i, out[i]);
     return out;
+  }
+
+  void deserialize(std::size_t i, Sample<T>& s) {
+    s.info = to_sample_info(infos_[i]);
+    s.rejected = detail::read_serdata(sds_[i], s.info.valid_data, TopicTraits<T>::descriptor(), s.data.get(), scratch_);
   }
 
   std::unique_ptr<detail::EndpointState> state_;
   Entity entity_;
   std::string topic_;
   std::mutex mu_;  // take/read may be called from several threads
-  std::vector<Owned<T>> pool_;
-  std::vector<void*> ptrs_;
+  std::vector<ddsi_serdata*> sds_;
   std::vector<dds_sample_info_t> infos_;
+  std::vector<unsigned char> scratch_;
 };
 
 /// Triggered while the reader holds samples in the given states (default: any).
