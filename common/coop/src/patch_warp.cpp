@@ -8,6 +8,10 @@
 #include <Eigen/SVD>
 #include <opencv2/imgproc.hpp>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include "parallax/geometry/rounding.hpp"
 
 namespace parallax::coop {
@@ -27,48 +31,66 @@ bool sample(const std::uint8_t* p, int side, double x, double y, double& v) {
   return true;
 }
 
-/// Bilinear sample of a CV_8UC1 image; false outside.
-bool sample_image(const cv::Mat& g, double x, double y, double& v) {
-  if (!(x >= 0.0 && y >= 0.0 && x < g.cols - 1 && y < g.rows - 1)) return false;
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const double ax = x - x0, ay = y - y0;
-  const std::uint8_t* r0 = g.ptr<std::uint8_t>(y0) + x0;
-  const std::uint8_t* r1 = g.ptr<std::uint8_t>(y0 + 1) + x0;
-  v = (1 - ay) * ((1 - ax) * r0[0] + ax * r0[1]) + ay * ((1 - ax) * r1[0] + ax * r1[1]);
-  return true;
-}
-
 int patch_side_of(const std::vector<std::uint8_t>& p) {
   const int s = static_cast<int>(std::lround(std::sqrt(static_cast<double>(p.size()))));
   return s * s == static_cast<int>(p.size()) ? s : 0;
 }
 
-/// The warped patch of level l (0 full, 1 half, 2 quarter resolution) over the box (2·h + 1)²
-/// (h = box half-size): value and validity (source inside the patch) per box pixel,
-/// row-major; the number of valid pixels.
-int warp_level(const KeyframeFeature& f, const Mat2& A, int level, int h, std::vector<double>& v,
-               std::vector<char>& ok) {
-  const std::vector<std::uint8_t>& p = level == 0 ? f.patch : level == 1 ? f.patch_half : f.patch_quarter;
-  const int ps = patch_side_of(p);
-  const int n = 2 * h + 1;
-  v.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0.0);
-  ok.assign(v.size(), 0);
-  if (ps < 3) return 0;
-  const double scale = 1.0 / (1 << level);
-  const Vec2 uv = scale * f.uv;
-  const Vec2 c(round_to_int(uv.x()), round_to_int(uv.y()));
-  const Vec2 origin = Vec2::Constant(ps / 2) + (uv - c);
-  const Mat2 Ainv = (A / scale).inverse();
-  int count = 0;
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      const Vec2 q = origin + Ainv * Vec2(j - h, i - h);
-      const auto k = static_cast<std::size_t>(i * n + j);
-      if (sample(p.data(), ps, q.x(), q.y(), v[k])) ok[k] = 1, ++count;
+/// Level l (0 full, 1 half, 2 quarter resolution) of f's patch seen from the box around the
+/// feature in image 2: box offset (j − h, i − h) comes from the patch point origin + A⁻¹·offset.
+struct LevelWarp {
+  const std::uint8_t* patch = nullptr;
+  int side = 0;  ///< patch side; < 3: no patch at this level
+  Vec2 origin = Vec2::Zero();
+  Mat2 Ainv = Mat2::Identity();
+  LevelWarp(const KeyframeFeature& f, const Mat2& A, int level) {
+    const std::vector<std::uint8_t>& p = level == 0 ? f.patch : level == 1 ? f.patch_half : f.patch_quarter;
+    side = patch_side_of(p);
+    if (side < 3) return;
+    patch = p.data();
+    const double scale = 1.0 / (1 << level);
+    const Vec2 uv = scale * f.uv;
+    const Vec2 c(round_to_int(uv.x()), round_to_int(uv.y()));
+    origin = Vec2::Constant(side / 2) + (uv - c);
+    Ainv = (A / scale).inverse();
+  }
+  /// The source point of box pixel (i, j) (h: the box half-size); count and warp use this
+  /// one expression, so they agree on which points are inside.
+  void source(int i, int j, int h, double& x, double& y) const {
+    const double dx = j - h, dy = i - h;
+    x = origin.x() + (Ainv(0, 0) * dx + Ainv(0, 1) * dy);
+    y = origin.y() + (Ainv(1, 0) * dx + Ainv(1, 1) * dy);
+  }
+  /// The number of pixels of the box (2·h + 1)² whose source point is inside the patch.
+  int count(int h) const {
+    if (side < 3) return 0;
+    const double last = side - 1;
+    int n = 0;
+    for (int i = 0; i <= 2 * h; ++i)
+      for (int j = 0; j <= 2 * h; ++j) {
+        double x, y;
+        source(i, j, h, x, y);
+        n += static_cast<int>((x >= 0.0) & (y >= 0.0) & (x <= last) & (y <= last));  // branch-free: vectorised
+      }
+    return n;
+  }
+  /// The warped patch over the box: value and validity (source inside the patch) per box
+  /// pixel, row-major.
+  void warp(int h, std::vector<double>& v, std::vector<char>& ok) const {
+    const int n = 2 * h + 1;
+    v.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0.0);
+    ok.assign(v.size(), 0);
+    if (side < 3) return;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        double x, y;
+        source(i, j, h, x, y);
+        const auto k = static_cast<std::size_t>(i * n + j);
+        if (sample(patch, side, x, y, v[k])) ok[k] = 1;
+      }
     }
   }
-  return count;
-}
+};
 
 bool map_usable(const Mat2& A) {
   if (!A.allFinite()) return false;
@@ -82,21 +104,18 @@ bool warp_choose(const KeyframeFeature& f, const Mat2& A, int h, int min_pixels,
   if (!map_usable(A)) return false;
   const double s = std::sqrt(std::abs(A.determinant()));
   const int preferred = s < 0.5 * half_scale_below ? 2 : s < half_scale_below ? 1 : 0;
-  std::array<std::vector<double>, 3> vs;
-  std::array<std::vector<char>, 3> oks;
+  const std::array<LevelWarp, 3> levels{LevelWarp(f, A, 0), LevelWarp(f, A, 1), LevelWarp(f, A, 2)};
   std::array<int, 3> n{};
   int most = 0;
   for (int l = 0; l < 3; ++l) {
-    n[static_cast<std::size_t>(l)] =
-        warp_level(f, A, l, h, vs[static_cast<std::size_t>(l)], oks[static_cast<std::size_t>(l)]);
+    n[static_cast<std::size_t>(l)] = levels[static_cast<std::size_t>(l)].count(h);
     if (n[static_cast<std::size_t>(l)] > n[static_cast<std::size_t>(most)]) most = l;
   }
   level = preferred;
   const int np = n[static_cast<std::size_t>(preferred)], nm = n[static_cast<std::size_t>(most)];
   if (np < min_pixels || 3 * np < 2 * nm) level = most;
   if (n[static_cast<std::size_t>(level)] < min_pixels) return false;
-  v.swap(vs[static_cast<std::size_t>(level)]);
-  ok.swap(oks[static_cast<std::size_t>(level)]);
+  levels[static_cast<std::size_t>(level)].warp(h, v, ok);
   return true;
 }
 
@@ -132,8 +151,8 @@ bool warp_template(const KeyframeFeature& f, const Mat2& A, int window, int min_
   out.stride = (window + 7) / 8 * 8;
   out.map = A;
   out.pixels = 0;
-  std::vector<double> v;
-  std::vector<char> ok;
+  thread_local std::vector<double> v;  // reused: no allocation per call
+  thread_local std::vector<char> ok;
   if (!warp_choose(f, A, out.half, min_pixels, half_scale_below, out.level, v, ok)) return false;
   const int n = out.side();
   out.values.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(out.stride), 0);
@@ -190,20 +209,171 @@ double zncc_at(const WarpedTemplate& t, const cv::Mat& gray, int x, int y) {
 }
 
 cv::Mat lk_template(const KeyframeFeature& f, const Mat2& A, int side, int min_pixels, double half_scale_below) {
-  std::vector<double> v;
-  std::vector<char> ok;
+  thread_local std::vector<double> v;  // reused: no allocation per call
+  thread_local std::vector<char> ok;
   int level = 0;
   const int h = side / 2 + 1;
   if (!warp_choose(f, A, h, min_pixels, half_scale_below, level, v, ok)) return {};
   const int n = 2 * h + 1;
   cv::Mat t(n, n, CV_64FC2);
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < n; ++i) {
+    auto* row = t.ptr<cv::Vec2d>(i);
     for (int j = 0; j < n; ++j) {
       const auto k = static_cast<std::size_t>(i * n + j);
-      t.at<cv::Vec2d>(i, j) = cv::Vec2d(v[k], ok[k] ? 1.0 : 0.0);
+      row[j] = cv::Vec2d(v[k], ok[k] ? 1.0 : 0.0);
     }
+  }
   return t;
 }
+
+namespace {
+
+/// align_lk's arrays over the template pixels taking part (reused by each thread from call to
+/// call: no allocation once they have grown): value, coordinates relative to the centre, the
+/// steepest-descent images (column p of a capacity × 6 column-major matrix: parameter p) and
+/// the image sampled at the warped pixels.
+struct LkBuffers {
+  std::size_t capacity = 0;
+  std::vector<double> t, x, y, image, sd;
+  void reserve(std::size_t n) {
+    if (n <= capacity) return;
+    capacity = n;
+    for (std::vector<double>* v : {&t, &x, &y, &image}) v->resize(n);
+    sd.resize(6 * n);
+  }
+};
+
+LkBuffers& lk_buffers() {
+  thread_local LkBuffers b;
+  return b;
+}
+
+/// The bilinear sample of `data` (row stride `step`) at (u, v), u, v ≥ 0 and inside.
+inline double bilinear(const std::uint8_t* data, std::ptrdiff_t step, double u, double v) {
+  const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
+  const double ax = u - u0, ay = v - v0;
+  const std::uint8_t* r0 = data + static_cast<std::ptrdiff_t>(v0) * step + u0;
+  const std::uint8_t* r1 = r0 + step;
+  return (1 - ay) * ((1 - ax) * r0[0] + ax * r0[1]) + ay * ((1 - ax) * r1[0] + ax * r1[1]);
+}
+
+/// One pass over the m sampled values I (the mean subtracted in place): Σ (I − Ī)², and into g
+/// Σ sd_p·(I − Ī) for the six columns p of sd (column stride cap).
+double centre_and_project(double* I, std::size_t m, double mean, const double* sd, std::size_t cap, Vec6& g) {
+  std::size_t k = 0;
+  double v = 0;
+  g.setZero();
+#if defined(__AVX2__)
+  // four interleaved partial sums each
+  const __m256d vmean = _mm256_set1_pd(mean);
+  __m256d vv = _mm256_setzero_pd(), a0 = vv, a1 = vv, a2 = vv, a3 = vv, a4 = vv, a5 = vv;
+  for (; k + 4 <= m; k += 4) {
+    const __m256d d = _mm256_sub_pd(_mm256_loadu_pd(I + k), vmean);
+    _mm256_storeu_pd(I + k, d);
+    vv = _mm256_fmadd_pd(d, d, vv);
+    a0 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + k), d, a0);
+    a1 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + cap + k), d, a1);
+    a2 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + 2 * cap + k), d, a2);
+    a3 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + 3 * cap + k), d, a3);
+    a4 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + 4 * cap + k), d, a4);
+    a5 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + 5 * cap + k), d, a5);
+  }
+  auto total = [](__m256d x) {
+    alignas(32) double l[4];
+    _mm256_store_pd(l, x);
+    return (l[0] + l[1]) + (l[2] + l[3]);
+  };
+  v = total(vv);
+  g << total(a0), total(a1), total(a2), total(a3), total(a4), total(a5);
+#endif
+  for (; k < m; ++k) {
+    const double d = I[k] - mean;
+    I[k] = d;
+    v += d * d;
+    for (std::size_t p = 0; p < 6; ++p) g(static_cast<Eigen::Index>(p)) += sd[p * cap + k] * d;
+  }
+  return v;
+}
+
+}  // namespace
+
+namespace detail {
+
+bool sample_warped(const cv::Mat& gray, const Vec2& start, const Mat3& M, const double* x, const double* y,
+                   std::size_t m, double extent, double* out, double& sum) {
+  const double m00 = M(0, 0), m01 = M(0, 1), m02 = M(0, 2), m10 = M(1, 0), m11 = M(1, 1), m12 = M(1, 2);
+  const double sx = start.x(), sy = start.y();
+  const double xmax = gray.cols - 1, ymax = gray.rows - 1;
+  const std::uint8_t* data = gray.data;
+  const auto step = static_cast<std::ptrdiff_t>(gray.step[0]);
+  // Every point lies in the square [−extent, extent]², so in the parallelogram its corners map
+  // to: the per-point bounds check is only needed where a corner comes within a rounding margin
+  // of the image's border (or the warp is not finite).
+  bool inside = true;
+  constexpr double kMargin = 1e-6;
+  for (const double cx : {-extent, extent})
+    for (const double cy : {-extent, extent}) {
+      const double u = sx + (m00 * cx + m01 * cy + m02), v = sy + (m10 * cx + m11 * cy + m12);
+      inside = inside && u >= kMargin && v >= kMargin && u < xmax - kMargin && v < ymax - kMargin;
+    }
+  if (!inside) {
+    double s = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double u = sx + (m00 * x[k] + m01 * y[k] + m02), v = sy + (m10 * x[k] + m11 * y[k] + m12);
+      if (!(u >= 0.0 && v >= 0.0 && u < xmax && v < ymax)) return false;
+      out[k] = bilinear(data, step, u, v);
+      s += out[k];
+    }
+    sum = s;
+    return true;
+  }
+  std::size_t k = 0;
+  double s = 0;
+#if defined(__AVX2__)
+  // Four points at a time. Each pixel pair (r0[0], r0[1]) is the low half of a 32-bit gather at
+  // r0, and (r1[0], r1[1]) the high half of one at r1 − 2: both stay inside the image's rows
+  // (the point is inside, so a row follows r0's and one precedes r1's).
+  {
+    const __m256d vm00 = _mm256_set1_pd(m00), vm01 = _mm256_set1_pd(m01), vm02 = _mm256_set1_pd(m02);
+    const __m256d vm10 = _mm256_set1_pd(m10), vm11 = _mm256_set1_pd(m11), vm12 = _mm256_set1_pd(m12);
+    const __m256d vsx = _mm256_set1_pd(sx), vsy = _mm256_set1_pd(sy), one = _mm256_set1_pd(1.0);
+    const __m128i vstep = _mm_set1_epi32(static_cast<int>(step)), byte = _mm_set1_epi32(0xff);
+    const auto* base = reinterpret_cast<const int*>(data);
+    __m256d acc = _mm256_setzero_pd();
+    for (; k + 4 <= m; k += 4) {
+      const __m256d X = _mm256_loadu_pd(x + k), Y = _mm256_loadu_pd(y + k);
+      const __m256d U = _mm256_add_pd(vsx, _mm256_add_pd(_mm256_fmadd_pd(vm01, Y, _mm256_mul_pd(vm00, X)), vm02));
+      const __m256d V = _mm256_add_pd(vsy, _mm256_add_pd(_mm256_fmadd_pd(vm11, Y, _mm256_mul_pd(vm10, X)), vm12));
+      const __m128i iu = _mm256_cvttpd_epi32(U), iv = _mm256_cvttpd_epi32(V);
+      const __m256d ax = _mm256_sub_pd(U, _mm256_cvtepi32_pd(iu)), ay = _mm256_sub_pd(V, _mm256_cvtepi32_pd(iv));
+      const __m128i i0 = _mm_add_epi32(_mm_mullo_epi32(iv, vstep), iu);
+      const __m128i i1 = _mm_add_epi32(i0, _mm_sub_epi32(vstep, _mm_set1_epi32(2)));
+      const __m128i w0 = _mm_i32gather_epi32(base, i0, 1), w1 = _mm_i32gather_epi32(base, i1, 1);
+      const __m256d p00 = _mm256_cvtepi32_pd(_mm_and_si128(w0, byte));
+      const __m256d p01 = _mm256_cvtepi32_pd(_mm_and_si128(_mm_srli_epi32(w0, 8), byte));
+      const __m256d p10 = _mm256_cvtepi32_pd(_mm_and_si128(_mm_srli_epi32(w1, 16), byte));
+      const __m256d p11 = _mm256_cvtepi32_pd(_mm_srli_epi32(w1, 24));
+      const __m256d bx = _mm256_sub_pd(one, ax), by = _mm256_sub_pd(one, ay);
+      const __m256d top = _mm256_add_pd(_mm256_mul_pd(bx, p00), _mm256_mul_pd(ax, p01));
+      const __m256d bottom = _mm256_add_pd(_mm256_mul_pd(bx, p10), _mm256_mul_pd(ax, p11));
+      const __m256d val = _mm256_add_pd(_mm256_mul_pd(by, top), _mm256_mul_pd(ay, bottom));
+      _mm256_storeu_pd(out + k, val);
+      acc = _mm256_add_pd(acc, val);
+    }
+    alignas(32) double lanes[4];
+    _mm256_store_pd(lanes, acc);
+    s = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+  }
+#endif
+  for (; k < m; ++k) {
+    out[k] = bilinear(data, step, sx + (m00 * x[k] + m01 * y[k] + m02), sy + (m10 * x[k] + m11 * y[k] + m12));
+    s += out[k];
+  }
+  sum = s;
+  return true;
+}
+
+}  // namespace detail
 
 LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, const LkOptions& o) {
   LkResult r;
@@ -212,67 +382,68 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
   const int n = templ.rows, h = n / 2 - 1, side = 2 * h + 1;
   // Template pixels whose value and four neighbours are valid: values, gradients and
   // steepest-descent images (fixed: inverse compositional).
-  std::vector<double> T;
-  std::vector<Vec2> X;
-  std::vector<Eigen::Matrix<double, 1, 6>> sd;
-  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  LkBuffers& b = lk_buffers();
+  b.reserve(static_cast<std::size_t>(side) * static_cast<std::size_t>(side));
+  const std::size_t cap = b.capacity;
+  double* sd = b.sd.data();
+  std::size_t m = 0;
   double tmean = 0;
-  auto at = [&](int i, int j) { return templ.at<cv::Vec2d>(i, j); };
   for (int i = 0; i < side; ++i) {
+    // (value, validity) pairs of template rows i, i + 1 and i + 2 (pixel (i, j) is at i + 1, j + 1)
+    const double* up = templ.ptr<double>(i);
+    const double* at = templ.ptr<double>(i + 1);
+    const double* down = templ.ptr<double>(i + 2);
     for (int j = 0; j < side; ++j) {
-      const int ti = i + 1, tj = j + 1;
-      if (at(ti, tj)[1] == 0 || at(ti, tj + 1)[1] == 0 || at(ti, tj - 1)[1] == 0 || at(ti + 1, tj)[1] == 0 ||
-          at(ti - 1, tj)[1] == 0) {
-        continue;
-      }
-      const double gx = 0.5 * (at(ti, tj + 1)[0] - at(ti, tj - 1)[0]);
-      const double gy = 0.5 * (at(ti + 1, tj)[0] - at(ti - 1, tj)[0]);
+      const int c = 2 * (j + 1);
+      if (at[c + 1] == 0 || at[c + 3] == 0 || at[c - 1] == 0 || down[c + 1] == 0 || up[c + 1] == 0) continue;
+      const double gx = 0.5 * (at[c + 2] - at[c - 2]);
+      const double gy = 0.5 * (down[c] - up[c]);
       const double x = j - h, y = i - h;
-      T.push_back(at(ti, tj)[0]);
-      X.emplace_back(x, y);
-      tmean += T.back();
+      b.t[m] = at[c];
+      b.x[m] = x;
+      b.y[m] = y;
+      tmean += at[c];
       // W(x; p) = [(1 + p0) x + p2 y + p4; p1 x + (1 + p3) y + p5]
-      Eigen::Matrix<double, 1, 6> row;
-      row << gx * x, gy * x, gx * y, gy * y, gx, gy;
-      sd.push_back(row);
-      H += row.transpose() * row;
+      sd[m] = gx * x, sd[cap + m] = gy * x, sd[2 * cap + m] = gx * y, sd[3 * cap + m] = gy * y;
+      sd[4 * cap + m] = gx, sd[5 * cap + m] = gy;
+      ++m;
     }
   }
-  const std::size_t m = T.size();
   if (m < 25) return r;
+  const auto rows = static_cast<Eigen::Index>(m);
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6>, 0, Eigen::OuterStride<>> S(
+      sd, rows, 6, Eigen::OuterStride<>(static_cast<Eigen::Index>(cap)));
+  const Eigen::Map<const Eigen::VectorXd> T(b.t.data(), rows);
   tmean /= static_cast<double>(m);
-  double tvar = 0;
-  for (double v : T) tvar += (v - tmean) * (v - tmean);
-  const double tstd = std::sqrt(tvar / static_cast<double>(m));
+  const double tstd = std::sqrt((T.array() - tmean).square().sum() / static_cast<double>(m));
+  Mat6 H = S.transpose().lazyProduct(S);
   for (int i = 0; i < 4; ++i) H(i, i) *= 1.0 + o.affine_damping;
-  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> Hf(H);
+  const Eigen::LDLT<Mat6> Hf(H);
   if (!(tstd > 1.0) || Hf.info() != Eigen::Success) return r;
+  // The gradient Σ sd·((I − Ī)·gain + T̄ − T) is gain·Σ sd·(I − Ī) + Σ sd·(T̄ − T), the
+  // second sum fixed.
+  const Vec6 gt = S.transpose() * (tmean - T.array()).matrix();
 
-  Eigen::Matrix3d M = Eigen::Matrix3d::Identity();  // warp, template coords → image offsets from start
-  std::vector<double> I(m);
+  Mat3 M = Mat3::Identity();  // warp, template coords → image offsets from start
+  Eigen::Map<Eigen::VectorXd> I(b.image.data(), rows);
+  // Samples the image under M: false if it leaves the image or is flat, else its mean and
+  // standard deviation, I − Ī in place of I, and Σ sd·(I − Ī).
+  Vec6 gi;
   auto sample_patch = [&](double& mean, double& stdev) {
-    mean = 0;
-    for (std::size_t k = 0; k < m; ++k) {
-      const Eigen::Vector3d q = M * Eigen::Vector3d(X[k].x(), X[k].y(), 1.0);
-      if (!sample_image(gray, start.x() + q.x(), start.y() + q.y(), I[k])) return false;
-      mean += I[k];
-    }
-    mean /= static_cast<double>(m);
-    double var = 0;
-    for (double v : I) var += (v - mean) * (v - mean);
-    stdev = std::sqrt(var / static_cast<double>(m));
+    double sum = 0;
+    if (!detail::sample_warped(gray, start, M, b.x.data(), b.y.data(), m, h, I.data(), sum)) return false;
+    mean = sum / static_cast<double>(m);
+    stdev = std::sqrt(centre_and_project(I.data(), m, mean, sd, cap, gi) / static_cast<double>(m));
     return stdev > 1e-9;
   };
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
     double imean, istd;
     if (!sample_patch(imean, istd)) return r;
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-    const double gain = tstd / istd;
-    for (std::size_t k = 0; k < m; ++k) g += sd[k].transpose() * ((I[k] - imean) * gain + tmean - T[k]);
-    const Eigen::Matrix<double, 6, 1> dp = Hf.solve(g);
-    Eigen::Matrix3d D;
+    const Vec6 g = (tstd / istd) * gi + gt;
+    const Vec6 dp = Hf.solve(g);
+    Mat3 D;
     D << 1 + dp(0), dp(2), dp(4), dp(1), 1 + dp(3), dp(5), 0, 0, 1;
-    const Eigen::Matrix3d Mn = M * D.inverse();
+    const Mat3 Mn = M * D.inverse();
     const double moved = (Mn.block<2, 1>(0, 2) - M.block<2, 1>(0, 2)).norm();
     M = Mn;
     if (!M.allFinite() || M.block<2, 1>(0, 2).norm() > o.max_shift_px) return r;
@@ -295,9 +466,7 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
     r.converged = false;
     return r;
   }
-  double c = 0;
-  for (std::size_t k = 0; k < m; ++k) c += (I[k] - imean) * (T[k] - tmean);
-  r.ncc = c / (static_cast<double>(m) * istd * tstd);
+  r.ncc = I.dot((T.array() - tmean).matrix()) / (static_cast<double>(m) * istd * tstd);
   return r;
 }
 

@@ -12,6 +12,7 @@
 /// sampled bilinearly at h + δ_l + 2⁻ˡ·A⁻¹d. A coarser level is used where image 2 sees the
 /// neighbourhood smaller (it is pre-filtered; the full-resolution patch would alias), or
 /// where the finer one does not cover the window.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -84,5 +85,13 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
 /// for the gradients) from f's patch warped by A, from the level warp_template would choose;
 /// empty if it cannot be formed.
 cv::Mat lk_template(const KeyframeFeature& f, const Mat2& A, int side, int min_pixels, double half_scale_below);
+
+namespace detail {
+/// align_lk's sampling (exposed for the tests): the CV_8UC1 `gray` bilinearly at the m points
+/// start + M·[x_k; y_k; 1] (M affine; every |x_k|, |y_k| ≤ extent), into out[k], and their sum;
+/// false, out partly written, if a point is not inside [0, cols − 1) × [0, rows − 1).
+bool sample_warped(const cv::Mat& gray, const Vec2& start, const Mat3& M, const double* x, const double* y,
+                   std::size_t m, double extent, double* out, double& sum);
+}  // namespace detail
 
 }  // namespace parallax::coop
