@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
@@ -330,15 +331,14 @@ bool sample_warped(const cv::Mat& gray, const Vec2& start, const Mat3& M, const 
   std::size_t k = 0;
   double s = 0;
 #if defined(__AVX2__)
-  // Four points at a time. Each pixel pair (r0[0], r0[1]) is the low half of a 32-bit gather at
-  // r0, and (r1[0], r1[1]) the high half of one at r1 − 2: both stay inside the image's rows
-  // (the point is inside, so a row follows r0's and one precedes r1's).
+  // Four points at a time: the warp, weights and interpolation in vectors; each pixel pair
+  // (r0[0], r0[1]) and (r1[0], r1[1]) one 16-bit load (~4 % faster than 32-bit gathers here,
+  // and reads only the four pixels). Offsets in 32 bits: images under 2 GB.
   {
     const __m256d vm00 = _mm256_set1_pd(m00), vm01 = _mm256_set1_pd(m01), vm02 = _mm256_set1_pd(m02);
     const __m256d vm10 = _mm256_set1_pd(m10), vm11 = _mm256_set1_pd(m11), vm12 = _mm256_set1_pd(m12);
     const __m256d vsx = _mm256_set1_pd(sx), vsy = _mm256_set1_pd(sy), one = _mm256_set1_pd(1.0);
     const __m128i vstep = _mm_set1_epi32(static_cast<int>(step)), byte = _mm_set1_epi32(0xff);
-    const auto* base = reinterpret_cast<const int*>(data);
     __m256d acc = _mm256_setzero_pd();
     for (; k + 4 <= m; k += 4) {
       const __m256d X = _mm256_loadu_pd(x + k), Y = _mm256_loadu_pd(y + k);
@@ -347,12 +347,17 @@ bool sample_warped(const cv::Mat& gray, const Vec2& start, const Mat3& M, const 
       const __m128i iu = _mm256_cvttpd_epi32(U), iv = _mm256_cvttpd_epi32(V);
       const __m256d ax = _mm256_sub_pd(U, _mm256_cvtepi32_pd(iu)), ay = _mm256_sub_pd(V, _mm256_cvtepi32_pd(iv));
       const __m128i i0 = _mm_add_epi32(_mm_mullo_epi32(iv, vstep), iu);
-      const __m128i i1 = _mm_add_epi32(i0, _mm_sub_epi32(vstep, _mm_set1_epi32(2)));
-      const __m128i w0 = _mm_i32gather_epi32(base, i0, 1), w1 = _mm_i32gather_epi32(base, i1, 1);
-      const __m256d p00 = _mm256_cvtepi32_pd(_mm_and_si128(w0, byte));
-      const __m256d p01 = _mm256_cvtepi32_pd(_mm_and_si128(_mm_srli_epi32(w0, 8), byte));
-      const __m256d p10 = _mm256_cvtepi32_pd(_mm_and_si128(_mm_srli_epi32(w1, 16), byte));
-      const __m256d p11 = _mm256_cvtepi32_pd(_mm_srli_epi32(w1, 24));
+      alignas(16) int at[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(at), i0);
+      std::uint16_t q0[4], q1[4];
+      for (int l = 0; l < 4; ++l) {
+        std::memcpy(&q0[l], data + at[l], 2);
+        std::memcpy(&q1[l], data + at[l] + step, 2);
+      }
+      const __m128i w0 = _mm_setr_epi32(q0[0], q0[1], q0[2], q0[3]);  // little endian: r[0] the low byte
+      const __m128i w1 = _mm_setr_epi32(q1[0], q1[1], q1[2], q1[3]);
+      const __m256d p00 = _mm256_cvtepi32_pd(_mm_and_si128(w0, byte)), p01 = _mm256_cvtepi32_pd(_mm_srli_epi32(w0, 8));
+      const __m256d p10 = _mm256_cvtepi32_pd(_mm_and_si128(w1, byte)), p11 = _mm256_cvtepi32_pd(_mm_srli_epi32(w1, 8));
       const __m256d bx = _mm256_sub_pd(one, ax), by = _mm256_sub_pd(one, ay);
       const __m256d top = _mm256_add_pd(_mm256_mul_pd(bx, p00), _mm256_mul_pd(ax, p01));
       const __m256d bottom = _mm256_add_pd(_mm256_mul_pd(bx, p10), _mm256_mul_pd(ax, p11));
