@@ -55,16 +55,21 @@ std::string read_key(const ddsi_serdata* sd, const dds_topic_descriptor_t* desc,
   return {};
 }
 
-std::size_t padded(std::uint32_t size) {
-  return 2 * std::size_t{size} + 8;
+// Makes scratch `size` bytes for the payload (left as they are: the caller writes them)
+// followed by `size` + 8 zero bytes; the buffer's capacity is kept between samples.
+unsigned char* prepare(std::vector<unsigned char>& scratch, std::uint32_t size) {
+  const std::size_t total = 2 * std::size_t{size} + 8;
+  if (scratch.size() < total) scratch.resize(total);
+  std::memset(scratch.data() + size, 0, total - size);
+  return scratch.data();
 }
 
 }  // namespace
 
 std::string read_cdr(const unsigned char* payload, std::uint32_t size, std::uint32_t xcdr, const std::uint32_t* ops,
                      void* sample, std::vector<unsigned char>& scratch) {
-  scratch.assign(padded(size), 0);
-  if (size > 0) std::memcpy(scratch.data(), payload, size);
+  unsigned char* buf = prepare(scratch, size);
+  if (size > 0) std::memcpy(buf, payload, size);
   return read_in_place(scratch, size, xcdr, ops, sample);
 }
 
@@ -83,8 +88,8 @@ std::string read_serdata(const ddsi_serdata* sd, bool valid_data, const dds_topi
   const std::uint32_t pad = header[3] & 3u;  // options, big-endian: padding at the end
   const std::uint32_t size = total - kHeader;
   if (pad > size) return "malformed CDR: more padding than payload";
-  scratch.assign(padded(size), 0);
-  if (size > 0) ddsi_serdata_to_ser(sd, kHeader, size, scratch.data());
+  unsigned char* buf = prepare(scratch, size);
+  if (size > 0) ddsi_serdata_to_ser(sd, kHeader, size, buf);
   std::memset(scratch.data() + (size - pad), 0, pad);
   return read_in_place(scratch, size - pad, xcdr, ops, sample);
 }
