@@ -301,18 +301,27 @@ TEST(Agents, PausedHumanIsWelcomedBack) {
                         {(kBin / "parallax-human").string(), "--id", "101", "--scenario", scenario, "--domain", domain,
                          "--realtime", "--out", (out / "human").string()},
                         (out / "human.log").string()});
-  auto wait = [&](std::chrono::seconds d) {
-    const auto until = std::chrono::steady_clock::now() + d;
+  // Each step waits for what the initializer reports (metrics.json, rewritten every 2 s), not
+  // for a fixed time: on a loaded machine the human starts late, the lease (2 s) then expires
+  // within seconds, and the grace period (30 s) is far away.
+  const fs::path metrics = out / "initializer" / "metrics.json";
+  auto wait_for = [&](const char* key, long long at_least, std::chrono::seconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < until) {
       g.poll(
-          std::chrono::milliseconds(50), [](std::size_t, const std::string&) {}, [](std::size_t, int) {});
+          std::chrono::milliseconds(100), [](std::size_t, const std::string&) {}, [](std::size_t, int) {});
+      std::ifstream in(metrics);
+      const auto j = nlohmann::json::parse(in, nullptr, false);  // absent or being replaced: try again
+      if (!j.is_discarded() && j.value(key, 0LL) >= at_least) return true;
     }
+    return false;
   };
-  wait(std::chrono::seconds(4));  // a few human keyframes reach the initializer
+  ASSERT_TRUE(wait_for("human_keyframes", 2, std::chrono::seconds(60))) << "no human keyframes; see " << out;
   ASSERT_EQ(::kill(g.pid(human), SIGSTOP), 0);
-  wait(std::chrono::seconds(5));
+  const bool lost = wait_for("humans_liveliness_lost", 1, std::chrono::seconds(15));
   ASSERT_EQ(::kill(g.pid(human), SIGCONT), 0);
-  wait(std::chrono::seconds(4));
+  EXPECT_TRUE(lost) << "the pause did not outlast the lease; see " << out;
+  EXPECT_TRUE(wait_for("humans_back", 1, std::chrono::seconds(20))) << "see " << out;
   g.terminate_all(std::chrono::seconds(10));
   const auto m = read_json(out / "initializer" / "metrics.json");
   EXPECT_GE(m.value("humans_liveliness_lost", 0LL), 1) << "the pause did not outlast the lease; see " << out;
