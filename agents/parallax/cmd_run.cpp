@@ -224,6 +224,8 @@ int run_launcher(const RunArgs& args) {
     if (!alive && !robots_started && failures > 0) break;
   }
   group.terminate_all();
+  for (std::size_t i = 0; i < plan.agents.size(); ++i)
+    if (!started[i]) display.not_started(plan.agents[i].name);
   display.render(true);
 
   manifest["finished"] = iso_now();

@@ -27,6 +27,10 @@ void ProgressDisplay::finished(const std::string& name, int exit_code) {
   e.exit_code = exit_code;
 }
 
+void ProgressDisplay::not_started(const std::string& name) {
+  entries_[name].never_started = true;
+}
+
 std::string ProgressDisplay::line(const std::string& name) const {
   const auto& e = entries_.at(name);
   const auto& s = e.status;
@@ -35,8 +39,9 @@ std::string ProgressDisplay::line(const std::string& name) const {
   };
   std::ostringstream os;
   os << std::left << std::setw(18) << name << " ";
-  const std::string state = e.ended ? (e.exit_code == 0 ? "done" : "exit " + std::to_string(e.exit_code))
-                                    : (s.contains("state") ? s["state"].get<std::string>() : "starting");
+  const std::string state = e.never_started ? "not run"
+                            : e.ended       ? (e.exit_code == 0 ? "done" : "exit " + std::to_string(e.exit_code))
+                                            : (s.contains("state") ? s["state"].get<std::string>() : "starting");
   os << std::setw(9) << state;
   const std::string role = s.contains("role") ? s["role"].get<std::string>() : "";
   if (role == "robot") {

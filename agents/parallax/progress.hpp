@@ -23,6 +23,8 @@ class ProgressDisplay {
   void update(const std::string& name, const nlohmann::json& status);
   /// Marks an agent as ended with its exit code.
   void finished(const std::string& name, int exit_code);
+  /// Marks an agent the run ended without starting (its line says "not run").
+  void not_started(const std::string& name);
   /// Redraws (terminal) or prints changed lines (plain) — call periodically.
   void render(bool force = false);
 
@@ -36,6 +38,7 @@ class ProgressDisplay {
     std::string printed;  ///< last plain line printed
     int exit_code = -1;
     bool ended = false;
+    bool never_started = false;
   };
   std::FILE* out_;
   bool tty_;

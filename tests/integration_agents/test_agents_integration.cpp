@@ -456,6 +456,7 @@ TEST(Agents, AnAgentRefusedAtStartStopsTheWholeRun) {
   const std::string log = read_text(out / "launcher.log");
   EXPECT_NE(log.find("stopped the run: "), std::string::npos) << log;
   EXPECT_NE(log.find("max_humans"), std::string::npos) << log;
+  EXPECT_NE(log.find("robot-1            not run"), std::string::npos) << "the progress display's last word; " << log;
   const auto manifest = read_json(out / "run" / "run.json");
   EXPECT_TRUE(manifest.contains("stopped_because")) << manifest.dump();
   for (const auto& a : manifest["agents"]) {

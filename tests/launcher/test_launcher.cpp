@@ -160,6 +160,17 @@ TEST(ProgressDisplay, TerminalModeRedrawsInPlace) {
   EXPECT_NE(out.find("done"), std::string::npos);
 }
 
+TEST(ProgressDisplay, AnAgentTheRunNeverStartedSaysSo) {
+  ProgressDisplay d(stderr, 0);
+  d.add_agent("robot-1");
+  d.add_agent("initializer");
+  d.finished("initializer", 2);
+  EXPECT_NE(d.line("robot-1").find("starting"), std::string::npos) << d.line("robot-1");
+  d.not_started("robot-1");
+  EXPECT_NE(d.line("robot-1").find("not run"), std::string::npos) << d.line("robot-1");
+  EXPECT_NE(d.line("initializer").find("exit 2"), std::string::npos) << d.line("initializer");
+}
+
 TEST(LaunchPlan, StartsServicesFirstAndSoloTwins) {
   const auto scenario = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/two_robots.pbtxt");
   LaunchSettings s;
