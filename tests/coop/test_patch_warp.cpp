@@ -223,3 +223,54 @@ TEST(PatchWarp, AlignLkMatchesReference) {
   EXPECT_FALSE(align_lk(cv::Mat(17, 17, CV_64FC1, cv::Scalar(1.0)), g, Vec2(40, 30), o).converged);
   EXPECT_FALSE(align_lk(cv::Mat(17, 17, CV_64FC2, cv::Scalar(100.0, 0.0)), g, Vec2(40, 30), o).converged);
 }
+
+// zncc_at (16-bit pairwise products for stride-16 rows, a scalar loop otherwise) against the
+// textbook ZNCC over the mask, for the default window and two others.
+TEST(PatchWarp, ZnccAtMatchesReference) {
+  cv::RNG rng(13);
+  int scored = 0;
+  for (const int window : {15, 11, 17}) {
+    for (int trial = 0; trial < 300; ++trial) {
+      const cv::Mat g = texture(rng, 64, 48);
+      WarpedTemplate t;
+      t.half = window / 2;
+      t.stride = (window + 7) / 8 * 8;
+      t.values.assign(static_cast<std::size_t>(window) * static_cast<std::size_t>(t.stride), 0);
+      t.mask = t.values;
+      const int cut = rng.uniform(0, 2) == 0 ? rng.uniform(0, window / 2) : 0;  // masked leading columns
+      double s = 0, s2 = 0;
+      for (int i = 0; i < window; ++i)
+        for (int j = cut; j < window; ++j) {
+          const auto k = static_cast<std::size_t>(i * t.stride + j);
+          t.values[k] = static_cast<std::int16_t>(rng.uniform(0, 256));
+          t.mask[k] = 1;
+          s += t.values[k];
+          s2 += static_cast<double>(t.values[k]) * t.values[k];
+          ++t.pixels;
+        }
+      t.sum = s;
+      t.var = s2 - s * s / t.pixels;
+      t.valid = true;
+      const int b = ncc_border(window);
+      const int x = rng.uniform(b, g.cols - b), y = rng.uniform(b, g.rows - b);
+      double tm = 0, im = 0;
+      for (int i = 0; i < window; ++i)
+        for (int j = cut; j < window; ++j) {
+          tm += t.values[static_cast<std::size_t>(i * t.stride + j)];
+          im += g.at<std::uint8_t>(y - t.half + i, x - t.half + j);
+        }
+      tm /= t.pixels, im /= t.pixels;
+      double c = 0, vt = 0, vi = 0;
+      for (int i = 0; i < window; ++i)
+        for (int j = cut; j < window; ++j) {
+          const double a = t.values[static_cast<std::size_t>(i * t.stride + j)] - tm;
+          const double v = g.at<std::uint8_t>(y - t.half + i, x - t.half + j) - im;
+          c += a * v, vt += a * a, vi += v * v;
+        }
+      const double ref = vi > t.pixels ? c / std::sqrt(vt * vi) : -1.0;
+      ASSERT_NEAR(zncc_at(t, g, x, y), ref, 1e-9) << "window " << window << " trial " << trial;
+      scored += vi > t.pixels;
+    }
+  }
+  EXPECT_GT(scored, 800);
+}

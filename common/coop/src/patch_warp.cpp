@@ -106,16 +106,23 @@ bool warp_choose(const KeyframeFeature& f, const Mat2& A, int h, int min_pixels,
   const double s = std::sqrt(std::abs(A.determinant()));
   const int preferred = s < 0.5 * half_scale_below ? 2 : s < half_scale_below ? 1 : 0;
   const std::array<LevelWarp, 3> levels{LevelWarp(f, A, 0), LevelWarp(f, A, 1), LevelWarp(f, A, 2)};
-  std::array<int, 3> n{};
-  int most = 0;
-  for (int l = 0; l < 3; ++l) {
-    n[static_cast<std::size_t>(l)] = levels[static_cast<std::size_t>(l)].count(h);
-    if (n[static_cast<std::size_t>(l)] > n[static_cast<std::size_t>(most)]) most = l;
-  }
   level = preferred;
-  const int np = n[static_cast<std::size_t>(preferred)], nm = n[static_cast<std::size_t>(most)];
-  if (np < min_pixels || 3 * np < 2 * nm) level = most;
-  if (n[static_cast<std::size_t>(level)] < min_pixels) return false;
+  const int np = levels[static_cast<std::size_t>(preferred)].count(h);
+  // A preferred level covering the whole box is chosen whatever the others cover (then
+  // np ≥ nm): they are counted only when it does not.
+  if (np < (2 * h + 1) * (2 * h + 1)) {
+    std::array<int, 3> n{};
+    int most = 0;
+    for (int l = 0; l < 3; ++l) {
+      n[static_cast<std::size_t>(l)] = l == preferred ? np : levels[static_cast<std::size_t>(l)].count(h);
+      if (n[static_cast<std::size_t>(l)] > n[static_cast<std::size_t>(most)]) most = l;
+    }
+    const int nm = n[static_cast<std::size_t>(most)];
+    if (np < min_pixels || 3 * np < 2 * nm) level = most;
+    if (n[static_cast<std::size_t>(level)] < min_pixels) return false;
+  } else if (np < min_pixels) {
+    return false;
+  }
   levels[static_cast<std::size_t>(level)].warp(h, v, ok);
   return true;
 }
@@ -189,7 +196,31 @@ double zncc_at(const WarpedTemplate& t, const cv::Mat& gray, int x, int y) {
   std::int32_t sti = 0, si = 0, si2 = 0;
   const std::int16_t* tv = t.values.data();
   const std::int16_t* tm = t.mask.data();
-  for (int i = 0; i < n; ++i) {
+  int i = 0;
+#if defined(__AVX2__)
+  // Rows of stride 16 (the default window 15): each row's 16 pixels widened to 16 bits and
+  // multiplied by pairs (_mm256_madd_epi16) into 32-bit sums, exact as the scalar loop below
+  // (|T·I|, I² ≤ 255², sums of 16 such per row and lane).
+  if (t.stride == 16) {
+    __m256i a = _mm256_setzero_si256(), b = a, c = a;
+    for (; i < n; ++i) {
+      const std::uint8_t* row = gray.ptr<std::uint8_t>(y0 + i) + x0;
+      const __m256i I = _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row)));
+      const __m256i T = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tv + static_cast<std::ptrdiff_t>(i) * 16));
+      const __m256i W = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tm + static_cast<std::ptrdiff_t>(i) * 16));
+      a = _mm256_add_epi32(a, _mm256_madd_epi16(T, I));
+      b = _mm256_add_epi32(b, _mm256_madd_epi16(W, I));
+      c = _mm256_add_epi32(c, _mm256_madd_epi16(_mm256_mullo_epi16(W, I), I));
+    }
+    auto total = [](__m256i v) {
+      const __m128i s = _mm_add_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+      const __m128i q = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0x4e));
+      return _mm_cvtsi128_si32(_mm_add_epi32(q, _mm_shuffle_epi32(q, 0xb1)));
+    };
+    sti = total(a), si = total(b), si2 = total(c);
+  }
+#endif
+  for (; i < n; ++i) {
     const std::uint8_t* row = gray.ptr<std::uint8_t>(y0 + i) + x0;
     const std::int16_t* trow = tv + static_cast<std::ptrdiff_t>(i) * t.stride;
     const std::int16_t* mrow = tm + static_cast<std::ptrdiff_t>(i) * t.stride;
