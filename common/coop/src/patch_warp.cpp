@@ -456,6 +456,7 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
   for (int i = 0; i < 4; ++i) H(i, i) *= 1.0 + o.affine_damping;
   const Eigen::LDLT<Mat6> Hf(H);
   if (!(tstd > 1.0) || Hf.info() != Eigen::Success) return r;
+  const Mat6 Hinv = Hf.solve(Mat6::Identity());  // H is fixed: one product per iteration instead of a solve
   // The gradient Σ sd·((I − Ī)·gain + T̄ − T) is gain·Σ sd·(I − Ī) + Σ sd·(T̄ − T), the
   // second sum fixed.
   const Vec6 gt = S.transpose() * (tmean - T.array()).matrix();
@@ -476,7 +477,7 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
     double imean, istd;
     if (!sample_patch(imean, istd)) return r;
     const Vec6 g = (tstd / istd) * gi + gt;
-    const Vec6 dp = Hf.solve(g);
+    const Vec6 dp = Hinv * g;
     Mat3 D;
     D << 1 + dp(0), dp(2), dp(4), dp(1), 1 + dp(3), dp(5), 0, 0, 1;
     const Mat3 Mn = M * D.inverse();
