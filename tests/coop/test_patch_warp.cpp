@@ -2,6 +2,7 @@
 // straightforward implementation they replaced (per-pixel cv::Mat::at, one pass per sum), on
 // random textures, warps and template masks: the same decisions and the same results to
 // rounding.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -273,4 +274,52 @@ TEST(PatchWarp, ZnccAtMatchesReference) {
     }
   }
   EXPECT_GT(scored, 800);
+}
+
+// lk_template (the warped box sampled four points at a time) against the plain per-pixel
+// bilinear sample of the robot's patch at h + δ + A⁻¹·d, for random maps and sub-pixel
+// feature positions (full-resolution patch only, so its level is the one sampled).
+TEST(PatchWarp, LkTemplateMatchesReference) {
+  cv::RNG rng(17);
+  const int side = 21, window = 15, h = window / 2 + 1, n = 2 * h + 1;
+  int partial = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    const cv::Mat g = texture(rng, side, side);
+    KeyframeFeature f;
+    f.uv = Vec2(100.0 + rng.uniform(-0.5, 0.5), 80.0 + rng.uniform(-0.5, 0.5));
+    f.patch.assign(g.datastart, g.dataend);
+    const double a = rng.uniform(-3.2, 3.2), s = rng.uniform(0.7, 1.6), shear = rng.uniform(-0.3, 0.3);
+    Mat2 A;
+    A << s * std::cos(a), -s * std::sin(a) + shear, s * std::sin(a), s * std::cos(a);
+    const cv::Mat t = lk_template(f, A, window, 64, 0.6);
+    ASSERT_FALSE(t.empty()) << "trial " << trial;
+    ASSERT_EQ(t.rows, n);
+    const Vec2 origin = Vec2::Constant(side / 2) + (f.uv - Vec2(std::round(f.uv.x()), std::round(f.uv.y())));
+    const Mat2 Ainv = A.inverse();
+    int invalid = 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const Vec2 q = origin + Ainv * Vec2(j - h, i - h);
+        const cv::Vec2d got = t.at<cv::Vec2d>(i, j);
+        const bool inside = q.x() >= 0 && q.y() >= 0 && q.x() <= side - 1 && q.y() <= side - 1;
+        // points within rounding of the patch's border may fall either way
+        const bool near_edge = std::min({q.x(), q.y(), side - 1 - q.x(), side - 1 - q.y()}) > -1e-9 &&
+                               std::min({q.x(), q.y(), side - 1 - q.x(), side - 1 - q.y()}) < 1e-9;
+        if (near_edge) continue;
+        ASSERT_EQ(got[1], inside ? 1.0 : 0.0) << "trial " << trial << " (" << i << ", " << j << ")";
+        if (!inside) {
+          ++invalid;
+          EXPECT_EQ(got[0], 0.0);
+          continue;
+        }
+        const int x0 = std::min(static_cast<int>(q.x()), side - 2), y0 = std::min(static_cast<int>(q.y()), side - 2);
+        const double ax = q.x() - x0, ay = q.y() - y0;
+        const double ref =
+            (1 - ax) * (1 - ay) * g.at<std::uint8_t>(y0, x0) + ax * (1 - ay) * g.at<std::uint8_t>(y0, x0 + 1) +
+            (1 - ax) * ay * g.at<std::uint8_t>(y0 + 1, x0) + ax * ay * g.at<std::uint8_t>(y0 + 1, x0 + 1);
+        ASSERT_NEAR(got[0], ref, 1e-9) << "trial " << trial << " (" << i << ", " << j << ")";
+      }
+    partial += invalid > 0;
+  }
+  EXPECT_GT(partial, 50);  // boxes reaching outside the patch exercised
 }

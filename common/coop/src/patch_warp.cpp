@@ -82,13 +82,53 @@ struct LevelWarp {
     v.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0.0);
     ok.assign(v.size(), 0);
     if (side < 3) return;
-    for (int i = 0; i < n; ++i) {
+    std::size_t k = 0;
+#if defined(__AVX2__)
+    // The source points first (the expression count uses), then four samples at a time: the
+    // weights and interpolation in vectors, each pixel pair one 16-bit load (as align_lk's
+    // sampler); points outside the patch read its first pixels and are masked.
+    thread_local std::vector<double> xs, ys;
+    xs.resize(v.size()), ys.resize(v.size());
+    for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) {
-        double x, y;
-        source(i, j, h, x, y);
-        const auto k = static_cast<std::size_t>(i * n + j);
-        if (sample(patch, side, x, y, v[k])) ok[k] = 1;
+        const auto q = static_cast<std::size_t>(i * n + j);
+        source(i, j, h, xs[q], ys[q]);
       }
+    const __m256d zero = _mm256_setzero_pd(), last = _mm256_set1_pd(side - 1), one = _mm256_set1_pd(1.0);
+    const __m128i vside = _mm_set1_epi32(side), cap = _mm_set1_epi32(side - 2), byte = _mm_set1_epi32(0xff);
+    for (; k + 4 <= v.size(); k += 4) {
+      const __m256d X = _mm256_loadu_pd(xs.data() + k), Y = _mm256_loadu_pd(ys.data() + k);
+      const __m256d in =
+          _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(X, zero, _CMP_GE_OQ), _mm256_cmp_pd(Y, zero, _CMP_GE_OQ)),
+                        _mm256_and_pd(_mm256_cmp_pd(X, last, _CMP_LE_OQ), _mm256_cmp_pd(Y, last, _CMP_LE_OQ)));
+      const int inside = _mm256_movemask_pd(in);
+      if (inside == 0) continue;
+      const __m256d Xc = _mm256_and_pd(X, in), Yc = _mm256_and_pd(Y, in);  // outside: (0, 0)
+      const __m128i ix = _mm_min_epi32(_mm256_cvttpd_epi32(Xc), cap), iy = _mm_min_epi32(_mm256_cvttpd_epi32(Yc), cap);
+      const __m256d ax = _mm256_sub_pd(Xc, _mm256_cvtepi32_pd(ix)), ay = _mm256_sub_pd(Yc, _mm256_cvtepi32_pd(iy));
+      alignas(16) int at[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(at), _mm_add_epi32(_mm_mullo_epi32(iy, vside), ix));
+      std::uint16_t q0[4], q1[4];
+      for (int l = 0; l < 4; ++l) {
+        std::memcpy(&q0[l], patch + at[l], 2);
+        std::memcpy(&q1[l], patch + at[l] + side, 2);
+      }
+      const __m128i w0 = _mm_setr_epi32(q0[0], q0[1], q0[2], q0[3]), w1 = _mm_setr_epi32(q1[0], q1[1], q1[2], q1[3]);
+      const __m256d p00 = _mm256_cvtepi32_pd(_mm_and_si128(w0, byte)), p01 = _mm256_cvtepi32_pd(_mm_srli_epi32(w0, 8));
+      const __m256d p10 = _mm256_cvtepi32_pd(_mm_and_si128(w1, byte)), p11 = _mm256_cvtepi32_pd(_mm_srli_epi32(w1, 8));
+      const __m256d bx = _mm256_sub_pd(one, ax), by = _mm256_sub_pd(one, ay);
+      const __m256d top = _mm256_add_pd(_mm256_mul_pd(bx, p00), _mm256_mul_pd(ax, p01));
+      const __m256d bottom = _mm256_add_pd(_mm256_mul_pd(bx, p10), _mm256_mul_pd(ax, p11));
+      _mm256_storeu_pd(v.data() + k,
+                       _mm256_and_pd(_mm256_add_pd(_mm256_mul_pd(by, top), _mm256_mul_pd(ay, bottom)), in));
+      for (int l = 0; l < 4; ++l) ok[k + static_cast<std::size_t>(l)] = static_cast<char>((inside >> l) & 1);
+    }
+#endif
+    for (; k < v.size(); ++k) {
+      const int i = static_cast<int>(k) / n, j = static_cast<int>(k) % n;
+      double x, y;
+      source(i, j, h, x, y);
+      if (sample(patch, side, x, y, v[k])) ok[k] = 1;
     }
   }
 };
