@@ -83,9 +83,19 @@ LkResult reference_align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec
     stdev = std::sqrt(var / static_cast<double>(m));
     return stdev > 1e-9;
   };
+  double last_ncc = -2.0;
+  int falling = 0;
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
     double imean, istd;
     if (!sample_patch(imean, istd)) return r;
+    if (o.falling_iterations > 0) {  // LkOptions::falling_iterations
+      double c = 0;
+      for (std::size_t k = 0; k < m; ++k) c += (I[k] - imean) * (T[k] - tmean);
+      c /= static_cast<double>(m) * istd * tstd;
+      falling = c < last_ncc ? falling + 1 : 0;
+      last_ncc = c;
+      if (falling >= o.falling_iterations && c < 1.0 - (1.0 - o.min_ncc) / o.uniqueness_ratio) return r;
+    }
     Vec6 g = Vec6::Zero();
     const double gain = tstd / istd;
     for (std::size_t k = 0; k < m; ++k) g += sd[k].transpose() * ((I[k] - imean) * gain + tmean - T[k]);
@@ -207,6 +217,7 @@ TEST(PatchWarp, AlignLkMatchesReference) {
     Vec2 start = truth + Vec2(rng.uniform(-spread, spread), rng.uniform(-spread, spread));
     if (trial % 10 == 9) start.x() = rng.uniform(0.0, 8.0);
     o.affine_damping = trial % 3 == 0 ? 0.0 : 1.0;
+    o.falling_iterations = trial % 5 == 4 ? 0 : LkOptions{}.falling_iterations;
     const LkResult a = align_lk(templ, g, start, o);
     const LkResult b = reference_align_lk(templ, g, start, o);
     ASSERT_EQ(a.converged, b.converged) << "trial " << trial;

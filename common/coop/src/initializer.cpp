@@ -209,6 +209,7 @@ std::string CoopOptions::validate() const {
   if (!(lk.min_ncc > -1.0 && lk.min_ncc < 1.0)) return "lk.min_ncc must be in (-1, 1)";
   if (lk.candidates < 1 || lk.candidates > 8) return "lk.candidates must be in [1, 8]";
   if (!(lk.uniqueness_ratio > 0.0 && lk.uniqueness_ratio <= 1.0)) return "lk.uniqueness_ratio must be in (0, 1]";
+  if (lk.falling_iterations < 0) return "lk.falling_iterations must be >= 0";
   if (ncc.min_pixels < 9) return "ncc.min_pixels must be >= 9";
   if (!(back_match_px > 0.0) || !std::isfinite(back_match_px)) return "back_match_px must be > 0";
   if (patch_side < 9 || patch_side > 63 || patch_side % 2 == 0) return "patch_side must be odd and in [9, 63]";

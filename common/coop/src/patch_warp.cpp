@@ -306,11 +306,11 @@ namespace {
 /// the image sampled at the warped pixels.
 struct LkBuffers {
   std::size_t capacity = 0;
-  std::vector<double> t, x, y, image, sd;
+  std::vector<double> t, tc, x, y, image, sd;  ///< tc: T − T̄
   void reserve(std::size_t n) {
     if (n <= capacity) return;
     capacity = n;
-    for (std::vector<double>* v : {&t, &x, &y, &image}) v->resize(n);
+    for (std::vector<double>* v : {&t, &tc, &x, &y, &image}) v->resize(n);
     sd.resize(6 * n);
   }
 };
@@ -329,20 +329,23 @@ inline double bilinear(const std::uint8_t* data, std::ptrdiff_t step, double u, 
   return (1 - ay) * ((1 - ax) * r0[0] + ax * r0[1]) + ay * ((1 - ax) * r1[0] + ax * r1[1]);
 }
 
-/// One pass over the m sampled values I (the mean subtracted in place): Σ (I − Ī)², and into g
-/// Σ sd_p·(I − Ī) for the six columns p of sd (column stride cap).
-double centre_and_project(double* I, std::size_t m, double mean, const double* sd, std::size_t cap, Vec6& g) {
+/// One pass over the m sampled values I (the mean subtracted in place): Σ (I − Ī)², into g
+/// Σ sd_p·(I − Ī) for the six columns p of sd (column stride cap), and into c Σ (I − Ī)·tc.
+double centre_and_project(double* I, std::size_t m, double mean, const double* sd, std::size_t cap, const double* tc,
+                          Vec6& g, double& c) {
   std::size_t k = 0;
   double v = 0;
+  c = 0;
   g.setZero();
 #if defined(__AVX2__)
   // four interleaved partial sums each
   const __m256d vmean = _mm256_set1_pd(mean);
-  __m256d vv = _mm256_setzero_pd(), a0 = vv, a1 = vv, a2 = vv, a3 = vv, a4 = vv, a5 = vv;
+  __m256d vv = _mm256_setzero_pd(), vc = vv, a0 = vv, a1 = vv, a2 = vv, a3 = vv, a4 = vv, a5 = vv;
   for (; k + 4 <= m; k += 4) {
     const __m256d d = _mm256_sub_pd(_mm256_loadu_pd(I + k), vmean);
     _mm256_storeu_pd(I + k, d);
     vv = _mm256_fmadd_pd(d, d, vv);
+    vc = _mm256_fmadd_pd(_mm256_loadu_pd(tc + k), d, vc);
     a0 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + k), d, a0);
     a1 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + cap + k), d, a1);
     a2 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + 2 * cap + k), d, a2);
@@ -356,12 +359,14 @@ double centre_and_project(double* I, std::size_t m, double mean, const double* s
     return (l[0] + l[1]) + (l[2] + l[3]);
   };
   v = total(vv);
+  c = total(vc);
   g << total(a0), total(a1), total(a2), total(a3), total(a4), total(a5);
 #endif
   for (; k < m; ++k) {
     const double d = I[k] - mean;
     I[k] = d;
     v += d * d;
+    c += tc[k] * d;
     for (std::size_t p = 0; p < 6; ++p) g(static_cast<Eigen::Index>(p)) += sd[p * cap + k] * d;
   }
   return v;
@@ -500,22 +505,36 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
   // The gradient Σ sd·((I − Ī)·gain + T̄ − T) is gain·Σ sd·(I − Ī) + Σ sd·(T̄ − T), the
   // second sum fixed.
   const Vec6 gt = S.transpose() * (tmean - T.array()).matrix();
+  for (std::size_t k = 0; k < m; ++k) b.tc[k] = b.t[k] - tmean;
 
   Mat3 M = Mat3::Identity();  // warp, template coords → image offsets from start
   Eigen::Map<Eigen::VectorXd> I(b.image.data(), rows);
   // Samples the image under M: false if it leaves the image or is flat, else its mean and
   // standard deviation, I − Ī in place of I, and Σ sd·(I − Ī).
   Vec6 gi;
+  double ti = 0;  // Σ (I − Ī)·(T − T̄)
   auto sample_patch = [&](double& mean, double& stdev) {
     double sum = 0;
     if (!detail::sample_warped(gray, start, M, b.x.data(), b.y.data(), m, h, I.data(), sum)) return false;
     mean = sum / static_cast<double>(m);
-    stdev = std::sqrt(centre_and_project(I.data(), m, mean, sd, cap, gi) / static_cast<double>(m));
+    stdev = std::sqrt(centre_and_project(I.data(), m, mean, sd, cap, b.tc.data(), gi, ti) / static_cast<double>(m));
     return stdev > 1e-9;
   };
+  // The early rejection (LkOptions::falling_iterations): the ZNCC of the sampled patch, the
+  // objective the normalised Gauss–Newton steps descend, fell in that many consecutive
+  // iterations while below the level a converged result needs to matter to the matcher.
+  const double useless_ncc = 1.0 - (1.0 - o.min_ncc) / o.uniqueness_ratio;
+  double last_ncc = -2.0;
+  int falling = 0;
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
     double imean, istd;
     if (!sample_patch(imean, istd)) return r;
+    if (o.falling_iterations > 0) {
+      const double c = ti / (static_cast<double>(m) * istd * tstd);
+      falling = c < last_ncc ? falling + 1 : 0;
+      last_ncc = c;
+      if (falling >= o.falling_iterations && c < useless_ncc) return r;
+    }
     const Vec6 g = (tstd / istd) * gi + gt;
     const Vec6 dp = Hinv * g;
     Mat3 D;

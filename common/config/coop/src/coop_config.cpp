@@ -98,6 +98,7 @@ coop::CoopOptions coop_options_from_proto(const proto::CoopConfig& c, const std:
   o.lk.min_ncc = c.lk().min_ncc();
   o.lk.candidates = c.lk().candidates();
   o.lk.uniqueness_ratio = c.lk().uniqueness_ratio();
+  o.lk.falling_iterations = c.lk().falling_iterations();
   o.uniqueness_basin_px = c.uniqueness_basin_px();
   o.back_match = c.back_match();
   o.back_match_px = c.back_match_px();
@@ -184,6 +185,7 @@ proto::CoopConfig to_proto(const coop::CoopOptions& o) {
   l->set_min_ncc(o.lk.min_ncc);
   l->set_candidates(o.lk.candidates);
   l->set_uniqueness_ratio(o.lk.uniqueness_ratio);
+  l->set_falling_iterations(o.lk.falling_iterations);
   c.set_uniqueness_basin_px(o.uniqueness_basin_px);
   c.set_back_match(o.back_match);
   c.set_back_match_px(o.back_match_px);

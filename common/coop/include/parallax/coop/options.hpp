@@ -73,6 +73,11 @@ struct LkOptions {
   /// 1 − ZNCC ≤ uniqueness_ratio · (1 − ZNCC of the other).
   int candidates = 3;
   double uniqueness_ratio = 0.5;
+  /// Reject (converged = false) an alignment whose patch's ZNCC fell in this many consecutive
+  /// iterations while below 1 − (1 − min_ncc)/uniqueness_ratio: the steps are moving away from
+  /// the fit, and a result under that level could neither be the match nor make one ambiguous.
+  /// 0: only max_iterations ends a non-converging alignment.
+  int falling_iterations = 3;
 };
 
 struct CoopOptions {

@@ -71,7 +71,8 @@ int ncc_border(int window);
 /// spread (so a gain and offset between the cameras do not matter). converged when the
 /// warp's centre moves less than converge_px; rejected (converged = false) when it does not
 /// within max_iterations, moves farther than max_shift_px from `start`, leaves the image,
-/// or the linear part of M degenerates (singular values outside [1/2, 2]).
+/// the linear part of M degenerates (singular values outside [1/2, 2]), or the sampled
+/// patch's ZNCC falls as LkOptions::falling_iterations describes.
 struct LkResult {
   bool converged = false;
   Vec2 uv = Vec2::Zero();  ///< aligned centre in gray
