@@ -2,6 +2,7 @@
 // straightforward implementation they replaced (per-pixel cv::Mat::at, one pass per sum), on
 // random textures, warps and template masks: the same decisions and the same results to
 // rounding.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -82,9 +83,19 @@ LkResult reference_align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec
     stdev = std::sqrt(var / static_cast<double>(m));
     return stdev > 1e-9;
   };
+  double last_ncc = -2.0;
+  int falling = 0;
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
     double imean, istd;
     if (!sample_patch(imean, istd)) return r;
+    if (o.falling_iterations > 0) {  // LkOptions::falling_iterations
+      double c = 0;
+      for (std::size_t k = 0; k < m; ++k) c += (I[k] - imean) * (T[k] - tmean);
+      c /= static_cast<double>(m) * istd * tstd;
+      falling = c < last_ncc ? falling + 1 : 0;
+      last_ncc = c;
+      if (falling >= o.falling_iterations && c < 1.0 - (1.0 - o.min_ncc) / o.uniqueness_ratio) return r;
+    }
     Vec6 g = Vec6::Zero();
     const double gain = tstd / istd;
     for (std::size_t k = 0; k < m; ++k) g += sd[k].transpose() * ((I[k] - imean) * gain + tmean - T[k]);
@@ -206,6 +217,7 @@ TEST(PatchWarp, AlignLkMatchesReference) {
     Vec2 start = truth + Vec2(rng.uniform(-spread, spread), rng.uniform(-spread, spread));
     if (trial % 10 == 9) start.x() = rng.uniform(0.0, 8.0);
     o.affine_damping = trial % 3 == 0 ? 0.0 : 1.0;
+    o.falling_iterations = trial % 5 == 4 ? 0 : LkOptions{}.falling_iterations;
     const LkResult a = align_lk(templ, g, start, o);
     const LkResult b = reference_align_lk(templ, g, start, o);
     ASSERT_EQ(a.converged, b.converged) << "trial " << trial;
@@ -222,4 +234,103 @@ TEST(PatchWarp, AlignLkMatchesReference) {
   EXPECT_FALSE(align_lk(cv::Mat(), g, Vec2(40, 30), o).converged);
   EXPECT_FALSE(align_lk(cv::Mat(17, 17, CV_64FC1, cv::Scalar(1.0)), g, Vec2(40, 30), o).converged);
   EXPECT_FALSE(align_lk(cv::Mat(17, 17, CV_64FC2, cv::Scalar(100.0, 0.0)), g, Vec2(40, 30), o).converged);
+}
+
+// zncc_at (16-bit pairwise products for stride-16 rows, a scalar loop otherwise) against the
+// textbook ZNCC over the mask, for the default window and two others.
+TEST(PatchWarp, ZnccAtMatchesReference) {
+  cv::RNG rng(13);
+  int scored = 0;
+  for (const int window : {15, 11, 17}) {
+    for (int trial = 0; trial < 300; ++trial) {
+      const cv::Mat g = texture(rng, 64, 48);
+      WarpedTemplate t;
+      t.half = window / 2;
+      t.stride = (window + 7) / 8 * 8;
+      t.values.assign(static_cast<std::size_t>(window) * static_cast<std::size_t>(t.stride), 0);
+      t.mask = t.values;
+      const int cut = rng.uniform(0, 2) == 0 ? rng.uniform(0, window / 2) : 0;  // masked leading columns
+      double s = 0, s2 = 0;
+      for (int i = 0; i < window; ++i)
+        for (int j = cut; j < window; ++j) {
+          const auto k = static_cast<std::size_t>(i * t.stride + j);
+          t.values[k] = static_cast<std::int16_t>(rng.uniform(0, 256));
+          t.mask[k] = 1;
+          s += t.values[k];
+          s2 += static_cast<double>(t.values[k]) * t.values[k];
+          ++t.pixels;
+        }
+      t.sum = s;
+      t.var = s2 - s * s / t.pixels;
+      t.valid = true;
+      const int b = ncc_border(window);
+      const int x = rng.uniform(b, g.cols - b), y = rng.uniform(b, g.rows - b);
+      double tm = 0, im = 0;
+      for (int i = 0; i < window; ++i)
+        for (int j = cut; j < window; ++j) {
+          tm += t.values[static_cast<std::size_t>(i * t.stride + j)];
+          im += g.at<std::uint8_t>(y - t.half + i, x - t.half + j);
+        }
+      tm /= t.pixels, im /= t.pixels;
+      double c = 0, vt = 0, vi = 0;
+      for (int i = 0; i < window; ++i)
+        for (int j = cut; j < window; ++j) {
+          const double a = t.values[static_cast<std::size_t>(i * t.stride + j)] - tm;
+          const double v = g.at<std::uint8_t>(y - t.half + i, x - t.half + j) - im;
+          c += a * v, vt += a * a, vi += v * v;
+        }
+      const double ref = vi > t.pixels ? c / std::sqrt(vt * vi) : -1.0;
+      ASSERT_NEAR(zncc_at(t, g, x, y), ref, 1e-9) << "window " << window << " trial " << trial;
+      scored += vi > t.pixels;
+    }
+  }
+  EXPECT_GT(scored, 800);
+}
+
+// lk_template (the warped box sampled four points at a time) against the plain per-pixel
+// bilinear sample of the robot's patch at h + δ + A⁻¹·d, for random maps and sub-pixel
+// feature positions (full-resolution patch only, so its level is the one sampled).
+TEST(PatchWarp, LkTemplateMatchesReference) {
+  cv::RNG rng(17);
+  const int side = 21, window = 15, h = window / 2 + 1, n = 2 * h + 1;
+  int partial = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    const cv::Mat g = texture(rng, side, side);
+    KeyframeFeature f;
+    f.uv = Vec2(100.0 + rng.uniform(-0.5, 0.5), 80.0 + rng.uniform(-0.5, 0.5));
+    f.patch.assign(g.datastart, g.dataend);
+    const double a = rng.uniform(-3.2, 3.2), s = rng.uniform(0.7, 1.6), shear = rng.uniform(-0.3, 0.3);
+    Mat2 A;
+    A << s * std::cos(a), -s * std::sin(a) + shear, s * std::sin(a), s * std::cos(a);
+    const cv::Mat t = lk_template(f, A, window, 64, 0.6);
+    ASSERT_FALSE(t.empty()) << "trial " << trial;
+    ASSERT_EQ(t.rows, n);
+    const Vec2 origin = Vec2::Constant(side / 2) + (f.uv - Vec2(std::round(f.uv.x()), std::round(f.uv.y())));
+    const Mat2 Ainv = A.inverse();
+    int invalid = 0;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const Vec2 q = origin + Ainv * Vec2(j - h, i - h);
+        const cv::Vec2d got = t.at<cv::Vec2d>(i, j);
+        const bool inside = q.x() >= 0 && q.y() >= 0 && q.x() <= side - 1 && q.y() <= side - 1;
+        // points within rounding of the patch's border may fall either way
+        const bool near_edge = std::min({q.x(), q.y(), side - 1 - q.x(), side - 1 - q.y()}) > -1e-9 &&
+                               std::min({q.x(), q.y(), side - 1 - q.x(), side - 1 - q.y()}) < 1e-9;
+        if (near_edge) continue;
+        ASSERT_EQ(got[1], inside ? 1.0 : 0.0) << "trial " << trial << " (" << i << ", " << j << ")";
+        if (!inside) {
+          ++invalid;
+          EXPECT_EQ(got[0], 0.0);
+          continue;
+        }
+        const int x0 = std::min(static_cast<int>(q.x()), side - 2), y0 = std::min(static_cast<int>(q.y()), side - 2);
+        const double ax = q.x() - x0, ay = q.y() - y0;
+        const double ref =
+            (1 - ax) * (1 - ay) * g.at<std::uint8_t>(y0, x0) + ax * (1 - ay) * g.at<std::uint8_t>(y0, x0 + 1) +
+            (1 - ax) * ay * g.at<std::uint8_t>(y0 + 1, x0) + ax * ay * g.at<std::uint8_t>(y0 + 1, x0 + 1);
+        ASSERT_NEAR(got[0], ref, 1e-9) << "trial " << trial << " (" << i << ", " << j << ")";
+      }
+    partial += invalid > 0;
+  }
+  EXPECT_GT(partial, 50);  // boxes reaching outside the patch exercised
 }

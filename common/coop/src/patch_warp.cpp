@@ -82,13 +82,53 @@ struct LevelWarp {
     v.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0.0);
     ok.assign(v.size(), 0);
     if (side < 3) return;
-    for (int i = 0; i < n; ++i) {
+    std::size_t k = 0;
+#if defined(__AVX2__)
+    // The source points first (the expression count uses), then four samples at a time: the
+    // weights and interpolation in vectors, each pixel pair one 16-bit load (as align_lk's
+    // sampler); points outside the patch read its first pixels and are masked.
+    thread_local std::vector<double> xs, ys;
+    xs.resize(v.size()), ys.resize(v.size());
+    for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) {
-        double x, y;
-        source(i, j, h, x, y);
-        const auto k = static_cast<std::size_t>(i * n + j);
-        if (sample(patch, side, x, y, v[k])) ok[k] = 1;
+        const auto q = static_cast<std::size_t>(i * n + j);
+        source(i, j, h, xs[q], ys[q]);
       }
+    const __m256d zero = _mm256_setzero_pd(), last = _mm256_set1_pd(side - 1), one = _mm256_set1_pd(1.0);
+    const __m128i vside = _mm_set1_epi32(side), cap = _mm_set1_epi32(side - 2), byte = _mm_set1_epi32(0xff);
+    for (; k + 4 <= v.size(); k += 4) {
+      const __m256d X = _mm256_loadu_pd(xs.data() + k), Y = _mm256_loadu_pd(ys.data() + k);
+      const __m256d in =
+          _mm256_and_pd(_mm256_and_pd(_mm256_cmp_pd(X, zero, _CMP_GE_OQ), _mm256_cmp_pd(Y, zero, _CMP_GE_OQ)),
+                        _mm256_and_pd(_mm256_cmp_pd(X, last, _CMP_LE_OQ), _mm256_cmp_pd(Y, last, _CMP_LE_OQ)));
+      const int inside = _mm256_movemask_pd(in);
+      if (inside == 0) continue;
+      const __m256d Xc = _mm256_and_pd(X, in), Yc = _mm256_and_pd(Y, in);  // outside: (0, 0)
+      const __m128i ix = _mm_min_epi32(_mm256_cvttpd_epi32(Xc), cap), iy = _mm_min_epi32(_mm256_cvttpd_epi32(Yc), cap);
+      const __m256d ax = _mm256_sub_pd(Xc, _mm256_cvtepi32_pd(ix)), ay = _mm256_sub_pd(Yc, _mm256_cvtepi32_pd(iy));
+      alignas(16) int at[4];
+      _mm_store_si128(reinterpret_cast<__m128i*>(at), _mm_add_epi32(_mm_mullo_epi32(iy, vside), ix));
+      std::uint16_t q0[4], q1[4];
+      for (int l = 0; l < 4; ++l) {
+        std::memcpy(&q0[l], patch + at[l], 2);
+        std::memcpy(&q1[l], patch + at[l] + side, 2);
+      }
+      const __m128i w0 = _mm_setr_epi32(q0[0], q0[1], q0[2], q0[3]), w1 = _mm_setr_epi32(q1[0], q1[1], q1[2], q1[3]);
+      const __m256d p00 = _mm256_cvtepi32_pd(_mm_and_si128(w0, byte)), p01 = _mm256_cvtepi32_pd(_mm_srli_epi32(w0, 8));
+      const __m256d p10 = _mm256_cvtepi32_pd(_mm_and_si128(w1, byte)), p11 = _mm256_cvtepi32_pd(_mm_srli_epi32(w1, 8));
+      const __m256d bx = _mm256_sub_pd(one, ax), by = _mm256_sub_pd(one, ay);
+      const __m256d top = _mm256_add_pd(_mm256_mul_pd(bx, p00), _mm256_mul_pd(ax, p01));
+      const __m256d bottom = _mm256_add_pd(_mm256_mul_pd(bx, p10), _mm256_mul_pd(ax, p11));
+      _mm256_storeu_pd(v.data() + k,
+                       _mm256_and_pd(_mm256_add_pd(_mm256_mul_pd(by, top), _mm256_mul_pd(ay, bottom)), in));
+      for (int l = 0; l < 4; ++l) ok[k + static_cast<std::size_t>(l)] = static_cast<char>((inside >> l) & 1);
+    }
+#endif
+    for (; k < v.size(); ++k) {
+      const int i = static_cast<int>(k) / n, j = static_cast<int>(k) % n;
+      double x, y;
+      source(i, j, h, x, y);
+      if (sample(patch, side, x, y, v[k])) ok[k] = 1;
     }
   }
 };
@@ -106,16 +146,23 @@ bool warp_choose(const KeyframeFeature& f, const Mat2& A, int h, int min_pixels,
   const double s = std::sqrt(std::abs(A.determinant()));
   const int preferred = s < 0.5 * half_scale_below ? 2 : s < half_scale_below ? 1 : 0;
   const std::array<LevelWarp, 3> levels{LevelWarp(f, A, 0), LevelWarp(f, A, 1), LevelWarp(f, A, 2)};
-  std::array<int, 3> n{};
-  int most = 0;
-  for (int l = 0; l < 3; ++l) {
-    n[static_cast<std::size_t>(l)] = levels[static_cast<std::size_t>(l)].count(h);
-    if (n[static_cast<std::size_t>(l)] > n[static_cast<std::size_t>(most)]) most = l;
-  }
   level = preferred;
-  const int np = n[static_cast<std::size_t>(preferred)], nm = n[static_cast<std::size_t>(most)];
-  if (np < min_pixels || 3 * np < 2 * nm) level = most;
-  if (n[static_cast<std::size_t>(level)] < min_pixels) return false;
+  const int np = levels[static_cast<std::size_t>(preferred)].count(h);
+  // A preferred level covering the whole box is chosen whatever the others cover (then
+  // np ≥ nm): they are counted only when it does not.
+  if (np < (2 * h + 1) * (2 * h + 1)) {
+    std::array<int, 3> n{};
+    int most = 0;
+    for (int l = 0; l < 3; ++l) {
+      n[static_cast<std::size_t>(l)] = l == preferred ? np : levels[static_cast<std::size_t>(l)].count(h);
+      if (n[static_cast<std::size_t>(l)] > n[static_cast<std::size_t>(most)]) most = l;
+    }
+    const int nm = n[static_cast<std::size_t>(most)];
+    if (np < min_pixels || 3 * np < 2 * nm) level = most;
+    if (n[static_cast<std::size_t>(level)] < min_pixels) return false;
+  } else if (np < min_pixels) {
+    return false;
+  }
   levels[static_cast<std::size_t>(level)].warp(h, v, ok);
   return true;
 }
@@ -189,7 +236,31 @@ double zncc_at(const WarpedTemplate& t, const cv::Mat& gray, int x, int y) {
   std::int32_t sti = 0, si = 0, si2 = 0;
   const std::int16_t* tv = t.values.data();
   const std::int16_t* tm = t.mask.data();
-  for (int i = 0; i < n; ++i) {
+  int i = 0;
+#if defined(__AVX2__)
+  // Rows of stride 16 (the default window 15): each row's 16 pixels widened to 16 bits and
+  // multiplied by pairs (_mm256_madd_epi16) into 32-bit sums, exact as the scalar loop below
+  // (|T·I|, I² ≤ 255², sums of 16 such per row and lane).
+  if (t.stride == 16) {
+    __m256i a = _mm256_setzero_si256(), b = a, c = a;
+    for (; i < n; ++i) {
+      const std::uint8_t* row = gray.ptr<std::uint8_t>(y0 + i) + x0;
+      const __m256i I = _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(row)));
+      const __m256i T = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tv + static_cast<std::ptrdiff_t>(i) * 16));
+      const __m256i W = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(tm + static_cast<std::ptrdiff_t>(i) * 16));
+      a = _mm256_add_epi32(a, _mm256_madd_epi16(T, I));
+      b = _mm256_add_epi32(b, _mm256_madd_epi16(W, I));
+      c = _mm256_add_epi32(c, _mm256_madd_epi16(_mm256_mullo_epi16(W, I), I));
+    }
+    auto total = [](__m256i v) {
+      const __m128i s = _mm_add_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+      const __m128i q = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0x4e));
+      return _mm_cvtsi128_si32(_mm_add_epi32(q, _mm_shuffle_epi32(q, 0xb1)));
+    };
+    sti = total(a), si = total(b), si2 = total(c);
+  }
+#endif
+  for (; i < n; ++i) {
     const std::uint8_t* row = gray.ptr<std::uint8_t>(y0 + i) + x0;
     const std::int16_t* trow = tv + static_cast<std::ptrdiff_t>(i) * t.stride;
     const std::int16_t* mrow = tm + static_cast<std::ptrdiff_t>(i) * t.stride;
@@ -235,11 +306,11 @@ namespace {
 /// the image sampled at the warped pixels.
 struct LkBuffers {
   std::size_t capacity = 0;
-  std::vector<double> t, x, y, image, sd;
+  std::vector<double> t, tc, x, y, image, sd;  ///< tc: T − T̄
   void reserve(std::size_t n) {
     if (n <= capacity) return;
     capacity = n;
-    for (std::vector<double>* v : {&t, &x, &y, &image}) v->resize(n);
+    for (std::vector<double>* v : {&t, &tc, &x, &y, &image}) v->resize(n);
     sd.resize(6 * n);
   }
 };
@@ -258,20 +329,23 @@ inline double bilinear(const std::uint8_t* data, std::ptrdiff_t step, double u, 
   return (1 - ay) * ((1 - ax) * r0[0] + ax * r0[1]) + ay * ((1 - ax) * r1[0] + ax * r1[1]);
 }
 
-/// One pass over the m sampled values I (the mean subtracted in place): Σ (I − Ī)², and into g
-/// Σ sd_p·(I − Ī) for the six columns p of sd (column stride cap).
-double centre_and_project(double* I, std::size_t m, double mean, const double* sd, std::size_t cap, Vec6& g) {
+/// One pass over the m sampled values I (the mean subtracted in place): Σ (I − Ī)², into g
+/// Σ sd_p·(I − Ī) for the six columns p of sd (column stride cap), and into c Σ (I − Ī)·tc.
+double centre_and_project(double* I, std::size_t m, double mean, const double* sd, std::size_t cap, const double* tc,
+                          Vec6& g, double& c) {
   std::size_t k = 0;
   double v = 0;
+  c = 0;
   g.setZero();
 #if defined(__AVX2__)
   // four interleaved partial sums each
   const __m256d vmean = _mm256_set1_pd(mean);
-  __m256d vv = _mm256_setzero_pd(), a0 = vv, a1 = vv, a2 = vv, a3 = vv, a4 = vv, a5 = vv;
+  __m256d vv = _mm256_setzero_pd(), vc = vv, a0 = vv, a1 = vv, a2 = vv, a3 = vv, a4 = vv, a5 = vv;
   for (; k + 4 <= m; k += 4) {
     const __m256d d = _mm256_sub_pd(_mm256_loadu_pd(I + k), vmean);
     _mm256_storeu_pd(I + k, d);
     vv = _mm256_fmadd_pd(d, d, vv);
+    vc = _mm256_fmadd_pd(_mm256_loadu_pd(tc + k), d, vc);
     a0 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + k), d, a0);
     a1 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + cap + k), d, a1);
     a2 = _mm256_fmadd_pd(_mm256_loadu_pd(sd + 2 * cap + k), d, a2);
@@ -285,12 +359,14 @@ double centre_and_project(double* I, std::size_t m, double mean, const double* s
     return (l[0] + l[1]) + (l[2] + l[3]);
   };
   v = total(vv);
+  c = total(vc);
   g << total(a0), total(a1), total(a2), total(a3), total(a4), total(a5);
 #endif
   for (; k < m; ++k) {
     const double d = I[k] - mean;
     I[k] = d;
     v += d * d;
+    c += tc[k] * d;
     for (std::size_t p = 0; p < 6; ++p) g(static_cast<Eigen::Index>(p)) += sd[p * cap + k] * d;
   }
   return v;
@@ -425,27 +501,42 @@ LkResult align_lk(const cv::Mat& templ, const cv::Mat& gray, const Vec2& start, 
   for (int i = 0; i < 4; ++i) H(i, i) *= 1.0 + o.affine_damping;
   const Eigen::LDLT<Mat6> Hf(H);
   if (!(tstd > 1.0) || Hf.info() != Eigen::Success) return r;
+  const Mat6 Hinv = Hf.solve(Mat6::Identity());  // H is fixed: one product per iteration instead of a solve
   // The gradient Σ sd·((I − Ī)·gain + T̄ − T) is gain·Σ sd·(I − Ī) + Σ sd·(T̄ − T), the
   // second sum fixed.
   const Vec6 gt = S.transpose() * (tmean - T.array()).matrix();
+  for (std::size_t k = 0; k < m; ++k) b.tc[k] = b.t[k] - tmean;
 
   Mat3 M = Mat3::Identity();  // warp, template coords → image offsets from start
   Eigen::Map<Eigen::VectorXd> I(b.image.data(), rows);
   // Samples the image under M: false if it leaves the image or is flat, else its mean and
   // standard deviation, I − Ī in place of I, and Σ sd·(I − Ī).
   Vec6 gi;
+  double ti = 0;  // Σ (I − Ī)·(T − T̄)
   auto sample_patch = [&](double& mean, double& stdev) {
     double sum = 0;
     if (!detail::sample_warped(gray, start, M, b.x.data(), b.y.data(), m, h, I.data(), sum)) return false;
     mean = sum / static_cast<double>(m);
-    stdev = std::sqrt(centre_and_project(I.data(), m, mean, sd, cap, gi) / static_cast<double>(m));
+    stdev = std::sqrt(centre_and_project(I.data(), m, mean, sd, cap, b.tc.data(), gi, ti) / static_cast<double>(m));
     return stdev > 1e-9;
   };
+  // The early rejection (LkOptions::falling_iterations): the ZNCC of the sampled patch, the
+  // objective the normalised Gauss–Newton steps descend, fell in that many consecutive
+  // iterations while below the level a converged result needs to matter to the matcher.
+  const double useless_ncc = 1.0 - (1.0 - o.min_ncc) / o.uniqueness_ratio;
+  double last_ncc = -2.0;
+  int falling = 0;
   for (r.iterations = 1; r.iterations <= o.max_iterations; ++r.iterations) {
     double imean, istd;
     if (!sample_patch(imean, istd)) return r;
+    if (o.falling_iterations > 0) {
+      const double c = ti / (static_cast<double>(m) * istd * tstd);
+      falling = c < last_ncc ? falling + 1 : 0;
+      last_ncc = c;
+      if (falling >= o.falling_iterations && c < useless_ncc) return r;
+    }
     const Vec6 g = (tstd / istd) * gi + gt;
-    const Vec6 dp = Hf.solve(g);
+    const Vec6 dp = Hinv * g;
     Mat3 D;
     D << 1 + dp(0), dp(2), dp(4), dp(1), 1 + dp(3), dp(5), 0, 0, 1;
     const Mat3 Mn = M * D.inverse();
