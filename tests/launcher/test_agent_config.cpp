@@ -85,5 +85,14 @@ TEST(AgentConfig, ErrorsNameFileLineColumnOrField) {
   EXPECT_NE(error_of("/nonexistent/agents.pbtxt").find("/nonexistent/agents.pbtxt"), std::string::npos);
 }
 
+// Found by fuzz_agent_config: a file name longer than the file system allows (ENAMETOOLONG)
+// made std::filesystem::exists throw out of the loader.
+TEST(AgentConfig, AFileNameTooLongIsAnErrorNamingTheField) {
+  const auto long_name = write_tmp("long_name.pbtxt", "coop_config: \"" + std::string(300, '8') + ".pbtxt\"\n");
+  const std::string e = error_of(long_name);
+  EXPECT_NE(e.find("coop_config"), std::string::npos) << e;
+  EXPECT_NE(e.find(long_name), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace parallax::agent

@@ -74,7 +74,10 @@ AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::stri
   const auto dir = std::filesystem::path(path).parent_path();
   auto resolve = [&](const std::string& rel, const std::string& field) {
     const auto full = std::filesystem::path(rel).is_absolute() ? std::filesystem::path(rel) : dir / rel;
-    require(std::filesystem::exists(full), path, field, "file '" + full.string() + "' does not exist");
+    std::error_code ec;  // a name too long for the file system is an answer too, not an exception
+    const bool found = std::filesystem::exists(full, ec);
+    require(!ec, path, field, "cannot look up file '" + full.string() + "': " + ec.message());
+    require(found, path, field, "file '" + full.string() + "' does not exist");
     return full.string();
   };
   if (r.has_ekf_config()) {

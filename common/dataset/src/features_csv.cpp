@@ -61,7 +61,8 @@ bool next_csv_row(std::istream& in, int& row, std::vector<std::string>& cells) {
 }
 
 std::ifstream open_csv(const std::string& path, const char* what) {
-  if (std::filesystem::is_directory(path)) throw ConfigError(path, std::string("is a directory, not a ") + what);
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ConfigError(path, std::string("is a directory, not a ") + what);
   std::ifstream in(path);
   if (!in) throw ConfigError(path, std::string("cannot read the ") + what);
   return in;
