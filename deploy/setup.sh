@@ -11,6 +11,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
+  libyaml-cpp-dev  # EuRoC sensor.yaml
   iproute2 procps
   clang-format
   # libFuzzer targets (deploy/fuzz.sh): clang++-14 and its runtimes (libFuzzer, ASan, UBSan)

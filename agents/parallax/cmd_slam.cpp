@@ -1,11 +1,11 @@
 // `parallax slam --dataset DIR --out DIR` / `parallax slam --scenario FILE [--agent NAME] --out DIR`:
-// the robot's inverse-depth EKF on a monocular sequence (a TUM folder, or a robot of a synthetic
+// the robot's inverse-depth EKF on a monocular sequence (a TUM or EuRoC folder, or a robot of a synthetic
 // scenario rendered on the fly), without DDS. Writes the SLAM output folder of docs/run_folder.md.
 //
 // Scale: a scenario robot with a `known_target` starts from it (its world points, with their
 // pixels in the first frame projected from the first true pose, enter the state as XYZ features
 // with tiny covariance; the first camera pose is the true one, i.e. the target defines the world
-// frame). Otherwise (TUM datasets, --no-known-target) the first camera is the world origin and
+// frame). Otherwise (datasets, --no-known-target) the first camera is the world origin and
 // the scale is arbitrary: evaluate with Sim(3) alignment (`parallax eval`).
 #include <unistd.h>
 
@@ -20,6 +20,7 @@
 #include "parallax/base/log.hpp"
 #include "parallax/config/ekf_config.hpp"
 #include "parallax/config/scenario.hpp"
+#include "parallax/dataset/open_source.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
 #include "parallax/slam/known_points.hpp"
@@ -94,7 +95,7 @@ int run_slam(const SlamArgs& a) {
   std::string agent_name = "robot";
   if (!a.dataset.empty()) {
     if (!fs::is_directory(a.dataset)) throw ConfigError(a.dataset, "dataset folder does not exist");
-    source = std::make_unique<dataset::TumDatasetSource>(a.dataset);
+    source = dataset::open_dataset_folder(a.dataset);
     agent_name = fs::path(a.dataset).filename().string();
   } else {
     scenario = std::make_unique<config::ScenarioFile>(config::load_scenario(a.scenario));
@@ -172,11 +173,13 @@ int run_slam(const SlamArgs& a) {
 
 const CommandRegistrar kSlam{Command{
     "slam",
-    "Inverse-depth monocular EKF SLAM on a TUM folder or a synthetic scenario robot; writes a SLAM output folder",
+    "Inverse-depth monocular EKF SLAM on a TUM or EuRoC folder or a synthetic scenario robot; writes a SLAM output "
+    "folder",
     [](CLI::App& sub) -> std::function<int()> {
       auto args = std::make_shared<SlamArgs>();
       sub.add_option("--dataset", args->dataset,
-                     "TUM RGB-D convention folder (rgb.txt, rgb/, camera.pbtxt, [groundtruth.txt])");
+                     "dataset folder: TUM RGB-D convention (rgb.txt, rgb/, camera.pbtxt, [groundtruth.txt]) or EuRoC "
+                     "MAV (mav0/cam0/data.csv, data/, sensor.yaml, [mav0/state_groundtruth_estimate0/])");
       sub.add_option("--scenario", args->scenario, "scenario file; runs on its robot rendered on the fly");
       sub.add_option("--agent", args->agent, "robot of the scenario (default: the first robot)");
       sub.add_option("--out", args->out, "output folder (trajectory.txt, map.csv, landmarks.csv, ...)")->required();

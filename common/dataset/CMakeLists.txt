@@ -1,4 +1,4 @@
-# parallax::dataset — frame sources (TUM RGB-D folders, the synthetic world, cv::VideoCapture)
+# parallax::dataset — frame sources (TUM RGB-D and EuRoC folders, the synthetic world, cv::VideoCapture)
 # and the TUM dataset writer. No protobuf header in its public API: the camera file is read
 # through parallax::config's protobuf-free camera_file.hpp.
 file(GLOB _dataset_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
@@ -8,6 +8,7 @@ if(TARGET parallax_sim)
 endif()
 parallax_library(dataset
   SOURCES ${_dataset_sources}
-  PUBLIC_LINKS ${_dataset_links})
+  PUBLIC_LINKS ${_dataset_links}
+  PRIVATE_LINKS yaml-cpp)
 # GCC 12 false -Warray-bounds (PR 106247) with AVX: Eigen comma initialiser of a Vec3 (features_csv.cpp).
 parallax_gcc_pr106247_workaround(src/features_csv.cpp)

@@ -1,6 +1,7 @@
 // `parallax slam --dataset` on a dataset rendered by `parallax sim`, with images damaged on
 // disk: an unreadable frame is skipped and counted (it used to abort the run and leave the
 // output folder empty), a dataset with no readable frame is an error naming it (exit 2).
+// The same robot written as a EuRoC folder gives the same SLAM run as its TUM folder.
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -66,6 +67,46 @@ TEST(CliSlam, UnreadableFramesAreSkippedAndCountedNotFatal) {
   EXPECT_EQ(parallax("slam --dataset " + data.string() + " --out " + (dir / "out2").string(), dir / "none.log"), 2);
   EXPECT_NE(slurp(dir / "none.log").find("no frame could be read (30 unreadable)"), std::string::npos)
       << slurp(dir / "none.log");
+}
+
+TEST(CliSlam, AEurocFolderRunsAsItsTumTwin) {
+  const fs::path dir = out_dir("slam_euroc");
+  const std::string scenario = std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt";
+  const std::string common = "sim --scenario " + scenario + " --agent robot-1 --frames 40 --out ";
+  ASSERT_EQ(parallax(common + (dir / "tum").string(), dir / "tum.log"), 0) << slurp(dir / "tum.log");
+  ASSERT_EQ(parallax(common + (dir / "euroc").string() + " --format euroc", dir / "euroc.log"), 0)
+      << slurp(dir / "euroc.log");
+  const fs::path euroc = dir / "euroc" / "robot-1";
+  ASSERT_TRUE(fs::exists(euroc / "mav0" / "cam0" / "sensor.yaml"));
+  for (const char* d : {"tum", "euroc"}) {
+    const fs::path in = dir / d / "robot-1";
+    ASSERT_EQ(parallax("slam --dataset " + in.string() + " --out " + (dir / (std::string(d) + "_out")).string(),
+                       dir / (std::string(d) + "_slam.log")),
+              0)
+        << slurp(dir / (std::string(d) + "_slam.log"));
+  }
+  const std::string tum_traj = slurp(dir / "tum_out" / "trajectory.txt");
+  EXPECT_GT(tum_traj.size(), 0u);
+  EXPECT_EQ(slurp(dir / "euroc_out" / "trajectory.txt"), tum_traj);
+  const auto gt_tum = dataset::read_trajectory(dir / "tum_out" / "groundtruth.txt");
+  const auto gt_euroc = dataset::read_trajectory(dir / "euroc_out" / "groundtruth.txt");
+  ASSERT_EQ(gt_euroc.size(), gt_tum.size());
+  for (std::size_t i = 0; i < gt_tum.size(); ++i) {
+    EXPECT_EQ(gt_euroc[i].stamp, gt_tum[i].stamp);
+    EXPECT_LT((gt_euroc[i].T_w_c.matrix() - gt_tum[i].T_w_c.matrix()).cwiseAbs().maxCoeff(), 1e-12) << i;
+  }
+
+  // EuRoC has no depth images: asking for them is a usage error naming the option.
+  EXPECT_EQ(parallax(common + (dir / "bad").string() + " --format euroc --depth", dir / "bad.log"), 2);
+  EXPECT_NE(slurp(dir / "bad.log").find("--depth: the EuRoC layout has no depth images"), std::string::npos)
+      << slurp(dir / "bad.log");
+  // A malformed sensor.yaml: exit 2, naming the file and field.
+  std::string yaml = slurp(euroc / "mav0" / "cam0" / "sensor.yaml");
+  yaml.replace(yaml.find("resolution: [640, 480]"), 22, "resolution: [640]");
+  std::ofstream(euroc / "mav0" / "cam0" / "sensor.yaml", std::ios::trunc) << yaml;
+  EXPECT_EQ(parallax("slam --dataset " + euroc.string() + " --out " + (dir / "bad_out").string(), dir / "yaml.log"), 2);
+  EXPECT_NE(slurp(dir / "yaml.log").find("sensor.yaml: resolution: must have 2 numbers (has 1)"), std::string::npos)
+      << slurp(dir / "yaml.log");
 }
 
 }  // namespace

@@ -14,7 +14,8 @@ void add_common_options(CLI::App& app, CommonArgs& a, bool with_source) {
   if (with_source) {
     app.add_option("--scenario", a.scenario, "Scenario file: the synthetic world (default data source)")
         ->check(CLI::ExistingFile);
-    app.add_option("--dataset", a.dataset, "TUM-convention dataset folder (rgb.txt, camera.pbtxt, ...)")
+    app.add_option("--dataset", a.dataset,
+                   "dataset folder, TUM convention (rgb.txt, camera.pbtxt, ...) or EuRoC MAV (mav0/cam0/...)")
         ->check(CLI::ExistingDirectory);
     app.add_option("--frames", a.frames, "Use only the first N frames (0: all)")->check(CLI::NonNegativeNumber);
   }

@@ -5,6 +5,7 @@
 #include "parallax/config/ekf_config.hpp"
 #include "parallax/config/scenario.hpp"
 #include "parallax/dataset/known_pose.hpp"
+#include "parallax/dataset/open_source.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
 #include "parallax/sim/scenario.hpp"
@@ -52,7 +53,7 @@ RobotSource open_robot_source(const CommonArgs& args, const AgentConfig& cfg) {
     }
     r.source = std::move(source);
   } else {
-    auto source = std::make_unique<dataset::TumDatasetSource>(args.dataset);
+    auto source = dataset::open_dataset_folder(args.dataset);
     r.name = "robot-" + std::to_string(args.id);
     r.T_w_c0 = geometry::SE3();
     r.source = std::move(source);
@@ -75,10 +76,11 @@ HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg) {
       return sim::reported_pose(scenario->scenario, idx, static_cast<int>(f.index));
     };
   } else {
-    auto source = std::make_unique<dataset::TumDatasetSource>(args.dataset);
+    auto source = dataset::open_dataset_folder(args.dataset);
     const auto& cam = source->camera();
     if (!cam.known_pose) {
-      throw ConfigError(args.dataset + "/camera.pbtxt", "known_pose: a human camera needs a known pose source");
+      throw ConfigError(args.dataset + "/camera.pbtxt",
+                        "known_pose: a human camera needs a known pose source (a TUM or EuRoC folder's camera file)");
     }
     auto lookup = std::make_shared<dataset::KnownPoseLookup>(*cam.known_pose);
     h.name = "human-" + std::to_string(args.id);

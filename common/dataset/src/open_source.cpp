@@ -4,11 +4,23 @@
 
 #include "parallax/base/errors.hpp"
 #include "parallax/config/scenario.hpp"
+#include "parallax/dataset/euroc.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
 #include "parallax/dataset/tum_dataset.hpp"
 #include "parallax/dataset/video_source.hpp"
 
 namespace parallax::dataset {
+
+std::unique_ptr<FrameSource> open_dataset_folder(const std::string& dir, const std::string& camera_file) {
+  if (is_euroc_folder(dir)) {
+    EurocDatasetSource::Options e;
+    e.camera_file = camera_file;
+    return std::make_unique<EurocDatasetSource>(dir, e);
+  }
+  TumDatasetSource::Options t;
+  t.camera_file = camera_file;
+  return std::make_unique<TumDatasetSource>(dir, t);
+}
 
 std::unique_ptr<FrameSource> open_frame_source(const std::string& what, const SourceOptions& o) {
   namespace fs = std::filesystem;
@@ -28,11 +40,7 @@ std::unique_ptr<FrameSource> open_frame_source(const std::string& what, const So
     }
     return std::make_unique<SyntheticSource>(s, index, nullptr, o.max_frames);
   }
-  if (fs::is_directory(what, ec)) {
-    TumDatasetSource::Options t;
-    t.camera_file = o.camera_file;
-    return std::make_unique<TumDatasetSource>(what, t);
-  }
+  if (fs::is_directory(what, ec)) return open_dataset_folder(what, o.camera_file);
   if (o.camera_file.empty()) {
     throw ConfigError(what, "a video file or live camera needs a camera file with its intrinsics (--camera FILE)");
   }

@@ -68,16 +68,29 @@ cv::Mat read_depth_image(const fs::path& path) {
   return out;
 }
 
-namespace {
-/// Encodes in memory (the format from the extension), then writes atomically with every write
-/// checked: cv::imwrite does not report a full disk.
 bool write_image(const fs::path& path, const cv::Mat& image) {
   std::vector<std::uint8_t> bytes;
   if (!cv::imencode(path.extension().string(), image, bytes)) return false;
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   return true;
 }
-}  // namespace
+
+cv::Mat read_camera_image(const fs::path& image, const geometry::CameraIntrinsics& k, const std::string& where,
+                          const std::string& size_source) {
+  auto wrong_size = [&](std::int64_t w, std::int64_t h) {
+    return ConfigError(where, "image '" + image.string() + "' is " + std::to_string(w) + "x" + std::to_string(h) +
+                                  " but " + size_source + " says " + std::to_string(k.width) + "x" +
+                                  std::to_string(k.height));
+  };
+  // The header first: an image of the wrong size is refused before it is decoded.
+  if (const auto declared = encoded_image_size(image);
+      declared && (declared->width != k.width || declared->height != k.height))
+    throw wrong_size(declared->width, declared->height);
+  cv::Mat gray = read_gray_image(image);
+  if (gray.empty()) throw UnreadableFrame(where, "image '" + image.string() + "' is missing or unreadable");
+  if (gray.cols != k.width || gray.rows != k.height) throw wrong_size(gray.cols, gray.rows);
+  return gray;
+}
 
 void write_depth_image(const fs::path& path, const cv::Mat& depth_m, DepthFormat format) {
   if (depth_m.type() != CV_32FC1) throw std::invalid_argument("write_depth_image: depth must be CV_32FC1 metres");
@@ -125,21 +138,7 @@ std::optional<Frame> TumDatasetSource::next() {
   f.stamp = e.stamp;
   const fs::path image = dir_ / e.path;
   ++pos_;  // a bad frame is consumed: a caller may catch, count it and continue
-  const auto& k = camera_.intrinsics;
-  auto wrong_size = [&](std::int64_t w, std::int64_t h) {
-    return ConfigError(at_line(dir_ / "rgb.txt", e.line), "image '" + image.string() + "' is " + std::to_string(w) +
-                                                              "x" + std::to_string(h) + " but the camera file says " +
-                                                              std::to_string(k.width) + "x" + std::to_string(k.height));
-  };
-  // The header first: an image of the wrong size is refused before it is decoded.
-  if (const auto declared = encoded_image_size(image);
-      declared && (declared->width != k.width || declared->height != k.height))
-    throw wrong_size(declared->width, declared->height);
-  f.gray = read_gray_image(image);
-  if (f.gray.empty()) {
-    throw UnreadableFrame(at_line(dir_ / "rgb.txt", e.line), "image '" + image.string() + "' is missing or unreadable");
-  }
-  if (f.gray.cols != k.width || f.gray.rows != k.height) throw wrong_size(f.gray.cols, f.gray.rows);
+  f.gray = read_camera_image(image, camera_.intrinsics, at_line(dir_ / "rgb.txt", e.line), "the camera file");
   if (!depth_.empty()) {
     const auto it = std::lower_bound(depth_.begin(), depth_.end(), e.stamp,
                                      [](const ListEntry& d, TimestampNs s) { return d.stamp < s; });

@@ -11,7 +11,7 @@ namespace parallax::agent {
 struct CommonArgs {
   int id = -1;
   std::string scenario;  ///< the synthetic world (default data source)
-  std::string dataset;   ///< or a TUM-convention dataset folder
+  std::string dataset;   ///< or a dataset folder (TUM convention or EuRoC MAV)
   int domain = 0;
   std::string config;  ///< agent configuration (protobuf text, idl/agent.proto)
   std::string out;     ///< output folder

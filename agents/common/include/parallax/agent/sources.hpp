@@ -1,6 +1,6 @@
 #pragma once
 /// Where an agent's frames come from: the synthetic world of a scenario file (the default),
-/// or a TUM-convention dataset on disk. Resolves the agent by role and id.
+/// or a dataset on disk (TUM convention or EuRoC MAV, dataset::open_dataset_folder). Resolves the agent by role and id.
 ///
 /// Robots from a scenario start at their true initial pose in the shared world frame (a
 /// docking station; cooperation needs robots and humans in one frame), and when the scenario

@@ -118,6 +118,15 @@ cv::Mat read_gray_image(const std::filesystem::path& path);
 /// decoding it (a small file can declare a huge image).
 std::optional<PixelSize> encoded_image_size(const std::filesystem::path& path);
 
+/// A camera's image, checked: its header's size first (ConfigError at `where` "image … is WxH
+/// but <size_source> says …", before decoding), then read as gray; a missing or undecodable
+/// file is UnreadableFrame at `where`.
+cv::Mat read_camera_image(const std::filesystem::path& image, const geometry::CameraIntrinsics& k,
+                          const std::string& where, const std::string& size_source);
+/// Encodes in memory (the format from the extension), then writes atomically with every write
+/// checked (cv::imwrite does not report a full disk); false if it cannot encode.
+bool write_image(const std::filesystem::path& path, const cv::Mat& image);
+
 /// Depth image (CV_32FC1 metres) ↔ file. Reading accepts a 16-bit PNG (TUM scale) or a 32-bit
 /// float image (TIFF/EXR, metres); throws std::runtime_error naming the file.
 cv::Mat read_depth_image(const std::filesystem::path& path);
