@@ -9,7 +9,7 @@ parallax_target_defaults(parallax_launcher)
 
 file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 set(_links CLI11::CLI11 parallax::base parallax_launcher parallax::geometry parallax::types parallax::sim
-    parallax::config parallax::ekf_config parallax::coop_config parallax::dataset parallax::vision parallax::ekf parallax::slam
+    parallax::config parallax::ekf_config parallax::coop_config parallax::marker_config parallax::dataset parallax::vision parallax::ekf parallax::slam
     parallax::coop parallax::eval parallax::dds
     parallax::report parallax::proto)
 parallax_executable(parallax SOURCES main.cpp ${_cmd_sources} LINKS ${_links})

@@ -4,7 +4,8 @@
 //  * euroc: mav0/cam0/{data.csv, data/, sensor.yaml}, mav0/state_groundtruth_estimate0/
 //    (EuRoC MAV layout; the body frame is the camera, T_BS = identity; no depth);
 // and for a human reported_pose.txt — the pose its sensors report, named as its known pose in
-// camera.pbtxt (docs/formats.md).
+// camera.pbtxt (docs/formats.md); a world with markers also gives DIR/markers.pbtxt, its marker
+// map (idl/markers.proto).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,8 @@
 
 #include "parallax/base/errors.hpp"
 #include "parallax/base/log.hpp"
+#include "parallax/base/out_file.hpp"
+#include "parallax/config/marker_map.hpp"
 #include "parallax/config/scenario.hpp"
 #include "parallax/dataset/euroc.hpp"
 #include "parallax/dataset/synthetic_source.hpp"
@@ -93,6 +96,13 @@ int run_sim(const SimArgs& a) {
       written = write_all(src, writer);
     }
     log().info("{}: {} frames → {}", src.agent().name, written, dir.string());
+  }
+  if (!s.scenario.world.markers.empty()) {
+    // The world's markers, for a human whose pose comes from them (parallax-human --marker-map).
+    const fs::path map = fs::path(a.out) / "markers.pbtxt";
+    write_file_atomic(map, "# Marker map of scenario '" + s.scenario.name + "' (idl/markers.proto)\n" +
+                               config::marker_map_text(config::marker_map_of(s.scenario.world)));
+    log().info("marker map → {}", map.string());
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log().info("done in {:.1f} s", secs);

@@ -1,5 +1,5 @@
 file(GLOB _config_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-set(_links parallax::config parallax::coop_config parallax::ekf_config parallax::test_support opencv_imgcodecs)
+set(_links parallax::config parallax::coop_config parallax::ekf_config parallax::marker_config parallax::test_support opencv_imgcodecs)
 if(TARGET parallax_sim)
   list(APPEND _links parallax::sim)
 endif()

@@ -135,8 +135,8 @@ TEST(Euroc, ReadsTheRealLayout) {
 
   // T_BS as the 4×4 of the file, to compose the expected camera pose independently.
   const Mat4 M = (Mat4() << 0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975, 0.999557249008,
-                  0.0149672133247, 0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797,
-                  0.999660727178, 0.00981073058949, 0, 0, 0, 1)
+                  0.0149672133247, 0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797, 0.999660727178,
+                  0.00981073058949, 0, 0, 0, 1)
                      .finished();
   int n = 0;
   while (auto f = src.next()) {
@@ -190,6 +190,8 @@ TEST(Euroc, WriterRoundTripKeepsImagesIntrinsicsAndCameraPoses) {
   }
   EXPECT_FALSE(fs::exists(dir / "camera.pbtxt")) << "a camera without known pose needs no camera file";
   EurocDatasetSource src(dir);
+  ASSERT_TRUE(src.first_true_pose());  // known before the first frame is read (a robot starts there)
+  EXPECT_LT((src.first_true_pose()->matrix() - frames[0].T_w_c->matrix()).cwiseAbs().maxCoeff(), 1e-12);
   const auto& k = src.camera().intrinsics;
   EXPECT_EQ(k.width, 80);
   EXPECT_EQ(k.fx, 61.25);
@@ -267,13 +269,13 @@ TEST(Euroc, BadSensorYamlIsNamedByFileAndField) {
   EXPECT_THAT(with("intrinsics: [458.654,", "intrinsics: [fast,"), HasSubstr("intrinsics[0]: 'fast' is not a finite"));
   EXPECT_THAT(with("intrinsics: [458.654, 457.296, 367.215, 248.375] #fu, fv, cu, cv\n", ""),
               HasSubstr("sensor.yaml: intrinsics: missing"));
-  EXPECT_THAT(with("radial-tangential", "equidistant"),
-              HasSubstr("distortion_model: 'equidistant' is not supported"));
+  EXPECT_THAT(with("radial-tangential", "equidistant"), HasSubstr("distortion_model: 'equidistant' is not supported"));
   EXPECT_THAT(with("camera_model: pinhole", "camera_model: omni"), HasSubstr("camera_model: 'omni' is not supported"));
   EXPECT_THAT(with("resolution: [752, 480]", "resolution: [752.5, 480]"), HasSubstr("resolution: must be two"));
   EXPECT_THAT(with("0.999557249008, 0.0149672133247", "0.5, 0.0149672133247"),
               HasSubstr("T_BS.data: not a rigid transform"));
-  EXPECT_THAT(with("458.654, 457.296", "-458.654, 457.296"), HasSubstr("sensor.yaml: intrinsics: fx must be a positive"));
+  EXPECT_THAT(with("458.654, 457.296", "-458.654, 457.296"),
+              HasSubstr("sensor.yaml: intrinsics: fx must be a positive"));
   // YAML syntax: file, line and column.
   EXPECT_THAT(with("resolution: [752, 480]", "resolution: [752, 480"), HasSubstr("sensor.yaml:"));
   fs::remove(yaml);

@@ -250,6 +250,10 @@ TEST(TumDataset, WriteReadRoundTripFloatDepthIsExact) {
     for (const auto& f : frames) w.write(f);
   }
   TumDatasetSource src(dir / "seq");
+  // The first true pose is known before the first frame is read (a dataset robot starts there).
+  ASSERT_TRUE(src.first_true_pose());
+  ASSERT_TRUE(frames[0].T_w_c);
+  EXPECT_LT((src.first_true_pose()->matrix() - frames[0].T_w_c->matrix()).cwiseAbs().maxCoeff(), 1e-12);
   for (const auto& f : frames) {
     const auto g = src.next();
     ASSERT_TRUE(g);
@@ -271,6 +275,7 @@ TEST(TumDataset, ReadsColourImagesAsGrayAndWithoutOptionalFiles) {
   // OpenCV's BGR→gray: 0.114·10 + 0.587·100 + 0.299·200 = 119.64 → 120.
   EXPECT_EQ(f->gray.at<std::uint8_t>(10, 10), 120);
   EXPECT_FALSE(f->T_w_c);
+  EXPECT_FALSE(src.first_true_pose());
   EXPECT_TRUE(f->depth.empty());
 }
 

@@ -342,6 +342,30 @@ TEST(Cooperation, DISABLED_CorridorTenFramesOldThreeTimesBetter) {
   expect_corridor_parallax(false);
 }
 
+// --- the human's pose from the marker it sees ------------------------------------------------
+
+// The seed's set-up: the human camera's pose from the ArUco marker on the wall instead of its
+// simulated tracker (human { pose_source: MARKERS }). Cooperation helps as much as with the
+// reported pose, within 20 % (the gain: solo over coop paired depth error), and never hurts.
+TEST(Cooperation, MarkerPoseHumanHelpsAsMuchAsTheReportedPose) {
+  const auto reported = comparisons(shared_run("marker_wall.pbtxt", "marker_wall", domain(4)));
+  const auto run =
+      shared_run("marker_wall.pbtxt", "marker_wall_markers", domain(14), "human { pose_source: MARKERS }\n");
+  expect_never_worse(run, 1);
+  const auto markers = comparisons(run);
+  ASSERT_EQ(reported.size(), 1u);
+  ASSERT_EQ(markers.size(), 1u);
+  const double g_rep = num(reported[0], "solo_paired_depth_error_m") / num(reported[0], "coop_paired_depth_error_m");
+  const double g_mk = num(markers[0], "solo_paired_depth_error_m") / num(markers[0], "coop_paired_depth_error_m");
+  const auto human = read_json(run / "human-101" / "metrics.json");
+  std::cout << "gain with the reported pose " << g_rep << "x, with the marker pose " << g_mk << "x; "
+            << integer(human, "keyframes_sent") << " keyframes, " << integer(human, "frames_without_pose")
+            << " frames without a pose\n";
+  ASSERT_TRUE(std::isfinite(g_rep) && std::isfinite(g_mk));
+  EXPECT_LE(std::abs(g_mk - g_rep), 0.2 * g_rep);
+  EXPECT_GT(integer(human, "keyframes_sent"), 0);
+}
+
 // --- robust: 20 % of the matches corrupted by the initializer's fault injection --------------
 
 TEST(Cooperation, OfficeCorruptedNeverWorse) {

@@ -51,6 +51,23 @@ TEST(AgentConfig, ShippedExampleLoadsWithItsValues) {
   EXPECT_EQ(c.robot.keyframe_anchors, 20);
   EXPECT_TRUE(c.initializer.service.remember_alignment);
   EXPECT_EQ(c.initializer.human_grace_s, 30.0);
+  EXPECT_EQ(c.human.pose_source, HumanConfig::PoseSource::kReported);
+  EXPECT_EQ(c.human.marker_corner_sigma_px, 0.5);
+}
+
+TEST(AgentConfig, MarkerPoseFieldsAreReadAndChecked) {
+  const auto map = write_tmp("markers.pbtxt", "markers { id: 3 size: 0.6 pose { translation { x: 3 } } }\n");
+  const auto p =
+      write_tmp("markers_cfg.pbtxt",
+                "human { pose_source: MARKERS marker_map: \"markers.pbtxt\" marker_corner_sigma_px: 0.3 }\n");
+  const AgentConfig c = load_agent_config(p);
+  EXPECT_EQ(c.human.pose_source, HumanConfig::PoseSource::kMarkers);
+  EXPECT_EQ(c.human.marker_map, map);
+  EXPECT_EQ(c.human.marker_corner_sigma_px, 0.3);
+  const auto sigma = write_tmp("sigma.pbtxt", "human { marker_corner_sigma_px: 0 }\n");
+  EXPECT_NE(error_of(sigma).find("human.marker_corner_sigma_px: must be > 0"), std::string::npos) << error_of(sigma);
+  const auto nomap = write_tmp("nomap.pbtxt", "human { marker_map: \"absent.pbtxt\" }\n");
+  EXPECT_NE(error_of(nomap).find("human.marker_map"), std::string::npos) << error_of(nomap);
 }
 
 TEST(AgentConfig, ValuesAreRead) {

@@ -1,5 +1,6 @@
 #include "parallax/agent/agent_config.hpp"
 
+#include <cmath>
 #include <filesystem>
 
 #include "parallax/agent/agent_config_proto.hpp"
@@ -46,6 +47,11 @@ AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::stri
                                                                              : ImageEncoding::kRaw;
   cfg.human.image.jpeg_quality = h.jpeg_quality();
   cfg.human.image.png_compression = h.png_compression();
+  require(std::isfinite(h.marker_corner_sigma_px()) && h.marker_corner_sigma_px() > 0, path,
+          "human.marker_corner_sigma_px", "must be > 0");
+  cfg.human.pose_source = h.pose_source() == proto::HumanAgentConfig::MARKERS ? HumanConfig::PoseSource::kMarkers
+                                                                              : HumanConfig::PoseSource::kReported;
+  cfg.human.marker_corner_sigma_px = h.marker_corner_sigma_px();
 
   const auto& i = p.initializer();
   require(i.history_per_human() >= 1, path, "initializer.history_per_human", "must be ≥ 1");
@@ -84,6 +90,7 @@ AgentConfig agent_config_from_proto(const proto::AgentConfig& p, const std::stri
     cfg.robot.ekf_config = resolve(r.ekf_config(), "robot.ekf_config");
     cfg.robot.ekf = config::load_ekf_config(cfg.robot.ekf_config);
   }
+  if (h.has_marker_map()) cfg.human.marker_map = resolve(h.marker_map(), "human.marker_map");
   if (p.has_coop_config()) {
     cfg.coop_config = resolve(p.coop_config(), "coop_config");
     cfg.initializer.service.coop = config::load_coop_config(cfg.coop_config);
@@ -110,6 +117,10 @@ proto::AgentConfig to_proto(const AgentConfig& cfg) {
                                                                      : proto::HumanAgentConfig::RAW);
   h->set_jpeg_quality(cfg.human.image.jpeg_quality);
   h->set_png_compression(cfg.human.image.png_compression);
+  h->set_pose_source(cfg.human.pose_source == HumanConfig::PoseSource::kMarkers ? proto::HumanAgentConfig::MARKERS
+                                                                                : proto::HumanAgentConfig::REPORTED);
+  if (!cfg.human.marker_map.empty()) h->set_marker_map(cfg.human.marker_map);
+  h->set_marker_corner_sigma_px(cfg.human.marker_corner_sigma_px);
 
   auto* i = p.mutable_initializer();
   i->set_history_per_human(cfg.initializer.service.history_per_human);

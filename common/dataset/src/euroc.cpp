@@ -57,8 +57,8 @@ std::vector<double> numbers(const YAML::Node& node, const fs::path& file, const 
   if (!node) throw ConfigError(file.string(), field + ": missing");
   if (!node.IsSequence()) throw ConfigError(file.string(), field + ": must be a list of numbers");
   if (n >= 0 && static_cast<int>(node.size()) != n)
-    throw ConfigError(file.string(),
-                      field + ": must have " + std::to_string(n) + " numbers (has " + std::to_string(node.size()) + ")");
+    throw ConfigError(file.string(), field + ": must have " + std::to_string(n) + " numbers (has " +
+                                         std::to_string(node.size()) + ")");
   std::vector<double> out;
   for (std::size_t i = 0; i < node.size(); ++i)
     out.push_back(number(node[i], file, field + "[" + std::to_string(i) + "]"));
@@ -77,10 +77,8 @@ geometry::SE3 t_bs(const YAML::Node& root, const fs::path& file) {
   const YAML::Node t = root["T_BS"];
   if (!t) return {};
   if (!t.IsMap()) throw ConfigError(file.string(), "T_BS: must be a mapping with rows, cols and data");
-  if (t["rows"] && number(t["rows"], file, "T_BS.rows") != 4)
-    throw ConfigError(file.string(), "T_BS.rows: must be 4");
-  if (t["cols"] && number(t["cols"], file, "T_BS.cols") != 4)
-    throw ConfigError(file.string(), "T_BS.cols: must be 4");
+  if (t["rows"] && number(t["rows"], file, "T_BS.rows") != 4) throw ConfigError(file.string(), "T_BS.rows: must be 4");
+  if (t["cols"] && number(t["cols"], file, "T_BS.cols") != 4) throw ConfigError(file.string(), "T_BS.cols: must be 4");
   const auto d = numbers(t["data"], file, "T_BS.data", 16);
   Mat4 M;
   for (int r = 0; r < 4; ++r)
@@ -88,7 +86,8 @@ geometry::SE3 t_bs(const YAML::Node& root, const fs::path& file) {
   const Mat3 R = M.topLeftCorner<3, 3>();
   if ((R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-4 || R.determinant() < 0 ||
       (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
-    throw ConfigError(file.string(), "T_BS.data: not a rigid transform (rotation not orthonormal, or last row not 0 0 0 1)");
+    throw ConfigError(file.string(),
+                      "T_BS.data: not a rigid transform (rotation not orthonormal, or last row not 0 0 0 1)");
   return geometry::SE3(R, Vec3(M.topRightCorner<3, 1>()));
 }
 
@@ -150,8 +149,8 @@ void write_sensor_yaml(const fs::path& path, const std::string& comment, const g
   std::string t = "T_BS:\n  cols: 4\n  rows: 4\n  data: [";
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) t += num(M(r, c)) + (r == 3 && c == 3 ? "]\n" : c == 3 ? ",\n         " : ", ");
-  write_file_atomic(path, "# General sensor definitions.\n" + comment + "\n# Sensor extrinsics wrt. the body-frame.\n" +
-                              t + body);
+  write_file_atomic(
+      path, "# General sensor definitions.\n" + comment + "\n# Sensor extrinsics wrt. the body-frame.\n" + t + body);
 }
 
 bool same(double a, double b) {
@@ -162,10 +161,14 @@ bool same(double a, double b) {
 void check_same_intrinsics(const geometry::CameraIntrinsics& file_k, const geometry::CameraIntrinsics& yaml_k,
                            const fs::path& camera_file, const fs::path& yaml) {
   std::string field;
-  if (file_k.width != yaml_k.width || file_k.height != yaml_k.height) field = "width/height";
-  else if (!same(file_k.fx, yaml_k.fx) || !same(file_k.fy, yaml_k.fy)) field = "fx/fy";
-  else if (!same(file_k.cx, yaml_k.cx) || !same(file_k.cy, yaml_k.cy)) field = "cx/cy";
-  else if (file_k.model != yaml_k.model) field = "distortion model";
+  if (file_k.width != yaml_k.width || file_k.height != yaml_k.height)
+    field = "width/height";
+  else if (!same(file_k.fx, yaml_k.fx) || !same(file_k.fy, yaml_k.fy))
+    field = "fx/fy";
+  else if (!same(file_k.cx, yaml_k.cx) || !same(file_k.cy, yaml_k.cy))
+    field = "cx/cy";
+  else if (file_k.model != yaml_k.model)
+    field = "distortion model";
   else
     for (std::size_t i = 0; i < file_k.distortion.size() && field.empty(); ++i)
       if (!same(file_k.distortion[i], yaml_k.distortion[i])) field = "distortion[" + std::to_string(i) + "]";
@@ -212,12 +215,13 @@ EurocCameraSensor read_euroc_camera_yaml(const fs::path& path) {
   }
   if (const std::string bad = in.validate(); !bad.empty()) {
     // validate() names the intrinsics' own fields; say which sensor.yaml field holds it.
-    const bool focal_or_centre = bad.rfind("fx", 0) == 0 || bad.rfind("fy", 0) == 0 || bad.rfind("cx", 0) == 0 ||
-                                 bad.rfind("cy", 0) == 0;
+    const bool focal_or_centre =
+        bad.rfind("fx", 0) == 0 || bad.rfind("fy", 0) == 0 || bad.rfind("cx", 0) == 0 || bad.rfind("cy", 0) == 0;
     const bool size = bad.rfind("width", 0) == 0 || bad.rfind("height", 0) == 0;
-    throw ConfigError(path.string(),
-                      std::string(focal_or_centre ? "intrinsics" : size ? "resolution" : "distortion_coefficients") +
-                          ": " + bad);
+    throw ConfigError(path.string(), std::string(focal_or_centre ? "intrinsics"
+                                                 : size          ? "resolution"
+                                                                 : "distortion_coefficients") +
+                                         ": " + bad);
   }
   if (root["rate_hz"]) s.rate_hz = number(root["rate_hz"], path, "rate_hz");
   s.T_B_S = t_bs(root, path);
@@ -246,9 +250,9 @@ std::vector<StampedPose> read_euroc_groundtruth(const fs::path& path) {
   std::vector<StampedPose> out;
   for_each_row(path, [&](const std::vector<std::string_view>& f, int line) {
     if (f.size() < 8)
-      throw ConfigError(at_line(path, line),
-                        "expected at least 8 columns: timestamp, p_RS_R x y z, q_RS w x y z (has " +
-                            std::to_string(f.size()) + ")");
+      throw ConfigError(
+          at_line(path, line),
+          "expected at least 8 columns: timestamp, p_RS_R x y z, q_RS w x y z (has " + std::to_string(f.size()) + ")");
     const TimestampNs t = parse_ns(f[0], path, line);
     double v[7];
     for (int i = 0; i < 7; ++i) v[i] = parse_number(f[static_cast<std::size_t>(i + 1)], path, line, i + 2);
@@ -313,9 +317,14 @@ std::optional<Frame> EurocDatasetSource::next() {
   return f;
 }
 
+std::optional<geometry::SE3> EurocDatasetSource::first_true_pose() const {
+  if (images_.empty() || groundtruth_.empty()) return std::nullopt;
+  return groundtruth_.lookup(images_.front().stamp, options_.groundtruth_lookup);
+}
+
 std::string EurocDatasetSource::describe() const {
-  return "EuRoC dataset " + dir_.string() + " (" + options_.camera + ", " + std::to_string(images_.size()) +
-         " frames" + (groundtruth_.empty() ? "" : ", ground truth") + ")";
+  return "EuRoC dataset " + dir_.string() + " (" + options_.camera + ", " + std::to_string(images_.size()) + " frames" +
+         (groundtruth_.empty() ? "" : ", ground truth") + ")";
 }
 
 // ---- writer -------------------------------------------------------------------------------

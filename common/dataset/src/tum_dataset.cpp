@@ -162,6 +162,11 @@ std::optional<Frame> TumDatasetSource::next() {
   return f;
 }
 
+std::optional<geometry::SE3> TumDatasetSource::first_true_pose() const {
+  if (rgb_.empty() || groundtruth_.empty()) return std::nullopt;
+  return groundtruth_.lookup(rgb_.front().stamp, options_.groundtruth_lookup);
+}
+
 std::string TumDatasetSource::describe() const {
   return "TUM dataset " + dir_.string() + " (" + std::to_string(rgb_.size()) + " frames" +
          (groundtruth_.empty() ? "" : ", ground truth") + (depth_.empty() ? "" : ", depth") + ")";

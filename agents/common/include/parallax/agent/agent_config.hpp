@@ -32,6 +32,10 @@ struct RobotConfig {
 struct HumanConfig {
   std::optional<double> keyframe_period_s;  ///< unset: 1 / the scenario's keyframe_rate_hz
   dds::ImageOptions image;
+  enum class PoseSource { kReported, kMarkers };
+  PoseSource pose_source = PoseSource::kReported;
+  std::string marker_map;               ///< resolved path; empty: the scenario world's markers
+  double marker_corner_sigma_px = 0.5;  ///< σ of one detected corner coordinate
 };
 
 /// Section `initializer` (InitializerAgentConfig); service.coop comes from coop_config.

@@ -18,6 +18,7 @@
 #include "parallax/agent/cli.hpp"
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/slam/mono_slam.hpp"
+#include "parallax/vision/marker_pose.hpp"
 
 namespace parallax::agent {
 
@@ -32,7 +33,8 @@ struct RobotSource {
 struct HumanSource {
   std::string name;
   std::unique_ptr<dataset::FrameSource> source;
-  std::function<std::optional<PoseWithCovariance>(const dataset::Frame&)> pose;
+  using PoseFn = std::function<std::optional<PoseWithCovariance>(const dataset::Frame&)>;
+  PoseFn pose;
   /// The agent config's human.keyframe_period_s, else 1 / the scenario's keyframe_rate_hz
   /// (a dataset: 1 / its schema default, config::AgentOptions{}.keyframe_rate_hz).
   double keyframe_period_s = 0;
@@ -40,8 +42,11 @@ struct HumanSource {
 
 /// Throws ConfigError when the scenario has no robot with args.id (listing the robots).
 RobotSource open_robot_source(const CommonArgs& args, const AgentConfig& cfg);
-/// Throws ConfigError when the scenario has no human with args.id, or the dataset's camera
-/// file has no known pose.
+/// The human's pose: REPORTED (the scenario's simulated tracker, or the dataset camera file's
+/// known_pose) or MARKERS (cfg.human.pose_source: vision::pose_from_markers on each frame,
+/// with cfg.human.marker_map, else the scenario world's markers). Throws ConfigError when the
+/// scenario has no human with args.id, the dataset's camera file has no known pose, or a
+/// marker pose has no marker map.
 HumanSource open_human_source(const CommonArgs& args, const AgentConfig& cfg);
 
 }  // namespace parallax::agent

@@ -63,6 +63,7 @@ class EurocDatasetSource : public FrameSource {
   const config::CameraSpec& camera() const override { return camera_; }
   std::optional<std::int64_t> size() const override { return static_cast<std::int64_t>(images_.size()); }
   std::string describe() const override;
+  std::optional<geometry::SE3> first_true_pose() const override;
 
   const Trajectory& groundtruth() const { return groundtruth_; }  ///< of the camera (T_w_c)
   const EurocCameraSensor& sensor() const { return sensor_; }

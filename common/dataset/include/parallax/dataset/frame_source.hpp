@@ -48,6 +48,9 @@ class FrameSource {
   virtual std::optional<std::int64_t> size() const { return std::nullopt; }
   /// One line for logs ("TUM dataset /data/fr1_xyz (798 frames)").
   virtual std::string describe() const = 0;
+  /// The true pose of the first frame, when the source knows it before reading it (a dataset
+  /// with ground truth at its first stamp).
+  virtual std::optional<geometry::SE3> first_true_pose() const { return std::nullopt; }
 };
 
 /// One frame of a sequence could not be read; the source has consumed it and can go on.

@@ -54,6 +54,7 @@ class TumDatasetSource : public FrameSource {
   const config::CameraSpec& camera() const override { return camera_; }
   std::optional<std::int64_t> size() const override { return static_cast<std::int64_t>(rgb_.size()); }
   std::string describe() const override;
+  std::optional<geometry::SE3> first_true_pose() const override;
 
   const std::vector<ListEntry>& rgb_list() const { return rgb_; }
   const Trajectory& groundtruth() const { return groundtruth_; }
