@@ -40,6 +40,7 @@ find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(yaml-cpp CONFIG REQUIRED)   # EuRoC sensor.yaml (parallax::dataset)
+find_package(SQLite3 REQUIRED)           # recordings (parallax::bag)
 find_package(Threads REQUIRED)
 
 # Absolute paths handed to code and tests (never the working directory).

@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libyaml-cpp-dev  # EuRoC sensor.yaml
+  libsqlite3-dev  # recordings (parallax record / replay)
   iproute2 procps
   clang-format
   # libFuzzer targets (deploy/fuzz.sh): clang++-14 and its runtimes (libFuzzer, ASan, UBSan)

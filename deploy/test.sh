@@ -17,7 +17,7 @@ ctest --preset release -j "$jobs" --timeout 900 "$@"
 
 if [[ "${PARALLAX_SANITIZERS:-1}" == "0" ]]; then exit 0; fi
 asan_tests=(test_base test_geometry test_sim test_config test_dataset test_vision test_ekf test_slam test_coop
-            test_eval test_dds test_launcher test_agents)
+            test_eval test_dds test_launcher test_agents test_bag)
 SECONDS=0
 cmake --preset asan
 cmake --build --preset asan -j "$jobs" --target "${asan_tests[@]}"

@@ -11,8 +11,8 @@ file(GLOB _cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 set(_links CLI11::CLI11 parallax::base parallax_launcher parallax::geometry parallax::types parallax::sim
     parallax::config parallax::ekf_config parallax::coop_config parallax::marker_config parallax::dataset parallax::vision parallax::ekf parallax::slam
     parallax::coop parallax::eval parallax::dds
-    parallax::report parallax::proto)
-parallax_executable(parallax SOURCES main.cpp ${_cmd_sources} LINKS ${_links})
+    parallax::report parallax::bag parallax::proto)
+parallax_executable(parallax SOURCES main.cpp recording.cpp ${_cmd_sources} LINKS ${_links})
 # header-only start-up ISA check (parallax/agent/isa_check.hpp); the CLI does not link parallax::agent
 target_include_directories(parallax PRIVATE ${PARALLAX_SOURCE_DIR}/agents/common/include)
 target_compile_definitions(parallax PRIVATE

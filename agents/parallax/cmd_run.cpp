@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <ctime>
@@ -61,7 +62,33 @@ struct RunArgs {
   int frames = 0;
   std::string image_encoding = "raw";
   std::string log_level = "info";
+  std::string record;  ///< recording file (parallax record), empty: none
 };
+
+/// `parallax record` on the run's domain, started before any agent; true once it records.
+bool start_recorder(ProcessGroup& group, const RunArgs& args, const LaunchPlan& plan, std::size_t& index) {
+  const auto file = std::filesystem::absolute(args.record);
+  index = group.spawn(ChildSpec{"recorder",
+                                {(agent_bin_dir() / "parallax").string(), "record", "--domain",
+                                 std::to_string(plan.domain), "--out", file.string(), "--status-stdout"},
+                                (plan.run_dir / "recorder.log").string()});
+  bool ready = false, exited = false;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!ready && !exited && std::chrono::steady_clock::now() < end) {
+    group.poll(
+        std::chrono::milliseconds(100),
+        [&](std::size_t gi, const std::string& line) {
+          if (gi == index && line.find("\"running\"") != std::string::npos) ready = true;
+        },
+        [&](std::size_t gi, int) {
+          if (gi == index) exited = true;
+        });
+  }
+  if (!ready)
+    log().error("the recorder did not start (log: {}): {}", (plan.run_dir / "recorder.log").string(),
+                last_log_line(plan.run_dir / "recorder.log"));
+  return ready;
+}
 
 int run_launcher(const RunArgs& args) {
   const auto scenario = config::load_scenario(args.scenario);
@@ -118,6 +145,18 @@ int run_launcher(const RunArgs& args) {
   // Start order: services first (initializer, then humans), robots when the services are up.
   std::vector<std::size_t> spawn_index(plan.agents.size(), SIZE_MAX);
   std::size_t next_spawn = 0;
+  // The recorder first (group index 0), so that it holds every sample of the run.
+  std::size_t recorder = SIZE_MAX;
+  bool recorder_stopping = false;
+  if (!args.record.empty()) {
+    manifest["recording"] = std::filesystem::absolute(args.record).string();
+    if (!start_recorder(group, args, plan, recorder)) {
+      group.terminate_all();
+      write_file_atomic(plan.run_dir / "run.json", manifest.dump(2) + "\n");
+      throw ConfigError("--record", "the recorder did not start: " + last_log_line(plan.run_dir / "recorder.log"));
+    }
+    next_spawn = recorder + 1;
+  }
   auto spawn_next_stage = [&](AgentStage stage) {
     for (std::size_t i = 0; i < plan.agents.size(); ++i) {
       if (plan.agents[i].stage == stage && !started[i]) {
@@ -165,6 +204,13 @@ int run_launcher(const RunArgs& args) {
     display.update(plan.agents[i].name, j);
   };
   auto on_exit = [&](std::size_t gi, int code) {
+    if (gi == recorder && recorder != SIZE_MAX) {
+      if (!recorder_stopping || (code != 0 && code != 128 + SIGTERM)) {
+        ++failures;
+        log().error("the recorder exited with code {} (log: {})", code, (plan.run_dir / "recorder.log").string());
+      }
+      return;
+    }
     const std::size_t i = plan_index_of(gi);
     if (i == SIZE_MAX) return;
     exit_codes[i] = code;
@@ -219,6 +265,12 @@ int run_launcher(const RunArgs& args) {
         for (std::size_t i = 0; i < plan.agents.size(); ++i)
           if (plan.agents[i].stage == AgentStage::kService && exit_codes[i] < 0) group.terminate(spawn_index[i]);
       }
+    }
+    // The recorder stops last, once every agent is gone (it holds their final samples).
+    if (recorder != SIZE_MAX && !recorder_stopping && (services_stopping || aborting || interrupted) &&
+        std::all_of(exit_codes.begin(), exit_codes.end(), [&](int c) { return c >= 0; })) {
+      recorder_stopping = true;
+      group.terminate(recorder);
     }
     if (!alive && (robots_started || interrupted)) break;
     if (!alive && !robots_started && failures > 0) break;
@@ -284,6 +336,8 @@ const CommandRegistrar kRun{Command{
           ->capture_default_str();
       sub.add_option("--agent-log-level", args->log_level, "Log level of the agent processes")->capture_default_str();
       sub.add_flag("--no-eval", args->no_eval, "Do not evaluate the run folder at the end");
+      sub.add_option("--record", args->record,
+                     "Record every Parallax topic of the run into this file (parallax record; SQLite, rosbag2 layout)");
       return [args] { return run_launcher(*args); };
     }}};
 

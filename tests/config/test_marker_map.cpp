@@ -23,7 +23,8 @@ std::string error_of(const std::string& text) {
 
 TEST(MarkerMapFile, ReadsWritesAndReadsBack) {
   const auto map = parse_marker_map(
-      "markers { id: 0 size: 0.6 pose { translation { x: 3 y: 0 z: 1.2 } rotation { w: 0.5 x: 0.5 y: -0.5 z: -0.5 } } }\n"
+      "markers { id: 0 size: 0.6 pose { translation { x: 3 y: 0 z: 1.2 } rotation { w: 0.5 x: 0.5 y: -0.5 z: -0.5 } } "
+      "}\n"
       "markers { id: 7 size: 0.2 pose { translation { x: 1 } } }\n",
       "markers.pbtxt");
   ASSERT_EQ(map.markers.size(), 2u);
@@ -46,11 +47,13 @@ TEST(MarkerMapFile, BadFieldsAreNamed) {
               HasSubstr("markers.pbtxt: markers[1] (id 1).id: duplicate id"));
   EXPECT_THAT(error_of("markers { id: 1 size: 0" + pose + " }\n"), HasSubstr("markers[0] (id 1).size: must be > 0"));
   EXPECT_THAT(error_of("markers { id: 1 size: -0.2" + pose + " }\n"), HasSubstr("markers[0] (id 1).size: must be > 0"));
-  EXPECT_THAT(error_of("markers { id: 60 size: 0.2" + pose + " }\n"), HasSubstr("markers[0] (id 60).id: must be in [0, 49]"));
+  EXPECT_THAT(error_of("markers { id: 60 size: 0.2" + pose + " }\n"),
+              HasSubstr("markers[0] (id 60).id: must be in [0, 49]"));
   EXPECT_THAT(error_of("markers { id: 1" + pose + " }\n"), HasSubstr("markers[0].size: missing"));
   EXPECT_THAT(error_of("markers { id: 1 size: 0.2 }\n"), HasSubstr("markers[0].pose: missing"));
   EXPECT_THAT(error_of("markers { size: 0.2" + pose + " }\n"), HasSubstr("markers[0].id: missing"));
-  EXPECT_THAT(error_of("markers { id: 1 size: 0.2 pose { rotation { w: 2 } } }\n"), HasSubstr("markers[0].pose.rotation"));
+  EXPECT_THAT(error_of("markers { id: 1 size: 0.2 pose { rotation { w: 2 } } }\n"),
+              HasSubstr("markers[0].pose.rotation"));
   EXPECT_THAT(error_of(""), HasSubstr("markers: the map lists no marker"));
   EXPECT_THAT(error_of("markers { idd: 1 }\n"), HasSubstr("markers.pbtxt:1:"));
 }

@@ -2,8 +2,8 @@
 parallax_executable(inject_keyframe SOURCES inject_keyframe.cpp LINKS parallax::dds CLI11::CLI11)
 target_include_directories(inject_keyframe PRIVATE ${PARALLAX_SOURCE_DIR}/tests/support)
 parallax_executable(inject_human SOURCES inject_human.cpp LINKS parallax::dds CLI11::CLI11 opencv_core)
-add_executable(test_agents_integration test_agents_integration.cpp test_cooperation_targets.cpp test_sockets.cpp)
-target_link_libraries(test_agents_integration PRIVATE parallax_launcher parallax::eval nlohmann_json::nlohmann_json opencv_imgcodecs
+add_executable(test_agents_integration test_agents_integration.cpp test_cooperation_targets.cpp test_sockets.cpp test_recording.cpp)
+target_link_libraries(test_agents_integration PRIVATE parallax_launcher parallax::eval parallax::bag nlohmann_json::nlohmann_json opencv_imgcodecs
                       GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_agents_integration PRIVATE
   PARALLAX_SOURCE_DIR="${PARALLAX_SOURCE_DIR}"

@@ -6,6 +6,7 @@
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <dds/ddsi/ddsi_serdata.h>
 #include <dds/ddsi/ddsi_sertype.h>
+#include <dds/ddsrt/endian.h>
 
 namespace parallax::dds::detail {
 namespace {
@@ -92,6 +93,33 @@ std::string read_serdata(const ddsi_serdata* sd, bool valid_data, const dds_topi
   if (size > 0) ddsi_serdata_to_ser(sd, kHeader, size, buf);
   std::memset(scratch.data() + (size - pad), 0, pad);
   return read_in_place(scratch, size - pad, xcdr, ops, sample);
+}
+
+std::string read_serialized(const unsigned char* data, std::size_t total_size, const dds_topic_descriptor_t* desc,
+                            void* sample, std::vector<unsigned char>& scratch) {
+  if (total_size < kHeader || total_size > UINT32_MAX)
+    return "malformed CDR: " + std::to_string(total_size) + "-byte message without a header";
+  std::uint16_t identifier = 0;
+  std::memcpy(&identifier, data, 2);
+  const std::uint32_t xcdr = ddsi_sertype_enc_id_xcdr_version(identifier);
+  if (xcdr != 1 && xcdr != 2) return "malformed CDR: unknown encoding " + std::to_string(identifier);
+  // The identifier's last bit: 1 little-endian (CDR_LE, CDR2_LE, D_CDR2_LE, ...).
+  const bool little = (data[1] & 1u) != 0;
+  const bool bswap = little != (DDSRT_ENDIAN == DDSRT_LITTLE_ENDIAN);
+  const std::uint32_t pad = data[3] & 3u;
+  const auto size = static_cast<std::uint32_t>(total_size - kHeader);
+  if (pad > size) return "malformed CDR: more padding than payload";
+  unsigned char* buf = prepare(scratch, size);
+  if (size > 0) std::memcpy(buf, data + kHeader, size);
+  std::memset(scratch.data() + (size - pad), 0, pad);
+  if (bswap) {
+    // Into native byte order (validating on the way), then read as received data is.
+    std::uint32_t end = 0;
+    if (dds_stream_normalize_data(reinterpret_cast<char*>(scratch.data()), &end, size - pad, true, xcdr, desc->m_ops) ==
+        nullptr)
+      return "malformed CDR: the " + std::to_string(size - pad) + "-byte payload fails the type's validation";
+  }
+  return read_in_place(scratch, size - pad, xcdr, desc->m_ops, sample);
 }
 
 }  // namespace parallax::dds::detail

@@ -93,8 +93,8 @@ std::optional<geometry::SE3> ippe_guess(const MarkerDetection& d, const MapMarke
 
 /// Gauss–Newton in pixels; returns the normal matrix JᵀJ at the solution (unscaled) and the
 /// residual sum of squares.
-bool refine(const std::vector<Correspondence>& cs, const geometry::Camera& camera, int iterations,
-            geometry::SE3& T_w_c, Mat6& JtJ, double& rss) {
+bool refine(const std::vector<Correspondence>& cs, const geometry::Camera& camera, int iterations, geometry::SE3& T_w_c,
+            Mat6& JtJ, double& rss) {
   for (int it = 0; it <= iterations; ++it) {
     JtJ.setZero();
     Vec6 Jtr = Vec6::Zero();
@@ -105,7 +105,8 @@ bool refine(const std::vector<Correspondence>& cs, const geometry::Camera& camer
       Mat23 J_p;
       if (!camera.project(T_c_w * c.p_w, uv, &J_p)) return false;
       const Vec2 r = c.uv - uv;
-      const Eigen::Matrix<double, 2, 6> J = J_p * geometry::point_in_camera_pose_jacobian(T_w_c, c.p_w - T_w_c.translation());
+      const Eigen::Matrix<double, 2, 6> J =
+          J_p * geometry::point_in_camera_pose_jacobian(T_w_c, c.p_w - T_w_c.translation());
       JtJ += J.transpose() * J;
       Jtr += J.transpose() * r;
       rss += r.squaredNorm();
@@ -116,7 +117,8 @@ bool refine(const std::vector<Correspondence>& cs, const geometry::Camera& camer
     const Vec6 dx = ldlt.solve(Jtr);
     if (!dx.allFinite()) return false;
     // c = ĉ + δp, R_w_c = exp(δθ) R̂_w_c
-    T_w_c = geometry::SE3(Mat3(geometry::so3_exp(dx.tail<3>()) * T_w_c.rotation()), Vec3(T_w_c.translation() + dx.head<3>()));
+    T_w_c = geometry::SE3(Mat3(geometry::so3_exp(dx.tail<3>()) * T_w_c.rotation()),
+                          Vec3(T_w_c.translation() + dx.head<3>()));
     if (dx.norm() < 1e-12) {
       iterations = it + 1;  // one more pass for JᵀJ and the residual at the solution
     }

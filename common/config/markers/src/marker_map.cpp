@@ -1,10 +1,10 @@
 #include "parallax/config/marker_map.hpp"
 
-#include "parallax/proto/markers.pb.h"
 #include "parallax/base/errors.hpp"
 #include "parallax/config/proto_convert.hpp"
 #include "parallax/config/text_proto.hpp"
 #include "parallax/config/validate.hpp"
+#include "parallax/proto/markers.pb.h"
 
 namespace parallax::config {
 namespace {

@@ -40,4 +40,10 @@ std::string read_cdr(const unsigned char* payload, std::uint32_t size, std::uint
 std::string read_serdata(const ddsi_serdata* sd, bool valid_data, const dds_topic_descriptor_t* desc, void* sample,
                          std::vector<unsigned char>& scratch);
 
+/// Deserializes CDR bytes as a recording keeps them (4-byte encapsulation header first, then
+/// the payload, in either byte order) of the type `desc` into `sample`: "" or the reason
+/// they were refused (serialized.hpp, parallax replay).
+std::string read_serialized(const unsigned char* data, std::size_t size, const dds_topic_descriptor_t* desc,
+                            void* sample, std::vector<unsigned char>& scratch);
+
 }  // namespace parallax::dds::detail

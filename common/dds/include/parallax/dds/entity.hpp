@@ -374,8 +374,10 @@ class Reader {
 class ReadCondition : public Entity {
  public:
   template <WireType T>
-  explicit ReadCondition(const Reader<T>& r, uint32_t mask = DDS_ANY_STATE)
-      : Entity(check(dds_create_readcondition(r.handle(), mask), "dds_create_readcondition")) {}
+  explicit ReadCondition(const Reader<T>& r, uint32_t mask = DDS_ANY_STATE) : ReadCondition(r.handle(), mask) {}
+  /// On any reader entity (a SerializedReader's handle()).
+  explicit ReadCondition(dds_entity_t reader, uint32_t mask = DDS_ANY_STATE)
+      : Entity(check(dds_create_readcondition(reader, mask), "dds_create_readcondition")) {}
 };
 
 class GuardCondition : public Entity {

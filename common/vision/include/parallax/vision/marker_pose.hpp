@@ -25,8 +25,8 @@
 namespace parallax::vision {
 
 struct MapMarker {
-  int id = 0;          ///< DICT_4X4_50 id, 0..49
-  double size = 0.0;   ///< side of the black square (m)
+  int id = 0;           ///< DICT_4X4_50 id, 0..49
+  double size = 0.0;    ///< side of the black square (m)
   geometry::SE3 T_w_m;  ///< the marker's frame in the world
 };
 
