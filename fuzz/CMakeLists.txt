@@ -30,6 +30,7 @@ parallax_fuzzer(fuzz_coop_config SOURCES fuzz_coop_config.cpp
 parallax_fuzzer(fuzz_features_csv SOURCES fuzz_features_csv.cpp LINKS parallax::dataset parallax::types parallax::base)
 parallax_fuzzer(fuzz_tum SOURCES fuzz_tum.cpp LINKS parallax::dataset parallax::base opencv_imgcodecs)
 parallax_fuzzer(fuzz_euroc SOURCES fuzz_euroc.cpp LINKS parallax::dataset parallax::base opencv_imgcodecs)
+parallax_fuzzer(fuzz_bag SOURCES fuzz_bag.cpp LINKS parallax::bag parallax::base)
 parallax_fuzzer(fuzz_image_decode SOURCES fuzz_image_decode.cpp
   LINKS parallax::dataset parallax::dds parallax::base opencv_imgcodecs)
 

@@ -1,10 +1,10 @@
 // `parallax record --domain D --out FILE [--topics T,...] [--duration S]` and
 // `parallax replay FILE --domain D [--rate R] [--topics T,...]`: recordings of a team's DDS
 // traffic (recording.hpp; the file: parallax/bag/bag.hpp, docs/formats.md "Recordings").
-#include <sys/resource.h>
-
 #include <cstdio>
 #include <iostream>
+
+#include <sys/resource.h>
 
 #include "command.hpp"
 #include "recording.hpp"
@@ -43,13 +43,13 @@ const CommandRegistrar kRecord{Command{
         ::getrusage(RUSAGE_SELF, &ru);
         const double cpu = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
                            1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-        std::fprintf(stderr, "recorded %lld samples (%.1f MB of CDR) in %.1f s, CPU %.2f s (%.0f %% of one core) → %s%s\n",
-                     static_cast<long long>(total), static_cast<double>(s.bytes) / 1e6, s.seconds, cpu,
-                     s.seconds > 0 ? 100.0 * cpu / s.seconds : 0.0, o->out.string().c_str(),
-                     s.instance_changes > 0 ? (" (" + std::to_string(s.instance_changes) +
-                                               " disposes/unregisters seen, not stored)")
-                                                  .c_str()
-                                            : "");
+        std::fprintf(
+            stderr, "recorded %lld samples (%.1f MB of CDR) in %.1f s, CPU %.2f s (%.0f %% of one core) → %s%s\n",
+            static_cast<long long>(total), static_cast<double>(s.bytes) / 1e6, s.seconds, cpu,
+            s.seconds > 0 ? 100.0 * cpu / s.seconds : 0.0, o->out.string().c_str(),
+            s.instance_changes > 0
+                ? (" (" + std::to_string(s.instance_changes) + " disposes/unregisters seen, not stored)").c_str()
+                : "");
         return kExitOk;
       };
     }}};

@@ -143,8 +143,8 @@ RecordSummary record(const RecordOptions& o, const std::function<bool()>& stoppe
       bag.flush();
       last_status = now;
       if (o.status_stdout) {
-        nlohmann::json j{{"agent", "recorder"}, {"state", "running"}, {"samples", bag.messages_written()},
-                         {"bytes", sum.bytes}};
+        nlohmann::json j{
+            {"agent", "recorder"}, {"state", "running"}, {"samples", bag.messages_written()}, {"bytes", sum.bytes}};
         std::printf("%s\n", j.dump().c_str());
         std::fflush(stdout);
       }
@@ -223,8 +223,8 @@ class ReplayWriters {
     if (!u.writer) {
       if (!update_t_) update_t_ = std::make_unique<dds::Topic<parallax_LandmarkUpdate>>(p_, dds::kLandmarkUpdateTopic);
       u.publisher = std::make_unique<dds::Publisher>(p_, std::vector<std::string>{dds::robot_partition(robot_id)});
-      u.writer = std::make_unique<dds::Writer<parallax_LandmarkUpdate>>(*u.publisher, *update_t_,
-                                                                         dds::landmark_update_qos());
+      u.writer =
+          std::make_unique<dds::Writer<parallax_LandmarkUpdate>>(*u.publisher, *update_t_, dds::landmark_update_qos());
     }
     return *u.writer;
   }
@@ -274,8 +274,8 @@ ReplaySummary replay(const ReplayOptions& o, const std::function<bool()>& stoppe
     }
     if (t0 < 0) t0 = m.timestamp_ns;
     if (o.rate > 0) {
-      const auto due = wall0 + std::chrono::nanoseconds(static_cast<std::int64_t>(
-                                   static_cast<double>(m.timestamp_ns - t0) / o.rate));
+      const auto due = wall0 + std::chrono::nanoseconds(
+                                   static_cast<std::int64_t>(static_cast<double>(m.timestamp_ns - t0) / o.rate));
       while (Clock::now() < due && !stopped())
         std::this_thread::sleep_for(std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(50)));
     }
@@ -289,8 +289,8 @@ ReplaySummary replay(const ReplayOptions& o, const std::function<bool()>& stoppe
   sum.seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   // The writers stay for a while: a reader that treats a vanished writer's samples as stale
   // (the initializer drops the keyframes of a robot that is gone) still serves them.
-  const auto linger_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(o.linger_s));
+  const auto linger_end =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.linger_s));
   while (Clock::now() < linger_end && !stopped()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   return sum;
 }

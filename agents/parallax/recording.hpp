@@ -5,10 +5,10 @@
 /// readers use, storing every sample as it arrived; the replayer republishes a recording's
 /// samples with their original spacing (or faster), each through a writer of its topic with
 /// the agents' QoS, landmark updates in the partition of the robot they address.
-#include <functional>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -49,9 +49,9 @@ struct ReplayOptions {
 };
 
 struct ReplaySummary {
-  std::map<std::string, std::int64_t> samples;   ///< written per topic
-  std::map<std::string, std::int64_t> refused;   ///< per reason (bytes not a sample)
-  std::int64_t skipped_topics = 0;               ///< samples of topics not replayed
+  std::map<std::string, std::int64_t> samples;  ///< written per topic
+  std::map<std::string, std::int64_t> refused;  ///< per reason (bytes not a sample)
+  std::int64_t skipped_topics = 0;              ///< samples of topics not replayed
   double seconds = 0;
 };
 

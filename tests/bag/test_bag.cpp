@@ -2,8 +2,6 @@
 // not a recording (or a newer one, or cut) refused naming the file, and a writer killed
 // mid-recording leaving a file that reads every committed sample.
 #include <signal.h>
-#include <sqlite3.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -11,6 +9,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
 
 #include "parallax/bag/bag.hpp"
 #include "parallax/base/errors.hpp"
@@ -91,7 +91,7 @@ TEST(Bag, WritesTheRosbag2LayoutAndReadsItBack) {
     return true;
   });
   EXPECT_EQ(stamps, (std::vector<std::int64_t>{100, 200, 300}));  // reception order
-  EXPECT_THROW(Writer(p, {}), ConfigError);                        // never overwritten
+  EXPECT_THROW(Writer(p, {}), ConfigError);                       // never overwritten
 }
 
 TEST(Bag, WhatIsNotARecordingIsRefusedNamingTheFile) {

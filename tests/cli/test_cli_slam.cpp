@@ -109,5 +109,27 @@ TEST(CliSlam, AEurocFolderRunsAsItsTumTwin) {
       << slurp(dir / "yaml.log");
 }
 
+// parallax-human's marker options: a marker map with a bad field is exit 2 naming it, and a
+// dataset human asked for marker poses without a map says what is missing.
+TEST(CliHuman, ABadMarkerMapIsExitTwoNamingTheField) {
+  const fs::path dir = out_dir("human_markers");
+  const std::string scenario = std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/marker_wall.pbtxt";
+  std::ofstream(dir / "dup.pbtxt") << "markers { id: 0 size: 0.6 pose { translation { x: 3 } } }\n"
+                                      "markers { id: 0 size: 0.6 pose { translation { x: 3 } } }\n";
+  const std::string human = (fs::path(PARALLAX_BIN_DIR) / "parallax-human").string();
+  auto run_human = [&](const std::string& args, const fs::path& log) {
+    const std::string cmd = human + " --id 101 --domain 219 --exit-at-end " + args + " > " + log.string() + " 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  EXPECT_EQ(run_human("--scenario " + scenario + " --marker-map " + (dir / "dup.pbtxt").string(), dir / "dup.log"), 2);
+  EXPECT_NE(slurp(dir / "dup.log").find("markers[1] (id 0).id: duplicate id"), std::string::npos)
+      << slurp(dir / "dup.log");
+  std::ofstream(dir / "neg.pbtxt") << "markers { id: 2 size: -0.1 pose { translation { x: 3 } } }\n";
+  EXPECT_EQ(run_human("--scenario " + scenario + " --marker-map " + (dir / "neg.pbtxt").string(), dir / "neg.log"), 2);
+  EXPECT_NE(slurp(dir / "neg.log").find("markers[0] (id 2).size: must be > 0"), std::string::npos)
+      << slurp(dir / "neg.log");
+}
+
 }  // namespace
 }  // namespace parallax

@@ -66,7 +66,8 @@ int run(const std::vector<std::string>& argv, const fs::path& log, std::chrono::
   g.spawn(ChildSpec{"cmd", argv, log.string()});
   int code = -1;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (g.poll(100ms, [](std::size_t, const std::string&) {}, [&](std::size_t, int c) { code = c; })) {
+  while (g.poll(
+      100ms, [](std::size_t, const std::string&) {}, [&](std::size_t, int c) { code = c; })) {
     if (std::chrono::steady_clock::now() > deadline) {
       g.terminate_all();
       return -1;
@@ -99,15 +100,15 @@ TEST(Recording, ARecordedRunReplayedIntoAFreshInitializerGivesTheSameMatches) {
                     {(kBin / "parallax-initializer").string(), "--id", "102", "--scenario", kScenario, "--domain", "45",
                      "--deterministic", "--out", fresh.string()},
                     (dir / "fresh_initializer.log").string()});
-  const std::size_t replayer = g.spawn(
-      ChildSpec{"replay",
-                {(kBin / "parallax").string(), "replay", rec.string(), "--domain", "45", "--topics",
-                 "parallax_robot_keyframe,parallax_human_keyframe", "--linger", "120"},
-                (dir / "replay.log").string()});
+  const std::size_t replayer =
+      g.spawn(ChildSpec{"replay",
+                        {(kBin / "parallax").string(), "replay", rec.string(), "--domain", "45", "--topics",
+                         "parallax_robot_keyframe,parallax_human_keyframe", "--linger", "120"},
+                        (dir / "replay.log").string()});
   const auto deadline = std::chrono::steady_clock::now() + 120s;
-  while (json_int(fresh / "metrics.json", "updates_sent") < served &&
-         std::chrono::steady_clock::now() < deadline) {
-    g.poll(200ms, [](std::size_t, const std::string&) {}, [](std::size_t, int) {});
+  while (json_int(fresh / "metrics.json", "updates_sent") < served && std::chrono::steady_clock::now() < deadline) {
+    g.poll(
+        200ms, [](std::size_t, const std::string&) {}, [](std::size_t, int) {});
   }
   g.terminate(replayer);
   g.terminate_all();

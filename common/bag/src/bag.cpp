@@ -44,37 +44,43 @@ std::vector<unsigned char> column_blob(sqlite3_stmt* s, int i) {
 
 }  // namespace
 
+void CloseDb::operator()(sqlite3* db) const {
+  sqlite3_close(db);
+}
+
 // ---- writer -------------------------------------------------------------------------------
 
 Writer::Writer(const fs::path& path, const std::map<std::string, std::string>& info, const Options& options)
     : path_(path), options_(options) {
   std::error_code ec;
   if (fs::exists(path, ec)) throw ConfigError(path.string(), "exists (a recording is never overwritten)");
-  if (sqlite3_open_v2(path.string().c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK)
-    fail(path, db_, "cannot create the recording");
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(path.string().c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+  db_.reset(db);
+  if (rc != SQLITE_OK) fail(path, db_.get(), "cannot create the recording");
   exec("PRAGMA journal_mode=WAL");
   exec("PRAGMA synchronous=NORMAL");
   exec("BEGIN");
   exec(kSchema);
   exec("INSERT INTO schema VALUES(3, 'humble')");
   Statement s;
-  if (sqlite3_prepare_v2(db_, "INSERT INTO parallax_recording VALUES(?, ?)", -1, &s.s, nullptr) != SQLITE_OK)
-    fail(path_, db_, "prepare");
+  if (sqlite3_prepare_v2(db_.get(), "INSERT INTO parallax_recording VALUES(?, ?)", -1, &s.s, nullptr) != SQLITE_OK)
+    fail(path_, db_.get(), "prepare");
   auto put = [&](const std::string& k, const std::string& v) {
     sqlite3_bind_text(s.s, 1, k.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_text(s.s, 2, v.c_str(), -1, SQLITE_TRANSIENT);
-    if (sqlite3_step(s.s) != SQLITE_DONE) fail(path_, db_, "write parallax_recording");
+    if (sqlite3_step(s.s) != SQLITE_DONE) fail(path_, db_.get(), "write parallax_recording");
     sqlite3_reset(s.s);
   };
   put("format_version", std::to_string(kFormatVersion));
   for (const auto& [k, v] : info)
     if (k != "format_version") put(k, v);
   exec("COMMIT");
-  if (sqlite3_prepare_v2(db_, "INSERT INTO messages(topic_id, timestamp, data) VALUES(?, ?, ?)", -1, &insert_message_,
-                         nullptr) != SQLITE_OK ||
-      sqlite3_prepare_v2(db_, "INSERT INTO parallax_samples VALUES(?, ?, ?)", -1, &insert_sample_, nullptr) !=
+  if (sqlite3_prepare_v2(db_.get(), "INSERT INTO messages(topic_id, timestamp, data) VALUES(?, ?, ?)", -1,
+                         &insert_message_, nullptr) != SQLITE_OK ||
+      sqlite3_prepare_v2(db_.get(), "INSERT INTO parallax_samples VALUES(?, ?, ?)", -1, &insert_sample_, nullptr) !=
           SQLITE_OK)
-    fail(path_, db_, "prepare");
+    fail(path_, db_.get(), "prepare");
   last_commit_ = std::chrono::steady_clock::now();
 }
 
@@ -85,12 +91,11 @@ Writer::~Writer() {
   }
   sqlite3_finalize(insert_message_);
   sqlite3_finalize(insert_sample_);
-  sqlite3_close(db_);
 }
 
 void Writer::exec(const char* sql) {
   char* err = nullptr;
-  if (sqlite3_exec(db_, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+  if (sqlite3_exec(db_.get(), sql, nullptr, nullptr, &err) != SQLITE_OK) {
     const std::string what = err ? err : "?";
     sqlite3_free(err);
     throw std::runtime_error(path_.string() + ": " + what);
@@ -105,16 +110,16 @@ void Writer::begin_if_needed() {
 
 std::int64_t Writer::add_topic(const TopicInfo& t) {
   Statement s;
-  if (sqlite3_prepare_v2(db_,
-                         "INSERT INTO topics(name, type, serialization_format, offered_qos_profiles) VALUES(?, ?, ?, ?)",
-                         -1, &s.s, nullptr) != SQLITE_OK)
-    fail(path_, db_, "prepare");
+  if (sqlite3_prepare_v2(
+          db_.get(), "INSERT INTO topics(name, type, serialization_format, offered_qos_profiles) VALUES(?, ?, ?, ?)",
+          -1, &s.s, nullptr) != SQLITE_OK)
+    fail(path_, db_.get(), "prepare");
   sqlite3_bind_text(s.s, 1, t.name.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(s.s, 2, t.type.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(s.s, 3, t.serialization_format.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(s.s, 4, t.offered_qos_profiles.c_str(), -1, SQLITE_TRANSIENT);
-  if (sqlite3_step(s.s) != SQLITE_DONE) fail(path_, db_, "add topic " + t.name);
-  return sqlite3_last_insert_rowid(db_);
+  if (sqlite3_step(s.s) != SQLITE_DONE) fail(path_, db_.get(), "add topic " + t.name);
+  return sqlite3_last_insert_rowid(db_.get());
 }
 
 void Writer::write(const Message& m) {
@@ -126,15 +131,15 @@ void Writer::write(const Message& m) {
     sqlite3_bind_zeroblob(insert_message_, 3, 0);
   else
     sqlite3_bind_blob(insert_message_, 3, m.data.data(), static_cast<int>(m.data.size()), SQLITE_STATIC);
-  if (sqlite3_step(insert_message_) != SQLITE_DONE) fail(path_, db_, "write a message");
+  if (sqlite3_step(insert_message_) != SQLITE_DONE) fail(path_, db_.get(), "write a message");
   sqlite3_reset(insert_message_);
-  sqlite3_bind_int64(insert_sample_, 1, sqlite3_last_insert_rowid(db_));
+  sqlite3_bind_int64(insert_sample_, 1, sqlite3_last_insert_rowid(db_.get()));
   sqlite3_bind_int64(insert_sample_, 2, m.source_timestamp_ns);
   if (m.writer_guid.empty())
     sqlite3_bind_zeroblob(insert_sample_, 3, 0);
   else
     sqlite3_bind_blob(insert_sample_, 3, m.writer_guid.data(), static_cast<int>(m.writer_guid.size()), SQLITE_STATIC);
-  if (sqlite3_step(insert_sample_) != SQLITE_DONE) fail(path_, db_, "write a message");
+  if (sqlite3_step(insert_sample_) != SQLITE_DONE) fail(path_, db_.get(), "write a message");
   sqlite3_reset(insert_sample_);
   ++written_;
   ++pending_;
@@ -157,17 +162,20 @@ Reader::Reader(const fs::path& path) : path_(path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw ConfigError(path.string(), "recording missing (not a file)");
   // Read-only, but WAL needs the -shm file: a recording copied without it still opens.
-  if (sqlite3_open_v2(path.string().c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-    const std::string why = db_ ? sqlite3_errmsg(db_) : "?";
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(path.string().c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  db_.reset(db);
+  if (rc != SQLITE_OK) {
+    const std::string why = db_ ? sqlite3_errmsg(db_.get()) : "?";
     throw ConfigError(path.string(), "cannot open as an SQLite file: " + why);
   }
   auto query = [&](const char* sql, const std::function<void(sqlite3_stmt*)>& row) {
     Statement s;
-    if (sqlite3_prepare_v2(db_, sql, -1, &s.s, nullptr) != SQLITE_OK)
-      throw ConfigError(path_.string(), std::string("not a Parallax recording (") + sqlite3_errmsg(db_) + ")");
+    if (sqlite3_prepare_v2(db_.get(), sql, -1, &s.s, nullptr) != SQLITE_OK)
+      throw ConfigError(path_.string(), std::string("not a Parallax recording (") + sqlite3_errmsg(db_.get()) + ")");
     int rc;
     while ((rc = sqlite3_step(s.s)) == SQLITE_ROW) row(s.s);
-    if (rc != SQLITE_DONE) throw ConfigError(path_.string(), std::string("unreadable: ") + sqlite3_errmsg(db_));
+    if (rc != SQLITE_DONE) throw ConfigError(path_.string(), std::string("unreadable: ") + sqlite3_errmsg(db_.get()));
   };
   int schema = -1;
   query("SELECT schema_version FROM schema", [&](sqlite3_stmt* s) { schema = sqlite3_column_int(s, 0); });
@@ -189,31 +197,29 @@ Reader::Reader(const fs::path& path) : path_(path) {
                                           "; this build reads up to " + std::to_string(kFormatVersion) + ")");
   query("SELECT id, name, type, serialization_format, offered_qos_profiles FROM topics ORDER BY id",
         [&](sqlite3_stmt* s) {
-          topics_.push_back({sqlite3_column_int64(s, 0), column_text(s, 1), column_text(s, 2), column_text(s, 3),
-                             column_text(s, 4)});
+          topics_.push_back(
+              {sqlite3_column_int64(s, 0), column_text(s, 1), column_text(s, 2), column_text(s, 3), column_text(s, 4)});
         });
   query("SELECT count(*) FROM messages JOIN parallax_samples ON messages.id = parallax_samples.message_id",
         [](sqlite3_stmt*) {});
 }
 
-Reader::~Reader() {
-  sqlite3_close(db_);
-}
+Reader::~Reader() = default;
 
 std::int64_t Reader::message_count() const {
   Statement s;
-  if (sqlite3_prepare_v2(db_, "SELECT count(*) FROM messages", -1, &s.s, nullptr) != SQLITE_OK)
-    throw ConfigError(path_.string(), sqlite3_errmsg(db_));
+  if (sqlite3_prepare_v2(db_.get(), "SELECT count(*) FROM messages", -1, &s.s, nullptr) != SQLITE_OK)
+    throw ConfigError(path_.string(), sqlite3_errmsg(db_.get()));
   return sqlite3_step(s.s) == SQLITE_ROW ? sqlite3_column_int64(s.s, 0) : 0;
 }
 
 void Reader::for_each(const std::function<bool(const Message&)>& fn) const {
   Statement s;
-  if (sqlite3_prepare_v2(db_,
+  if (sqlite3_prepare_v2(db_.get(),
                          "SELECT m.topic_id, m.timestamp, m.data, p.source_timestamp, p.writer_guid FROM messages m "
                          "LEFT JOIN parallax_samples p ON p.message_id = m.id ORDER BY m.timestamp, m.id",
                          -1, &s.s, nullptr) != SQLITE_OK)
-    throw ConfigError(path_.string(), sqlite3_errmsg(db_));
+    throw ConfigError(path_.string(), sqlite3_errmsg(db_.get()));
   int rc;
   Message m;
   while ((rc = sqlite3_step(s.s)) == SQLITE_ROW) {
@@ -224,7 +230,7 @@ void Reader::for_each(const std::function<bool(const Message&)>& fn) const {
     m.writer_guid = column_blob(s.s, 4);
     if (!fn(m)) return;
   }
-  if (rc != SQLITE_DONE) throw ConfigError(path_.string(), std::string("unreadable: ") + sqlite3_errmsg(db_));
+  if (rc != SQLITE_DONE) throw ConfigError(path_.string(), std::string("unreadable: ") + sqlite3_errmsg(db_.get()));
 }
 
 }  // namespace parallax::bag

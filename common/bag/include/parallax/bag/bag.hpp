@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -27,21 +28,27 @@ struct sqlite3_stmt;
 
 namespace parallax::bag {
 
+/// Closes an SQLite handle (also one whose open failed, which sqlite3_open_v2 still allocates).
+struct CloseDb {
+  void operator()(sqlite3* db) const;
+};
+using DbHandle = std::unique_ptr<sqlite3, CloseDb>;
+
 inline constexpr int kRosbagSchemaVersion = 3;
 inline constexpr int kFormatVersion = 1;  ///< parallax_recording.format_version this build writes and reads
 
 struct TopicInfo {
   std::int64_t id = 0;
   std::string name;
-  std::string type;                        ///< e.g. "parallax::RobotKeyframe"
+  std::string type;  ///< e.g. "parallax::RobotKeyframe"
   std::string serialization_format = "cdr";
-  std::string offered_qos_profiles;        ///< rosbag2's YAML list of QoS profiles
+  std::string offered_qos_profiles;  ///< rosbag2's YAML list of QoS profiles
 };
 
 struct Message {
   std::int64_t topic_id = 0;
-  std::int64_t timestamp_ns = 0;         ///< reception time
-  std::int64_t source_timestamp_ns = 0;  ///< the writer's
+  std::int64_t timestamp_ns = 0;           ///< reception time
+  std::int64_t source_timestamp_ns = 0;    ///< the writer's
   std::vector<unsigned char> writer_guid;  ///< 16 bytes
   std::vector<unsigned char> data;         ///< CDR with encapsulation header
 };
@@ -73,7 +80,7 @@ class Writer {
   void begin_if_needed();
   std::filesystem::path path_;
   Options options_;
-  sqlite3* db_ = nullptr;
+  DbHandle db_;
   sqlite3_stmt* insert_message_ = nullptr;
   sqlite3_stmt* insert_sample_ = nullptr;
   bool in_transaction_ = false;
@@ -99,7 +106,7 @@ class Reader {
 
  private:
   std::filesystem::path path_;
-  sqlite3* db_ = nullptr;
+  DbHandle db_;
   std::vector<TopicInfo> topics_;
   std::map<std::string, std::string> info_;
 };

@@ -49,7 +49,8 @@ template <WireType T>
 std::string write_serialized(Writer<T>& writer, const std::vector<unsigned char>& data,
                              std::vector<unsigned char>& scratch) {
   Owned<T> sample;
-  std::string why = detail::read_serialized(data.data(), data.size(), TopicTraits<T>::descriptor(), sample.get(), scratch);
+  std::string why =
+      detail::read_serialized(data.data(), data.size(), TopicTraits<T>::descriptor(), sample.get(), scratch);
   if (why.empty()) writer.write(*sample);
   return why;
 }
@@ -57,7 +58,8 @@ std::string write_serialized(Writer<T>& writer, const std::vector<unsigned char>
 /// Decodes the bytes into an Owned<T> (for replay decisions that need a field, e.g. the robot
 /// id of a landmark update); "" or why they were refused.
 template <WireType T>
-std::string decode_serialized(const std::vector<unsigned char>& data, Owned<T>& out, std::vector<unsigned char>& scratch) {
+std::string decode_serialized(const std::vector<unsigned char>& data, Owned<T>& out,
+                              std::vector<unsigned char>& scratch) {
   out.reset();
   return detail::read_serialized(data.data(), data.size(), TopicTraits<T>::descriptor(), out.get(), scratch);
 }
