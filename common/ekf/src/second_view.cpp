@@ -26,7 +26,9 @@ bool make_second_view_measurement(const State& s, int feature, const SecondView&
   out.z = uv;
   out.intrinsics = view.intrinsics;
   out.T_w_c2 = view.pose.T_w_c;
-  out.R = pixel_sigma * pixel_sigma * Mat2::Identity() + J_pose * view.pose.cov * J_pose.transpose();
+  out.R_pixel = pixel_sigma * pixel_sigma * Mat2::Identity();
+  out.J_pose = J_pose;
+  out.R = out.R_pixel + J_pose * view.pose.cov * J_pose.transpose();
   return true;
 }
 

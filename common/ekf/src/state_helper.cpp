@@ -211,13 +211,24 @@ void StateHelper::convert_to_xyz(State& s, int feature) {
 
 StateHelper::IteratedResult StateHelper::iterated_feature_update(
     State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R, int max_iterations,
-    double gate_chi2, const std::function<bool(const Eigen::VectorXd&)>& before_commit) {
+    double gate_chi2, const std::function<bool(const Eigen::VectorXd&)>& before_commit, const Nuisance* nuisance) {
   IteratedResult res;
   if (feature < 0 || feature >= s.feature_count() || !z.allFinite() || !R.allFinite()) return res;
   const FeatureBlock f = s.features_[feature];
   const int k = f.size();
   const Eigen::VectorXd y_hat = s.x_.segment(f.offset, k);
   const Eigen::MatrixXd Pyy = s.P_.block(f.offset, f.offset, k, k);
+  // The nuisance's share: z = h(y) + J n, n̂ its mean; S and the feature's gain gain its terms.
+  const int m = nuisance ? static_cast<int>(nuisance->J.cols()) : 0;
+  if (nuisance && (nuisance->offset < 0 || nuisance->offset + m > s.dim() || !nuisance->J.allFinite())) return res;
+  Vec2 Jn_hat = Vec2::Zero();
+  Eigen::MatrixXd PynJt = Eigen::MatrixXd::Zero(k, 2);  // P_yn Jᵀ
+  Mat2 JPnnJt = Mat2::Zero();
+  if (nuisance) {
+    Jn_hat = nuisance->J * s.x_.segment(nuisance->offset, m);
+    PynJt = s.P_.block(f.offset, nuisance->offset, k, m) * nuisance->J.transpose();
+    JPnnJt = nuisance->J * s.P_.block(nuisance->offset, nuisance->offset, m, m) * nuisance->J.transpose();
+  }
   Eigen::VectorXd y_i = y_hat;
   Eigen::Matrix<double, 2, Eigen::Dynamic> H(2, k);
   // fixed size: a VectorXd(2) here trips GCC 12's false -Warray-bounds with AVX (GCC PR 106247)
@@ -229,12 +240,13 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(
     Vec2 h;
     if (!model(y_i, h, H) || !h.allFinite() || !H.allFinite()) return res;
     res.y_lin = y_i;
-    const Vec2 nu = z - h - H * (y_hat - y_i);
-    S = H * Pyy * H.transpose() + R;
+    const Vec2 nu = z - h - H * (y_hat - y_i) - Jn_hat;
+    const Mat2 HPynJt = H * PynJt;
+    S = H * Pyy * H.transpose() + R + HPynJt + HPynJt.transpose() + JPnnJt;
     S = 0.5 * (S + S.transpose()).eval();
     Eigen::LLT<Mat2> llt(S);
     if (llt.info() != Eigen::Success) return res;
-    Kf = Pyy * H.transpose() * llt.solve(Mat2::Identity());
+    Kf = (Pyy * H.transpose() + PynJt) * llt.solve(Mat2::Identity());
     Eigen::VectorXd y_next = y_hat + Kf * nu;
     if (!y_next.allFinite()) return res;
     // Damped Gauss-Newton: a step past where the model holds (ρ ≤ 0, behind the second camera,
@@ -270,7 +282,8 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(
   }
   // Full-state update with the final linearisation H (feature columns only).
   const int n = s.dim();
-  const Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
+  Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
+  if (nuisance) PHt += s.P_.middleCols(nuisance->offset, m) * nuisance->J.transpose();
   Eigen::LLT<Mat2> llt(S);
   const Eigen::VectorXd dx = PHt * llt.solve(innov_lin);
   Eigen::MatrixXd Mt = PHt.transpose();
@@ -283,6 +296,22 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(
   normalize_quaternion(s);
   res.applied = true;
   return res;
+}
+
+int StateHelper::add_nuisance(State& s, const Eigen::MatrixXd& P_nn) {
+  const int n = s.dim();
+  const int m = static_cast<int>(P_nn.rows());
+  s.x_.conservativeResize(n + m);
+  s.x_.tail(m).setZero();
+  s.P_.conservativeResize(n + m, n + m);
+  s.P_.rightCols(m).setZero();
+  s.P_.bottomRows(m).setZero();
+  s.P_.bottomRightCorner(m, m) = 0.5 * (P_nn + P_nn.transpose());
+  return n;
+}
+
+void StateHelper::remove_nuisance(State& s, int offset, int size) {
+  remove_rows_cols(s, offset, size);
 }
 
 bool StateHelper::reset_feature(State& s, int feature, const Eigen::VectorXd& y, const Eigen::MatrixXd& P) {

@@ -521,7 +521,7 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
   }
 }
 
-bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, CoopStats& cs) {
+bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, int view_nuisance, CoopStats& cs) {
   if (match.status != MatchStatus::kInitialized) {
     ++cs.not_initialized;
     return false;
@@ -573,13 +573,19 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
   }
   // With probation on, an update whose fused linearisation cannot be kept (to test and take it
   // back later) is not applied at all: nothing is fused unguarded.
+  // The view's pose error is the nuisance block (apply_cooperative): this match's pixel noise
+  // is its own, the pose error is shared with the view's other matches. Probation keeps the
+  // marginal R (its test and revert see the feature alone).
   ekf::SecondViewLinearization lin;
   const bool probation = options_.coop_probation_frames > 0;
+  StateHelper::Nuisance pose_error{view_nuisance, m.J_pose};
   const auto r = StateHelper::iterated_feature_update(
-      *state_, idx, ekf::second_view_model(*state_, idx, m), m.z, m.R, options_.coop_iterations,
-      options_.coop_gate_chi2, [&](const Eigen::VectorXd& y_lin) {
+      *state_, idx, ekf::second_view_model(*state_, idx, m), m.z, view_nuisance >= 0 ? m.R_pixel : m.R,
+      options_.coop_iterations, options_.coop_gate_chi2,
+      [&](const Eigen::VectorXd& y_lin) {
         return !probation || ekf::linearize_second_view(*state_, idx, m, y_lin, lin);
-      });
+      },
+      view_nuisance >= 0 ? &pose_error : nullptr);
   if (!r.applied) {
     ++(r.gated_out ? cs.gated : cs.rejected);
     return false;
@@ -593,7 +599,24 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
 
 CoopStats MonoSlam::apply_cooperative(const LandmarkUpdate& update) {
   CoopStats cs;
-  for (const auto& match : update.matches) apply_match(match, update, cs);
+  // The matches of one view share its pose error: they are fused through a nuisance block for
+  // it (StateHelper::add_nuisance), view by view, which equals fusing them jointly.
+  std::vector<std::vector<const LandmarkMatch*>> by_view(update.views.size());
+  for (const auto& match : update.matches) {
+    if (match.view_index >= 0 && match.view_index < static_cast<int>(by_view.size()))
+      by_view[static_cast<std::size_t>(match.view_index)].push_back(&match);
+    else
+      apply_match(match, update, -1, cs);  // counted as rejected there
+  }
+  for (std::size_t v = 0; v < by_view.size(); ++v) {
+    if (by_view[v].empty()) continue;
+    const Mat6& pose_cov = update.views[v].pose.cov;
+    const bool shared =
+        state_ && by_view[v].size() > 1 && pose_cov.allFinite() && geometry::is_valid_covariance(pose_cov);
+    const int nuisance = shared ? StateHelper::add_nuisance(*state_, pose_cov) : -1;
+    for (const LandmarkMatch* match : by_view[v]) apply_match(*match, update, nuisance, cs);
+    if (nuisance >= 0) StateHelper::remove_nuisance(*state_, nuisance, 6);
+  }
   coop_since_frame_ += cs.applied;
   counters_.coop.applied += cs.applied;
   counters_.coop.ignored_deleted += cs.ignored_deleted;

@@ -17,7 +17,11 @@ struct SecondViewMeasurement {
   Vec2 z = Vec2::Zero();
   geometry::CameraIntrinsics intrinsics;
   geometry::SE3 T_w_c2;
+  /// R = R_pixel + J_pose Σ_pose J_poseᵀ: the pixel noise and the view's pose error, which
+  /// every measurement of the same view shares (J_pose: ∂uv/∂[δp; δθ] of the view's pose).
   Mat2 R = Mat2::Identity();
+  Mat2 R_pixel = Mat2::Identity();
+  Mat26 J_pose = Mat26::Zero();
 };
 
 /// The measurement of feature `feature` of the state by the match (uv in the view, p_w its

@@ -77,12 +77,28 @@ class StateHelper {
   };
   using FeatureModel =
       std::function<bool(const Eigen::VectorXd& y, Vec2& h, Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y)>;
+  /// A nuisance block of the state (see add_nuisance) the measurement also depends on,
+  /// linearly: z = h(y) + J n + noise(R).
+  struct Nuisance {
+    int offset = -1;
+    Eigen::Matrix<double, 2, Eigen::Dynamic> J;
+  };
   /// `before_commit` (optional) is called with y_lin after the gate and before the state is
   /// touched; false leaves the state unchanged (a caller that must be able to take the update
-  /// back checks here that it can).
+  /// back checks here that it can). With `nuisance`, S, the gain and the update include its
+  /// block and cross-covariances.
   static IteratedResult iterated_feature_update(
       State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R, int max_iterations,
-      double gate_chi2, const std::function<bool(const Eigen::VectorXd& y_lin)>& before_commit = {});
+      double gate_chi2, const std::function<bool(const Eigen::VectorXd& y_lin)>& before_commit = {},
+      const Nuisance* nuisance = nullptr);
+
+  /// Appends a temporary block n ~ N(0, P_nn), uncorrelated with the state, at the end of the
+  /// state (after every feature); returns its offset. Measurements that share an error (the
+  /// pose error of one second view) are fused through it one by one, which equals fusing them
+  /// jointly with their full covariance; remove_nuisance then marginalises it out and keeps
+  /// the correlation it gave them.
+  static int add_nuisance(State& s, const Eigen::MatrixXd& P_nn);
+  static void remove_nuisance(State& s, int offset, int size);
 
   /// Removes the information of such a measurement again (a revert): the EKF update with −R,
   /// with the given Jacobian H_y (2×size of the feature's block) and innovation ν = z − h(ŷ):

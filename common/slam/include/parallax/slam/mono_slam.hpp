@@ -199,7 +199,8 @@ class MonoSlam {
   bool project_current(int feature, Vec2& uv) const;
   bool predicted_patch(const Track& t, int feature, const Vec2& uv_pred, cv::Mat& out) const;
   int add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv);
-  bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, CoopStats& cs);
+  /// `view_nuisance`: offset of the match's view's pose-error block in the state, or -1.
+  bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, int view_nuisance, CoopStats& cs);
   /// Takes a probation's update back (see apply_cooperative); false if neither way works.
   bool revert(int index, const Probation& p);
 
