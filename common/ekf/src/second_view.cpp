@@ -89,15 +89,61 @@ bool current_linearization(const State& s, int feature, const SecondViewMeasurem
 
 }  // namespace
 
-double second_view_delayed_chi2(const State& s, int feature, const SecondViewMeasurement& m,
-                                const SecondViewLinearization& lin, double* teeth) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (feature < 0 || feature >= s.feature_count()) return nan;
+namespace {
+
+/// The joint linear model of the kept measurement on a = [y; n] (n only with a view): its
+/// covariance P_a, Jacobian H_a, innovation ν at the current estimate, and the noise R.
+struct JointModel {
+  Eigen::MatrixXd P;
+  Eigen::Matrix<double, 2, Eigen::Dynamic> H;
+  Vec2 nu = Vec2::Zero();
+  Mat2 R = Mat2::Identity();
+  int k = 0;  ///< the feature's share of a
+};
+
+bool joint_model(const State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin,
+                 const StateHelper::Nuisance* view, JointModel& out) {
   Eigen::Matrix<double, 2, Eigen::Dynamic> H;
   Vec2 nu;
-  if (!current_linearization(s, feature, m, lin, H, nu)) return nan;
-  const Eigen::MatrixXd Pyy = s.feature_covariance(feature);
-  Mat2 negS = m.R - H * Pyy * H.transpose();
+  if (!current_linearization(s, feature, m, lin, H, nu)) return false;
+  const FeatureBlock& f = s.features()[static_cast<std::size_t>(feature)];
+  const int k = f.size();
+  out.k = k;
+  if (!view) {
+    out.P = s.feature_covariance(feature);
+    out.H = H;
+    out.nu = nu;
+    out.R = m.R;
+    return true;
+  }
+  const int nv = static_cast<int>(view->J.cols());
+  if (view->offset < 0 || view->offset + nv > s.dim() || !view->J.allFinite()) return false;
+  const Eigen::MatrixXd& P = s.covariance();
+  out.P.resize(k + nv, k + nv);
+  out.P.topLeftCorner(k, k) = P.block(f.offset, f.offset, k, k);
+  out.P.topRightCorner(k, nv) = P.block(f.offset, view->offset, k, nv);
+  out.P.bottomLeftCorner(nv, k) = P.block(view->offset, f.offset, nv, k);
+  out.P.bottomRightCorner(nv, nv) = P.block(view->offset, view->offset, nv, nv);
+  out.H.resize(2, k + nv);
+  out.H.leftCols(k) = H;
+  out.H.rightCols(nv) = view->J;
+  out.nu = nu - view->J * s.mean().segment(view->offset, nv);
+  out.R = m.R_pixel;
+  return out.nu.allFinite();
+}
+
+}  // namespace
+
+double second_view_delayed_chi2(const State& s, int feature, const SecondViewMeasurement& m,
+                                const SecondViewLinearization& lin, double* teeth, const StateHelper::Nuisance* view) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (feature < 0 || feature >= s.feature_count()) return nan;
+  JointModel jm;
+  if (!joint_model(s, feature, m, lin, view, jm)) return nan;
+  const Eigen::MatrixXd& Pa = jm.P;
+  const auto& H = jm.H;
+  const Vec2& nu = jm.nu;
+  Mat2 negS = jm.R - H * Pa * H.transpose();
   negS = 0.5 * (negS + negS.transpose()).eval();
   const Eigen::LLT<Mat2> neg(negS);
   if (neg.info() != Eigen::Success) {
@@ -105,32 +151,37 @@ double second_view_delayed_chi2(const State& s, int feature, const SecondViewMea
     // holds the measurement's information: test the measurement against the current
     // estimate (which still holds it: a weaker, but valid test).
     if (teeth) *teeth = std::numeric_limits<double>::infinity();
-    const Eigen::LLT<Mat2> llt(H * Pyy * H.transpose() + m.R);
+    const Eigen::LLT<Mat2> llt(H * Pa * H.transpose() + jm.R);
     return llt.info() == Eigen::Success ? nu.dot(llt.solve(nu)) : nan;
   }
-  const Eigen::MatrixXd PHt = Pyy * H.transpose();  // k × 2
-  const Eigen::VectorXd dy = -PHt * neg.solve(nu);  // y₋ − y (S₋⁻¹ = −(−S₋)⁻¹)
-  const Eigen::MatrixXd P_minus = Pyy + PHt * neg.solve(PHt.transpose());
-  const Vec2 nu_minus = nu - H * dy;
+  const Eigen::MatrixXd PHt = Pa * H.transpose();   // (k [+ 6]) × 2
+  const Eigen::VectorXd da = -PHt * neg.solve(nu);  // a₋ − a (S₋⁻¹ = −(−S₋)⁻¹)
+  const Eigen::MatrixXd P_minus = Pa + PHt * neg.solve(PHt.transpose());
+  const Vec2 nu_minus = nu - H * da;
   const Mat2 Pzz = H * P_minus * H.transpose();
-  if (teeth) *teeth = std::sqrt(std::max(0.0, Pzz.trace()) / m.R.trace());
-  const Eigen::LLT<Mat2> llt(Pzz + m.R);
+  if (teeth) {
+    const auto Hy = H.leftCols(jm.k);
+    const Mat2 Pzz_y = Hy * P_minus.topLeftCorner(jm.k, jm.k) * Hy.transpose();
+    *teeth = std::sqrt(std::max(0.0, Pzz_y.trace()) / m.R.trace());
+  }
+  const Eigen::LLT<Mat2> llt(Pzz + jm.R);
   if (llt.info() != Eigen::Success) return nan;
   return nu_minus.dot(llt.solve(nu_minus));
 }
 
-bool remove_second_view(State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin) {
+bool remove_second_view(State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin,
+                        const StateHelper::Nuisance* view) {
   if (feature < 0 || feature >= s.feature_count()) return false;
-  Eigen::Matrix<double, 2, Eigen::Dynamic> H;
-  Vec2 nu;
-  if (!current_linearization(s, feature, m, lin, H, nu)) return false;
+  JointModel jm;
+  if (!joint_model(s, feature, m, lin, view, jm)) return false;
   // Well-conditioned only: where the measurement holds nearly all that is known of the
   // feature (R − H P Hᵀ ≈ 0), the removal's gain is huge and, with the linearisation error of
   // a wrong match, throws the state far off.
-  const Mat2 negS = m.R - H * s.feature_covariance(feature) * H.transpose();
+  const Mat2 negS = jm.R - jm.H * jm.P * jm.H.transpose();
   const Eigen::SelfAdjointEigenSolver<Mat2> es(0.5 * (negS + negS.transpose()));
-  if (!(es.eigenvalues().minCoeff() >= kMinRemovableShare * m.R.eigenvalues().real().minCoeff())) return false;
-  return StateHelper::remove_feature_measurement(s, feature, H, nu, m.R);
+  if (!(es.eigenvalues().minCoeff() >= kMinRemovableShare * jm.R.eigenvalues().real().minCoeff())) return false;
+  const Eigen::Matrix<double, 2, Eigen::Dynamic> H = jm.H.leftCols(jm.k);
+  return StateHelper::remove_feature_measurement(s, feature, H, jm.nu, jm.R, view);
 }
 
 }  // namespace parallax::ekf

@@ -24,6 +24,13 @@ int State::find(FeatureId id) const {
   return -1;
 }
 
+int State::find_view(std::uint64_t key) const {
+  for (int v = 0; v < view_count(); ++v) {
+    if (views_[v].key == key) return v;
+  }
+  return -1;
+}
+
 Vec3 State::point(int i) const {
   const auto& f = features_[i];
   if (f.param == FeatureParametrization::kXyz) return x_.segment<3>(f.offset);

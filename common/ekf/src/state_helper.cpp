@@ -185,6 +185,9 @@ void StateHelper::remove_rows_cols(State& s, int offset, int count) {
   for (auto& f : s.features_) {
     if (f.offset > offset) f.offset -= count;
   }
+  for (auto& v : s.views_) {
+    if (v.offset > offset) v.offset -= count;
+  }
 }
 
 void StateHelper::remove(State& s, int feature) {
@@ -298,20 +301,25 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(
   return res;
 }
 
-int StateHelper::add_nuisance(State& s, const Eigen::MatrixXd& P_nn) {
+int StateHelper::add_view(State& s, std::uint64_t key, const Mat6& P_nn) {
+  if (s.find_view(key) >= 0 || !P_nn.allFinite()) return -1;
   const int n = s.dim();
-  const int m = static_cast<int>(P_nn.rows());
+  constexpr int m = ViewBlock::kSize;
   s.x_.conservativeResize(n + m);
-  s.x_.tail(m).setZero();
+  s.x_.tail<m>().setZero();
   s.P_.conservativeResize(n + m, n + m);
-  s.P_.rightCols(m).setZero();
-  s.P_.bottomRows(m).setZero();
-  s.P_.bottomRightCorner(m, m) = 0.5 * (P_nn + P_nn.transpose());
-  return n;
+  s.P_.rightCols<m>().setZero();
+  s.P_.bottomRows<m>().setZero();
+  s.P_.bottomRightCorner<m, m>() = 0.5 * (P_nn + P_nn.transpose());
+  s.views_.push_back({key, n});
+  return s.view_count() - 1;
 }
 
-void StateHelper::remove_nuisance(State& s, int offset, int size) {
-  remove_rows_cols(s, offset, size);
+void StateHelper::remove_view(State& s, int v) {
+  if (v < 0 || v >= s.view_count()) return;
+  const ViewBlock b = s.views_[v];
+  s.views_.erase(s.views_.begin() + v);
+  remove_rows_cols(s, b.offset, ViewBlock::kSize);
 }
 
 bool StateHelper::reset_feature(State& s, int feature, const Eigen::VectorXd& y, const Eigen::MatrixXd& P) {
@@ -346,17 +354,22 @@ int StateHelper::reset_feature(State& s, int feature, FeatureParametrization par
 }
 
 bool StateHelper::remove_feature_measurement(State& s, int feature, const Eigen::Matrix<double, 2, Eigen::Dynamic>& H,
-                                             const Vec2& nu, const Mat2& R) {
+                                             const Vec2& nu, const Mat2& R, const Nuisance* nuisance) {
   if (feature < 0 || feature >= s.feature_count() || !nu.allFinite() || !R.allFinite() || !H.allFinite()) return false;
   const FeatureBlock f = s.features_[feature];
   const int k = f.size();
   if (H.cols() != k) return false;
-  const Mat2 Pzz = H * s.P_.block(f.offset, f.offset, k, k) * H.transpose();
+  const int m = nuisance ? static_cast<int>(nuisance->J.cols()) : 0;
+  if (nuisance && (nuisance->offset < 0 || nuisance->offset + m > s.dim() || !nuisance->J.allFinite())) return false;
+  Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
+  if (nuisance) PHt += s.P_.middleCols(nuisance->offset, m) * nuisance->J.transpose();
+  // H_a P H_aᵀ with H_a = [H, J] on [y; n]: the rows of P Hᵀ of the feature and the nuisance
+  Mat2 Pzz = H * PHt.middleRows(f.offset, k);
+  if (nuisance) Pzz += nuisance->J * PHt.middleRows(nuisance->offset, m);
   Mat2 negS = R - Pzz;
   negS = 0.5 * (negS + negS.transpose()).eval();
   Eigen::LLT<Mat2> llt(negS);
   if (llt.info() != Eigen::Success) return false;
-  const Eigen::MatrixXd PHt = s.P_.middleCols(f.offset, k) * H.transpose();  // n × 2
   const Eigen::VectorXd dx = -PHt * llt.solve(nu);
   Eigen::MatrixXd Mt = PHt.transpose();
   llt.matrixL().solveInPlace(Mt);

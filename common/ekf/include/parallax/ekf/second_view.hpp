@@ -70,8 +70,14 @@ bool linearize_second_view(const State& s, int feature, const SecondViewMeasurem
 /// (−S₋ not positive definite: the estimate moved so far from the fusion point that the kept linearisation no longer
 /// holds it), the measurement is tested against the current estimate instead (S = H P_yy Hᵀ + R, teeth = +∞). NaN when
 /// the model fails.
+///
+/// With `view` (the view's pose-error block in the state, J = m.J_pose): the measurement was
+/// fused as z = h(y) + J n + noise(R_pixel) through it, and all of the above holds for the joint
+/// [y; n] with H_a = [H, J], P its joint covariance, R = R_pixel and ν = z − h_lin − H (y − y_lin)
+/// − J n̂ (`teeth` is still that of the feature alone against the marginal R).
 double second_view_delayed_chi2(const State& s, int feature, const SecondViewMeasurement& m,
-                                const SecondViewLinearization& lin, double* teeth = nullptr);
+                                const SecondViewLinearization& lin, double* teeth = nullptr,
+                                const StateHelper::Nuisance* view = nullptr);
 
 /// Removes the fused measurement's information (StateHelper::remove_feature_measurement with
 /// the kept linearisation) — only where that is well-conditioned: the state must hold, in its
@@ -79,6 +85,10 @@ double second_view_delayed_chi2(const State& s, int feature, const SecondViewMea
 /// (R − H P Hᵀ ≥ 0.1·λmin(R)); otherwise the removal's gain would exceed 10× and, with the
 /// linearisation error of a wrong match, throw the state far off. false if it cannot: the
 /// caller deletes the feature instead.
-bool remove_second_view(State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin);
+/// With `view`: the joint removal on [y; n] with R_pixel (see second_view_delayed_chi2), which
+/// also takes out what the measurement told about the view's pose error and, through it, about
+/// the view's other features.
+bool remove_second_view(State& s, int feature, const SecondViewMeasurement& m, const SecondViewLinearization& lin,
+                        const StateHelper::Nuisance* view = nullptr);
 
 }  // namespace parallax::ekf

@@ -5,8 +5,13 @@
 /// Layout of x (and of the rows/columns of P):
 ///   [0, 13)              camera: r^W (0..2), q^WR [w x y z] (3..6), v^W (7..9), ω^R (10..12)
 ///   [offset_i, +size_i)  feature i: inverse depth (x0, y0, z0, θ, φ, ρ) or XYZ (x, y, z)
-/// Features are stored contiguously in insertion order; deleting or converting a feature shifts
-/// the offsets of the features after it.
+///   [offset_v, +6)       view block v: the pose error n_v = [δp; δθ] of a second camera (a
+///                        human keyframe) whose cooperative measurements are still on probation
+/// Features are stored in insertion order, each block contiguous; view blocks sit between them
+/// wherever they were added (features added later come after them). Deleting or converting a
+/// feature, or removing a view block, shifts the offsets of every block after it. features()
+/// lists only features, views() only view blocks.
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -23,6 +28,13 @@ struct FeatureBlock {
   FeatureParametrization param = FeatureParametrization::kInverseDepth;
   int offset = 0;  ///< first row/column in x and P
   int size() const { return param == FeatureParametrization::kInverseDepth ? kInverseDepthSize : kXyzSize; }
+};
+
+/// The pose error of one second view, a static 6-vector (zero process noise).
+struct ViewBlock {
+  std::uint64_t key = 0;  ///< the caller's name for the view
+  int offset = 0;         ///< first row/column in x and P
+  static constexpr int kSize = 6;
 };
 
 class State {
@@ -47,6 +59,17 @@ class State {
   /// Index of a feature by id, or -1.
   int find(FeatureId id) const;
 
+  const std::vector<ViewBlock>& views() const { return views_; }
+  int view_count() const { return static_cast<int>(views_.size()); }
+  /// Index of a view block by key, or -1.
+  int find_view(std::uint64_t key) const;
+  Vec6 view_mean(int v) const { return x_.segment<6>(views_[v].offset); }
+  Mat6 view_covariance(int v) const { return P_.block<6, 6>(views_[v].offset, views_[v].offset); }
+
+  /// Read-only whole mean and covariance (tests, diagnostics).
+  const Eigen::VectorXd& mean() const { return x_; }
+  const Eigen::MatrixXd& covariance() const { return P_; }
+
   Vec6 inverse_depth(int i) const { return x_.segment<6>(features_[i].offset); }
   Mat6 inverse_depth_covariance(int i) const { return P_.block<6, 6>(features_[i].offset, features_[i].offset); }
   /// Point in the world (converted from inverse depth if needed) and its 3×3 covariance.
@@ -68,6 +91,7 @@ class State {
   Eigen::VectorXd x_;
   Eigen::MatrixXd P_;
   std::vector<FeatureBlock> features_;
+  std::vector<ViewBlock> views_;
   /// StateHelper::update's work space (P Hᵀ, S), kept between updates: a fresh ~1 MB buffer per
   /// update costs its page faults (~0.3 ms at 100 features), as much as forming P Hᵀ itself.
   std::vector<double> scratch_pht_, scratch_s_;

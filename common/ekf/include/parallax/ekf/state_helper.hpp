@@ -92,13 +92,17 @@ class StateHelper {
       double gate_chi2, const std::function<bool(const Eigen::VectorXd& y_lin)>& before_commit = {},
       const Nuisance* nuisance = nullptr);
 
-  /// Appends a temporary block n ~ N(0, P_nn), uncorrelated with the state, at the end of the
-  /// state (after every feature); returns its offset. Measurements that share an error (the
-  /// pose error of one second view) are fused through it one by one, which equals fusing them
-  /// jointly with their full covariance; remove_nuisance then marginalises it out and keeps
-  /// the correlation it gave them.
-  static int add_nuisance(State& s, const Eigen::MatrixXd& P_nn);
-  static void remove_nuisance(State& s, int offset, int size);
+  /// Appends a view block n ~ N(0, P_nn) (6×6), uncorrelated with the state, at the end of
+  /// the state; returns its index in views(), or -1 (unchanged) if the key is taken or P_nn is
+  /// not a finite 6×6 matrix. Measurements that share an error (the pose error of one second
+  /// view) are fused through it one by one (iterated_feature_update with a Nuisance), which
+  /// equals fusing them jointly with their full covariance; while it is in the state each of
+  /// them can be taken back exactly, with what it told about n and, through n, about the others
+  /// (remove_feature_measurement with the same Nuisance).
+  static int add_view(State& s, std::uint64_t key, const Mat6& P_nn);
+  /// Marginalises view block v out (drops its rows and columns): the correlations it gave the
+  /// features stay.
+  static void remove_view(State& s, int v);
 
   /// Removes the information of such a measurement again (a revert): the EKF update with −R,
   /// with the given Jacobian H_y (2×size of the feature's block) and innovation ν = z − h(ŷ):
@@ -107,8 +111,10 @@ class StateHelper {
   /// For a linear measurement of a static feature this exactly undoes its update, whatever was
   /// fused since: the measurement's factor involves only the feature, which prediction never
   /// touches. Returns false (state unchanged) if −S is not positive definite or the model fails.
+  /// With `nuisance`, the measurement is z = h(y) + J n + noise(R) (n its block): S, the gain and
+  /// the removal include n, so it also takes out what the measurement told about n.
   static bool remove_feature_measurement(State& s, int feature, const Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y,
-                                         const Vec2& nu, const Mat2& R);
+                                         const Vec2& nu, const Mat2& R, const Nuisance* nuisance = nullptr);
   /// χ² of the measurement against the current estimate: νᵀ (H P_yy Hᵀ + R)⁻¹ ν; NaN if the
   /// model fails.
   static double feature_measurement_chi2(const State& s, int feature, const FeatureModel& model, const Vec2& z,
