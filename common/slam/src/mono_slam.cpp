@@ -143,6 +143,7 @@ FrameStats MonoSlam::process_frame(TimestampNs stamp, const cv::Mat& gray) {
   }
   const auto tm = std::chrono::steady_clock::now();
   manage_map(gray, st);
+  release_views();
   st.map_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tm).count();
   st.features_in_state = state_->feature_count();
   st.coop_applied = coop_since_frame_;
@@ -404,10 +405,56 @@ void MonoSlam::manage_map(const cv::Mat& gray, FrameStats& st) {
 }
 
 bool MonoSlam::revert(int index, const Probation& p) {
-  if (ekf::remove_second_view(*state_, index, p.measurement, p.linearization)) return true;
+  StateHelper::Nuisance view;
+  if (ekf::remove_second_view(*state_, index, p.measurement, p.linearization, probation_view(p, view))) return true;
   // Ill-conditioned removal: back to the feature as it was before the update (in its
   // parametrisation then, if it has been converted since), uncorrelated.
   return StateHelper::reset_feature(*state_, index, p.param_before, p.y_before, p.P_before) >= 0;
+}
+
+const StateHelper::Nuisance* MonoSlam::probation_view(const Probation& p, StateHelper::Nuisance& out) const {
+  if (p.view_key == 0 || !state_) return nullptr;
+  const int v = state_->find_view(p.view_key);
+  if (v < 0) return nullptr;
+  out.offset = state_->views()[static_cast<std::size_t>(v)].offset;
+  out.J = p.measurement.J_pose;
+  return &out;
+}
+
+std::uint64_t MonoSlam::view_block(const SecondView& view) {
+  if (!state_ || !view.pose.cov.allFinite() || !geometry::is_valid_covariance(view.pose.cov) ||
+      !view.pose.T_w_c.is_finite()) {
+    return 0;
+  }
+  const auto name = std::make_pair(view.agent_id, view.seq);
+  if (const auto it = views_.find(name); it != views_.end()) {
+    const geometry::SE3 d = it->second.T_w_c.inverse() * view.pose.T_w_c;
+    const bool same = d.translation().norm() < 1e-9 && d.quaternion().vec().norm() < 1e-9;
+    if (same && state_->find_view(it->second.key) >= 0) return it->second.key;
+    views_.erase(it);  // another pose under the same name: a new view (the old block stays while referred to)
+  }
+  const std::uint64_t key = next_view_key_++;
+  if (StateHelper::add_view(*state_, key, view.pose.cov) < 0) return 0;
+  views_[name] = ViewEntry{key, view.pose.T_w_c};
+  return key;
+}
+
+void MonoSlam::release_views() {
+  if (!state_ || state_->view_count() == 0) return;
+  std::vector<std::uint64_t> used;
+  for (const auto& [id, p] : probation_)
+    if (p.view_key != 0) used.push_back(p.view_key);
+  for (int v = state_->view_count() - 1; v >= 0; --v) {
+    const std::uint64_t key = state_->views()[static_cast<std::size_t>(v)].key;
+    if (std::find(used.begin(), used.end(), key) != used.end()) continue;
+    StateHelper::remove_view(*state_, v);
+    for (auto it = views_.begin(); it != views_.end(); ++it) {
+      if (it->second.key == key) {
+        views_.erase(it);
+        break;
+      }
+    }
+  }
 }
 
 void MonoSlam::remove_feature(int index, FrameStats& st) {
@@ -521,7 +568,8 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
   }
 }
 
-bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, int view_nuisance, CoopStats& cs) {
+bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, std::uint64_t view_key,
+                           CoopStats& cs) {
   if (match.status != MatchStatus::kInitialized) {
     ++cs.not_initialized;
     return false;
@@ -573,50 +621,54 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
   }
   // With probation on, an update whose fused linearisation cannot be kept (to test and take it
   // back later) is not applied at all: nothing is fused unguarded.
-  // The view's pose error is the nuisance block (apply_cooperative): this match's pixel noise
-  // is its own, the pose error is shared with the view's other matches. Probation keeps the
-  // marginal R (its test and revert see the feature alone).
+  // The view's pose error is a block of the state (apply_cooperative): this match's pixel noise
+  // is its own, the pose error is shared with the view's other matches. Its probation keeps the
+  // block (test and revert are joint on [feature; view]) until the view has none left.
   ekf::SecondViewLinearization lin;
   const bool probation = options_.coop_probation_frames > 0;
-  StateHelper::Nuisance pose_error{view_nuisance, m.J_pose};
+  const int v = view_key != 0 ? state_->find_view(view_key) : -1;
+  StateHelper::Nuisance pose_error{v >= 0 ? state_->views()[static_cast<std::size_t>(v)].offset : -1, m.J_pose};
   const auto r = StateHelper::iterated_feature_update(
-      *state_, idx, ekf::second_view_model(*state_, idx, m), m.z, view_nuisance >= 0 ? m.R_pixel : m.R,
-      options_.coop_iterations, options_.coop_gate_chi2,
+      *state_, idx, ekf::second_view_model(*state_, idx, m), m.z, v >= 0 ? m.R_pixel : m.R, options_.coop_iterations,
+      options_.coop_gate_chi2,
       [&](const Eigen::VectorXd& y_lin) {
         return !probation || ekf::linearize_second_view(*state_, idx, m, y_lin, lin);
       },
-      view_nuisance >= 0 ? &pose_error : nullptr);
+      v >= 0 ? &pose_error : nullptr);
   if (!r.applied) {
     ++(r.gated_out ? cs.gated : cs.rejected);
     return false;
   }
   ++cs.applied;
   ++coop_fused_[match.feature_id];
-  if (probation) probation_[match.feature_id] = Probation{m, lin, param_before, y_before, P_before, 0, 0};
+  if (probation) {
+    probation_[match.feature_id] =
+        Probation{m, lin, param_before, y_before, P_before, 0, 0, v >= 0 ? view_key : std::uint64_t{0}};
+  }
   pending_.coop_applied.push_back({match.feature_id, frame_, ++coop_event_seq_});
   return true;
 }
 
 CoopStats MonoSlam::apply_cooperative(const LandmarkUpdate& update) {
   CoopStats cs;
-  // The matches of one view share its pose error: they are fused through a nuisance block for
-  // it (StateHelper::add_nuisance), view by view, which equals fusing them jointly.
+  // The matches of one view share its pose error: they are fused through a block of the state
+  // for it (StateHelper::add_view), which equals fusing them jointly; the block stays while any
+  // of its matches is on probation (release_views).
   std::vector<std::vector<const LandmarkMatch*>> by_view(update.views.size());
   for (const auto& match : update.matches) {
     if (match.view_index >= 0 && match.view_index < static_cast<int>(by_view.size()))
       by_view[static_cast<std::size_t>(match.view_index)].push_back(&match);
     else
-      apply_match(match, update, -1, cs);  // counted as rejected there
+      apply_match(match, update, 0, cs);  // counted as rejected there
   }
   for (std::size_t v = 0; v < by_view.size(); ++v) {
     if (by_view[v].empty()) continue;
-    const Mat6& pose_cov = update.views[v].pose.cov;
-    const bool shared =
-        state_ && by_view[v].size() > 1 && pose_cov.allFinite() && geometry::is_valid_covariance(pose_cov);
-    const int nuisance = shared ? StateHelper::add_nuisance(*state_, pose_cov) : -1;
-    for (const LandmarkMatch* match : by_view[v]) apply_match(*match, update, nuisance, cs);
-    if (nuisance >= 0) StateHelper::remove_nuisance(*state_, nuisance, 6);
+    const bool any = std::any_of(by_view[v].begin(), by_view[v].end(),
+                                 [](const LandmarkMatch* m) { return m->status == MatchStatus::kInitialized; });
+    const std::uint64_t key = any ? view_block(update.views[v]) : 0;
+    for (const LandmarkMatch* match : by_view[v]) apply_match(*match, update, key, cs);
   }
+  release_views();
   coop_since_frame_ += cs.applied;
   counters_.coop.applied += cs.applied;
   counters_.coop.ignored_deleted += cs.ignored_deleted;
@@ -640,8 +692,10 @@ void MonoSlam::check_probation(FrameStats& st) {
     if (!tf.inlier) ++p.misses;
     const int idx = state_->find(tf.id);
     double teeth = std::numeric_limits<double>::infinity();
-    const double chi2 =
-        idx >= 0 ? ekf::second_view_delayed_chi2(*state_, idx, p.measurement, p.linearization, &teeth) : 0.0;
+    StateHelper::Nuisance view;
+    const double chi2 = idx >= 0 ? ekf::second_view_delayed_chi2(*state_, idx, p.measurement, p.linearization, &teeth,
+                                                                 probation_view(p, view))
+                                 : 0.0;
     const bool disagrees = p.misses >= options_.coop_probation_misses && 3 * p.misses > p.searched;
     if (chi2 > options_.coop_probation_chi2 || disagrees) {
       failed.push_back(tf.id);

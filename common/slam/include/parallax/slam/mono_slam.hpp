@@ -26,11 +26,13 @@
 /// The filter keeps no evaluation bookkeeping: observers (LandmarkLedger) read events() and
 /// the state after each frame.
 #include <chrono>
+#include <map>
 #include <memory>
 #include <optional>
 #include <random>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -186,6 +188,15 @@ class MonoSlam {
     Eigen::MatrixXd P_before;
     int searched = 0;  ///< frames since the update in which the feature was searched
     int misses = 0;    ///< … in which it was not an inlier
+    /// The view block (ekf::ViewBlock key) the update was fused through, with R_pixel and
+    /// measurement.J_pose; its test and revert are joint on [feature; view]. 0: none (R).
+    std::uint64_t view_key = 0;
+  };
+  /// A second view's pose-error block in the state: the view's nominal pose (a view sent
+  /// again with another pose is another view).
+  struct ViewEntry {
+    std::uint64_t key = 0;
+    geometry::SE3 T_w_c;
   };
   void initialize(const cv::Mat& gray);
   void search(const cv::Mat& gray, std::vector<Candidate>& cands, FrameStats& st);
@@ -199,10 +210,17 @@ class MonoSlam {
   bool project_current(int feature, Vec2& uv) const;
   bool predicted_patch(const Track& t, int feature, const Vec2& uv_pred, cv::Mat& out) const;
   int add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv);
-  /// `view_nuisance`: offset of the match's view's pose-error block in the state, or -1.
-  bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, int view_nuisance, CoopStats& cs);
+  /// `view_key`: the key of the match's view's pose-error block in the state, or 0.
+  bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, std::uint64_t view_key, CoopStats& cs);
   /// Takes a probation's update back (see apply_cooperative); false if neither way works.
   bool revert(int index, const Probation& p);
+  /// The key of the view's block in the state, added with prior N(0, Σ_pose) if not there; 0
+  /// if the view's covariance is not valid.
+  std::uint64_t view_block(const SecondView& view);
+  /// The probation's view block as a nuisance (into `out`), or nullptr if it has none.
+  const ekf::StateHelper::Nuisance* probation_view(const Probation& p, ekf::StateHelper::Nuisance& out) const;
+  /// Marginalises out the view blocks no probation refers to any more.
+  void release_views();
 
   geometry::Camera camera_;
   EkfOptions options_;
@@ -211,8 +229,10 @@ class MonoSlam {
   std::unique_ptr<State> state_;
   std::unordered_map<FeatureId, Track> tracks_;
   std::unordered_map<FeatureId, Probation> probation_;
-  std::unordered_map<FeatureId, int> reverts_;     ///< failed probations per feature
-  std::unordered_map<FeatureId, int> coop_fused_;  ///< cooperative updates in the state per feature
+  std::unordered_map<FeatureId, int> reverts_;                  ///< failed probations per feature
+  std::unordered_map<FeatureId, int> coop_fused_;               ///< cooperative updates in the state per feature
+  std::map<std::pair<AgentId, KeyframeSeq>, ViewEntry> views_;  ///< the view blocks in the state
+  std::uint64_t next_view_key_ = 1;
   std::vector<TrackedFeature> tracked_;
   SlamEvents events_, pending_;
   SlamCounters counters_;
