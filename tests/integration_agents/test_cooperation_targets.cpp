@@ -206,12 +206,7 @@ TEST(Cooperation, TwoRobotsNeverWorse) {
   expect_consistent(run);
 }
 
-// NOT met yet (docs/results.md, "Cooperation"): robot-2's landmarks converge to ~3.6 mm on
-// their own, and its cooperative twin ends 0.2 mm worse (1.06×); robot-3's trajectory error
-// is 50 vs 48 mm (1.05×). The updates of one human keyframe share its pose error, which the
-// robot counts once per feature (each update's R carries it, their correlation is ignored):
-// a small bias on features the robot would have got right alone.
-TEST(Cooperation, DISABLED_FourRobotsNeverWorse) {
+TEST(Cooperation, FourRobotsNeverWorse) {
   const auto run = shared_run("four_robots.pbtxt", "four_robots", domain(3));
   expect_never_worse(run, 4);
 }
@@ -220,10 +215,7 @@ TEST(Cooperation, FourRobotsPrecise) {
   expect_precision(shared_run("four_robots.pbtxt", "four_robots", domain(3)));
 }
 
-// NOT met yet (docs/results.md, "Cooperation"): robot-3's mean position NEES is 44.8 with
-// cooperation vs 42.5 solo (1.054×; both far outside [0.216, 9.35]); the cause is that of
-// DISABLED_FourRobotsNeverWorse: one human keyframe's pose error counted once per feature.
-TEST(Cooperation, DISABLED_FourRobotsConsistent) {
+TEST(Cooperation, FourRobotsConsistent) {
   expect_consistent(shared_run("four_robots.pbtxt", "four_robots", domain(3)));
 }
 
