@@ -113,9 +113,13 @@ void kalman(Eigen::VectorXd& x, Eigen::MatrixXd& P, const Eigen::MatrixXd& H, co
   P = (0.5 * (P + P.transpose())).eval();
 }
 
-Mat6 view_prior(std::mt19937& rng) { return random_spd(6, rng, 1e-2); }
+Mat6 view_prior(std::mt19937& rng) {
+  return random_spd(6, rng, 1e-2);
+}
 
-double max_abs(const Eigen::MatrixXd& A) { return A.cwiseAbs().maxCoeff(); }
+double max_abs(const Eigen::MatrixXd& A) {
+  return A.cwiseAbs().maxCoeff();
+}
 
 TEST(ViewBlock, SequentialThroughTheBlockEqualsOneStackedUpdateWithTheFullR) {
   std::mt19937 rng(11);
@@ -220,8 +224,8 @@ TEST(ViewBlock, WithoutTheBlockTheRemovalCannotTakeOutWhatItToldTheOthers) {
   StateHelper::remove_view(marginal, v);
   const auto& m = ms[1];
   const Mat2 R = kSigma * kSigma * Mat2::Identity() + m.J * Sigma * m.J.transpose();
-  ASSERT_TRUE(StateHelper::remove_feature_measurement(
-      marginal, m.feature, m.A, m.z - m.c - m.A * marginal.feature_mean(m.feature), R));
+  ASSERT_TRUE(StateHelper::remove_feature_measurement(marginal, m.feature, m.A,
+                                                      m.z - m.c - m.A * marginal.feature_mean(m.feature), R));
   ASSERT_TRUE(remove(all, v, m));
   StateHelper::remove_view(all, v);
   EXPECT_GT(max_abs(all.feature_covariance(0) - marginal.feature_covariance(0)), 1e-6);
