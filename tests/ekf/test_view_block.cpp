@@ -12,6 +12,7 @@
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 
+#include "parallax/ekf/second_view.hpp"
 #include "parallax/ekf/state_helper.hpp"
 #include "parallax/geometry/so3.hpp"
 
@@ -208,6 +209,63 @@ TEST(ViewBlock, RemovingOneOfKEqualsFusingTheOthers) {
     EXPECT_LT(max_abs(all.covariance() - others.covariance()), 1e-9) << removed;
     EXPECT_LT(max_abs(all.view_covariance(v) - others.view_covariance(w)), 1e-9) << removed;
   }
+}
+
+// The probation's delayed test and revert (second_view.hpp) on the joint [y; n]: the test is
+// the χ² of z against the state as if the measurement had never been fused (its prediction
+// c + A y + J n, covariance [A J] P [A J]ᵀ + σ²I), and the revert gives that state.
+TEST(ViewBlock, DelayedTestAndRevertOfAProbationAreThoseWithoutTheMeasurement) {
+  std::mt19937 rng(41);
+  const State s0 = make_state(rng);
+  auto ms = make_measurements(s0, rng);
+  const Mat6 Sigma = view_prior(rng);
+  const int removed = 1;
+  // a wrong match: off by a few pixels
+  ms[removed].z += Vec2(4.0, -3.0);
+  State all = s0;
+  const int v = StateHelper::add_view(all, 9, Sigma);
+  for (const auto& m : ms) fuse(all, v, m);
+  State others = s0;
+  StateHelper::add_view(others, 9, Sigma);
+  for (int i = 0; i < static_cast<int>(ms.size()); ++i)
+    if (i != removed) fuse(others, 0, ms[static_cast<std::size_t>(i)]);
+
+  const LinearMeasurement& lm = ms[removed];
+  SecondViewMeasurement m;
+  m.z = lm.z;
+  m.R_pixel = kSigma * kSigma * Mat2::Identity();
+  m.J_pose = lm.J;
+  m.R = m.R_pixel + lm.J * Sigma * lm.J.transpose();
+  SecondViewLinearization lin;
+  lin.param = all.features()[lm.feature].param;
+  lin.y_lin = s0.feature_mean(lm.feature);
+  lin.H_y = lm.A;
+  lin.h_lin = lm.c + lm.A * lin.y_lin;
+  const StateHelper::Nuisance view{all.views()[v].offset, lm.J};
+
+  // ground truth: the prediction of z by the state without it
+  const auto& f = others.features()[lm.feature];
+  const int k = f.size();
+  const int no = others.views()[0].offset;
+  Eigen::MatrixXd Pa(k + 6, k + 6);
+  Pa.topLeftCorner(k, k) = others.covariance().block(f.offset, f.offset, k, k);
+  Pa.topRightCorner(k, 6) = others.covariance().block(f.offset, no, k, 6);
+  Pa.bottomLeftCorner(6, k) = others.covariance().block(no, f.offset, 6, k);
+  Pa.bottomRightCorner(6, 6) = others.covariance().block(no, no, 6, 6);
+  Eigen::MatrixXd Ha(2, k + 6);
+  Ha << lm.A, lm.J;
+  const Vec2 nu = lm.z - lm.c - lm.A * others.feature_mean(lm.feature) - lm.J * others.mean().segment<6>(no);
+  const Mat2 S = Ha * Pa * Ha.transpose() + m.R_pixel;
+  const double chi2_ref = nu.dot(S.ldlt().solve(nu));
+  ASSERT_GT(chi2_ref, 1.0) << "the wrong match is seen";
+  const double chi2 = second_view_delayed_chi2(all, lm.feature, m, lin, nullptr, &view);
+  EXPECT_NEAR(chi2, chi2_ref, 1e-9 * chi2_ref);
+  // without the view block (the marginal test, R) the χ² is another one
+  EXPECT_GT(std::abs(second_view_delayed_chi2(all, lm.feature, m, lin) - chi2_ref), 1e-3 * chi2_ref);
+
+  ASSERT_TRUE(remove_second_view(all, lm.feature, m, lin, &view));
+  EXPECT_LT(max_abs(all.mean() - others.mean()), 1e-9);
+  EXPECT_LT(max_abs(all.covariance() - others.covariance()), 1e-9);
 }
 
 TEST(ViewBlock, WithoutTheBlockTheRemovalCannotTakeOutWhatItToldTheOthers) {
