@@ -131,6 +131,7 @@ inline LandmarkUpdate make_landmark_update(std::uint64_t seed, int n_matches, Ag
     sv.stamp = 1'700'000'000'500'000'000LL + v;
     sv.intrinsics = random_intrinsics(rng);
     sv.pose = random_pose(rng);
+    sv.reported = random_pose(rng);
     up.views.push_back(sv);
   }
   for (int i = 0; i < n_matches; ++i) {

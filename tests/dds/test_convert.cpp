@@ -143,6 +143,8 @@ TEST(Convert, LandmarkUpdateRoundTripIsBitExact) {
     EXPECT_EQ(r.views[i].stamp, up.views[i].stamp);
     expect_same_intrinsics(r.views[i].intrinsics, up.views[i].intrinsics);
     expect_same_pose(r.views[i].pose, up.views[i].pose);
+    ASSERT_TRUE(r.views[i].reported.has_value());
+    expect_same_pose(*r.views[i].reported, *up.views[i].reported);
   }
   ASSERT_EQ(r.matches.size(), up.matches.size());
   for (std::size_t i = 0; i < up.matches.size(); ++i) {
@@ -443,6 +445,36 @@ TEST_F(MalformedLandmarkUpdate, NaNInTriangulatedPoint) {
 TEST_F(MalformedLandmarkUpdate, NaNInViewPose) {
   msg->views._buffer[1].pose.position[0] = kNaN;
   EXPECT_THAT(rejection(*msg), HasSubstr("views[1].pose.position[0] is not finite"));
+}
+
+TEST_F(MalformedLandmarkUpdate, NaNInReportedViewPose) {
+  msg->reported_poses._buffer[1].cov[7] = kNaN;
+  EXPECT_THAT(rejection(*msg), HasSubstr("reported_poses[1].cov[7] is not finite"));
+}
+
+TEST_F(MalformedLandmarkUpdate, ReportedPosesNotOnePerView) {
+  ASSERT_EQ(msg->reported_poses._length, 2u);
+  msg->reported_poses._length = 1;
+  EXPECT_THAT(rejection(*msg), HasSubstr("reported_poses: 1 entries for 2 views"));
+}
+
+// An older writer (no reported_poses): read, the views without a report (= as aligned).
+TEST(Convert, LandmarkUpdateWithoutReportedPosesIsRead) {
+  auto up = test::make_landmark_update(8, 20);
+  for (auto& v : up.views) v.reported.reset();
+  const auto msg = to_msg(up);
+  EXPECT_EQ(msg->reported_poses._length, 0u);
+  const auto back = from_msg(*msg);
+  ASSERT_TRUE(back.ok()) << back.reason();
+  ASSERT_EQ(back.value().views.size(), up.views.size());
+  for (const auto& v : back.value().views) EXPECT_FALSE(v.reported.has_value());
+  // one view with a report: all are sent, the others as their own pose
+  up.views[1].reported = up.views[0].pose;
+  const auto one = from_msg(*to_msg(up));
+  ASSERT_TRUE(one.ok()) << one.reason();
+  ASSERT_TRUE(one.value().views[0].reported.has_value());
+  expect_same_pose(*one.value().views[0].reported, up.views[0].pose);
+  expect_same_pose(*one.value().views[1].reported, up.views[0].pose);
 }
 
 TEST_F(MalformedLandmarkUpdate, InvalidStatus) {

@@ -218,6 +218,10 @@ LandmarkUpdate InitializerService::process(const RobotKeyframe& kf, TimestampNs 
     coop::CoopDiagnostics local;
     coop::CoopDiagnostics& diag = diagnostics ? *diagnostics : local;
     update = coop::initialize(kf, views, images, options_.coop, &diag);
+    // The human's own report (a kept alignment replaced views[v].pose above): the robot's
+    // prior on the view's pose error, independent of its own features.
+    for (std::size_t v = 0; v < candidates.size() && v < update.views.size(); ++v)
+      update.views[v].reported = candidates[v].kf->pose;
     if (options_.corruption.fraction > 0) {
       const auto ids = coop::corrupt_matches(update, kf, diag, options_.corruption);
       counters_.corrupted += static_cast<long long>(ids.size());

@@ -294,7 +294,7 @@ std::vector<PreparedView> prepare_views(const RobotKeyframe& robot, const geomet
   for (std::size_t v = 0; v < views.size(); ++v) {
     const HumanKeyframe& h = views[v];
     update.stamp = std::max(update.stamp, h.stamp);
-    update.views.push_back(SecondView{h.human_id, h.seq, h.stamp, h.intrinsics, h.pose});
+    update.views.push_back(SecondView{h.human_id, h.seq, h.stamp, h.intrinsics, h.pose, h.pose});  // reported: its own
     if (h.image.empty() || h.image.type() != CV_8UC1 || h.image.cols != h.intrinsics.width ||
         h.image.rows != h.intrinsics.height) {
       throw std::invalid_argument("human keyframe " + std::to_string(v) + ": image must be CV_8UC1 of " +

@@ -624,6 +624,13 @@ Owned<parallax_LandmarkUpdate> to_msg(const LandmarkUpdate& u) {
   for (std::size_t i = 0; i < u.views.size(); ++i) put_view(u.views[i], v[i]);
   auto* a = alloc_seq(m.matches, u.matches.size());
   for (std::size_t i = 0; i < u.matches.size(); ++i) put_match(u.matches[i], a[i]);
+  // All or none: a view without one reports its own pose.
+  const bool any_reported =
+      std::any_of(u.views.begin(), u.views.end(), [](const SecondView& sv) { return sv.reported.has_value(); });
+  auto* rp = alloc_seq(m.reported_poses, any_reported ? u.views.size() : 0);
+  if (any_reported) {
+    for (std::size_t i = 0; i < u.views.size(); ++i) put_pose(u.views[i].reported.value_or(u.views[i].pose), rp[i]);
+  }
   return out;
 }
 
@@ -638,6 +645,14 @@ Decoded<LandmarkUpdate> from_msg(const parallax_LandmarkUpdate& m) {
     u.views.reserve(m.views._length);
     const Where views = root("views");
     for (uint32_t i = 0; i < m.views._length; ++i) u.views.push_back(get_view(m.views._buffer[i], views.at(i)));
+    // reported_poses: absent (an older writer) = reported as aligned, i.e. no `reported`.
+    const Where reported = root("reported_poses");
+    check_seq(m.reported_poses, reported, kMaxViews);
+    if (m.reported_poses._length != 0 && m.reported_poses._length != m.views._length)
+      reject(reported.str() + ": " + std::to_string(m.reported_poses._length) + " entries for " +
+             std::to_string(m.views._length) + " views (must be 0 or one per view)");
+    for (uint32_t i = 0; i < m.reported_poses._length; ++i)
+      u.views[i].reported = get_pose(m.reported_poses._buffer[i], reported.at(i));
     u.matches.reserve(m.matches._length);
     const Where matches = root("matches");
     for (uint32_t i = 0; i < m.matches._length; ++i)

@@ -102,7 +102,10 @@ struct SecondView {
   KeyframeSeq seq = 0;
   TimestampNs stamp = 0;
   geometry::CameraIntrinsics intrinsics;
-  PoseWithCovariance pose;
+  PoseWithCovariance pose;  ///< the pose the matches were made with (the initializer's aligned pose)
+  /// The pose as the view's owner reported it, independent of the robot's features; absent
+  /// (an older writer) means the same as `pose`.
+  std::optional<PoseWithCovariance> reported;
 };
 
 struct LandmarkMatch {
