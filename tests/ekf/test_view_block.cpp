@@ -7,6 +7,7 @@
 //      robot measurement), including n and the other features;
 //  (c) the other state operations (add, remove, convert, predict) keep the view block's rows
 //      right and give the camera and features what they give without it.
+#include <cmath>
 #include <random>
 
 #include <Eigen/Cholesky>
@@ -165,6 +166,96 @@ TEST(ViewBlock, SequentialThroughTheBlockEqualsOneStackedUpdateWithTheFullR) {
   EXPECT_EQ(s.view_count(), 0);
   EXPECT_LT(max_abs(s.mean() - x_ref), 1e-9);
   EXPECT_LT(max_abs(s.covariance() - P_ref), 1e-9);
+}
+
+// A block with a non-zero prior mean n ~ N(n0, Σ) (the view's reported pose relative to the
+// pose its measurements are linearised at): the same dense formulas with n0 as the prior mean
+// of the augmented state, and, n marginalised, the data z − c − J n0 with R = σ²I + J Σ Jᵀ; the
+// probation's delayed test and revert keep the prior mean (= the state fused without it).
+TEST(ViewBlock, ANonZeroPriorMeanEntersAsThePredictionsOffset) {
+  std::mt19937 rng(17);
+  State s = make_state(rng);
+  const auto ms = make_measurements(s, rng);
+  const Mat6 Sigma = view_prior(rng);
+  Vec6 n0;
+  n0 << 0.05, -0.03, 0.02, 0.01, -0.02, 0.015;
+  const int n = s.dim();
+  const int rows = 2 * static_cast<int>(ms.size());
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(rows, n);
+  Eigen::MatrixXd Jst(rows, 6);
+  Eigen::VectorXd zc(rows);
+  for (std::size_t i = 0; i < ms.size(); ++i) {
+    const auto& f = s.features()[ms[i].feature];
+    H.block(2 * i, f.offset, 2, f.size()) = ms[i].A;
+    Jst.middleRows(2 * i, 2) = ms[i].J;
+    zc.segment(2 * i, 2) = ms[i].z - ms[i].c;
+  }
+  // ground truth 1: the augmented state [x; n] with the prior mean n0
+  Eigen::VectorXd xa(n + 6);
+  xa << s.mean(), n0;
+  Eigen::MatrixXd Pa = Eigen::MatrixXd::Zero(n + 6, n + 6);
+  Pa.topLeftCorner(n, n) = s.covariance();
+  Pa.bottomRightCorner(6, 6) = Sigma;
+  Eigen::MatrixXd Ha(rows, n + 6);
+  Ha << H, Jst;
+  kalman(xa, Pa, Ha, zc, kSigma * kSigma * Eigen::MatrixXd::Identity(rows, rows));
+  // ground truth 2: n marginalised, the data shifted by its prior mean's share J n0
+  Eigen::VectorXd x_ref = s.mean();
+  Eigen::MatrixXd P_ref = s.covariance();
+  kalman(x_ref, P_ref, H, zc - Jst * n0,
+         kSigma * kSigma * Eigen::MatrixXd::Identity(rows, rows) + Jst * Sigma * Jst.transpose());
+  // and it matters: without n0 the features end elsewhere
+  Eigen::VectorXd x_zero = s.mean();
+  Eigen::MatrixXd P_zero = s.covariance();
+  kalman(x_zero, P_zero, H, zc,
+         kSigma * kSigma * Eigen::MatrixXd::Identity(rows, rows) + Jst * Sigma * Jst.transpose());
+  ASSERT_GT(max_abs(x_zero - x_ref), 1e-3);
+
+  const State s0 = s;
+  EXPECT_EQ(StateHelper::add_view(s, 5, Vec6::Constant(std::nan("")), Sigma), -1) << "a finite mean only";
+  const int v = StateHelper::add_view(s, 5, n0, Sigma);
+  ASSERT_EQ(v, 0);
+  EXPECT_LT(max_abs(s.view_mean(v) - n0), 1e-15);
+  for (const auto& m : ms) fuse(s, v, m);
+  EXPECT_LT(max_abs(s.mean() - xa), 1e-9);
+  EXPECT_LT(max_abs(s.covariance() - Pa), 1e-9);
+
+  // the delayed test and revert of one of them, against the state fused without it
+  const int removed = 2;  // the XYZ feature
+  State others = s0;
+  StateHelper::add_view(others, 5, n0, Sigma);
+  for (int i = 0; i < static_cast<int>(ms.size()); ++i)
+    if (i != removed) fuse(others, 0, ms[static_cast<std::size_t>(i)]);
+  const LinearMeasurement& lm = ms[removed];
+  SecondViewMeasurement m;
+  m.z = lm.z;
+  m.R_pixel = kSigma * kSigma * Mat2::Identity();
+  m.J_pose = lm.J;
+  m.R = m.R_pixel + lm.J * Sigma * lm.J.transpose();
+  SecondViewLinearization lin;
+  lin.param = s.features()[lm.feature].param;
+  lin.y_lin = s0.feature_mean(lm.feature);
+  lin.H_y = lm.A;
+  lin.h_lin = lm.c + lm.A * lin.y_lin;
+  lin.J_p = lm.A;
+  lin.p_lin = lin.y_lin;
+  const StateHelper::Nuisance view{s.views()[v].offset, lm.J};
+  const auto& f = others.features()[lm.feature];
+  const int k = f.size();
+  const int no = others.views()[0].offset;
+  Eigen::MatrixXd Pj(k + 6, k + 6);
+  Pj.topLeftCorner(k, k) = others.covariance().block(f.offset, f.offset, k, k);
+  Pj.topRightCorner(k, 6) = others.covariance().block(f.offset, no, k, 6);
+  Pj.bottomLeftCorner(6, k) = others.covariance().block(no, f.offset, 6, k);
+  Pj.bottomRightCorner(6, 6) = others.covariance().block(no, no, 6, 6);
+  Eigen::MatrixXd Hj(2, k + 6);
+  Hj << lm.A, lm.J;
+  const Vec2 nu = lm.z - lm.c - lm.A * others.feature_mean(lm.feature) - lm.J * others.mean().segment<6>(no);
+  const double chi2_ref = nu.dot((Hj * Pj * Hj.transpose() + m.R_pixel).ldlt().solve(nu));
+  EXPECT_NEAR(second_view_delayed_chi2(s, lm.feature, m, lin, nullptr, &view), chi2_ref, 1e-9 * (1.0 + chi2_ref));
+  ASSERT_TRUE(remove_second_view(s, lm.feature, m, lin, &view));
+  EXPECT_LT(max_abs(s.mean() - others.mean()), 1e-9);
+  EXPECT_LT(max_abs(s.covariance() - others.covariance()), 1e-9);
 }
 
 // z0 = H_c [r; q] + H_f y + e of a feature by the robot, linear: its residual at the estimate.

@@ -302,11 +302,15 @@ StateHelper::IteratedResult StateHelper::iterated_feature_update(
 }
 
 int StateHelper::add_view(State& s, std::uint64_t key, const Mat6& P_nn) {
-  if (s.find_view(key) >= 0 || !P_nn.allFinite()) return -1;
+  return add_view(s, key, Vec6::Zero(), P_nn);
+}
+
+int StateHelper::add_view(State& s, std::uint64_t key, const Vec6& n0, const Mat6& P_nn) {
+  if (s.find_view(key) >= 0 || !P_nn.allFinite() || !n0.allFinite()) return -1;
   const int n = s.dim();
   constexpr int m = ViewBlock::kSize;
   s.x_.conservativeResize(n + m);
-  s.x_.tail<m>().setZero();
+  s.x_.tail<m>() = n0;
   s.P_.conservativeResize(n + m, n + m);
   s.P_.rightCols<m>().setZero();
   s.P_.bottomRows<m>().setZero();

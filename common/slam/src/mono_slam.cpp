@@ -12,6 +12,7 @@
 
 #include "parallax/base/log.hpp"
 #include "parallax/ekf/models.hpp"
+#include "parallax/geometry/so3.hpp"
 #include "parallax/vision/corners.hpp"
 #include "parallax/vision/patch.hpp"
 
@@ -433,8 +434,21 @@ std::uint64_t MonoSlam::view_block(const SecondView& view) {
     if (same && state_->find_view(it->second.key) >= 0) return it->second.key;
     views_.erase(it);  // another pose under the same name: a new view (the old block stays while referred to)
   }
+  // Linearised at the pose the matches were made with (T_a, the initializer's alignment to
+  // this robot's features), the view's owner's report T_r (Σ_r) is an independent measurement
+  // of it: n ~ N(T_r ⊖ T_a, Σ_r), δp = c_r − c_a, δθ = log(R_r R_aᵀ). Σ_a (the alignment's
+  // posterior) already holds what this robot's matches say, which are fused through n next.
+  // Without a report (an older initializer): N(0, Σ_a).
+  Vec6 n0 = Vec6::Zero();
+  Mat6 P_nn = view.pose.cov;
+  if (view.reported && view.reported->T_w_c.is_finite() && view.reported->cov.allFinite() &&
+      geometry::is_valid_covariance(view.reported->cov)) {
+    n0.head<3>() = view.reported->T_w_c.translation() - view.pose.T_w_c.translation();
+    n0.tail<3>() = geometry::so3_log(view.reported->T_w_c.rotation() * view.pose.T_w_c.rotation().transpose());
+    P_nn = view.reported->cov;
+  }
   const std::uint64_t key = next_view_key_++;
-  if (StateHelper::add_view(*state_, key, view.pose.cov) < 0) return 0;
+  if (StateHelper::add_view(*state_, key, n0, P_nn) < 0) return 0;
   views_[name] = ViewEntry{key, view.pose.T_w_c};
   return key;
 }

@@ -100,6 +100,9 @@ class StateHelper {
   /// them can be taken back exactly, with what it told about n and, through n, about the others
   /// (remove_feature_measurement with the same Nuisance).
   static int add_view(State& s, std::uint64_t key, const Mat6& P_nn);
+  /// The same with the block's prior n ~ N(n0, P_nn): e.g. the measurements linearised at one
+  /// pose and an independent report of it at n0 from there.
+  static int add_view(State& s, std::uint64_t key, const Vec6& n0, const Mat6& P_nn);
   /// Marginalises view block v out (drops its rows and columns): the correlations it gave the
   /// features stay.
   static void remove_view(State& s, int v);
