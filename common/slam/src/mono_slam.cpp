@@ -422,16 +422,26 @@ const StateHelper::Nuisance* MonoSlam::probation_view(const Probation& p, StateH
   return &out;
 }
 
-std::uint64_t MonoSlam::view_block(const SecondView& view) {
+std::uint64_t MonoSlam::view_block(const SecondView& view, Vec6& offset) {
+  offset.setZero();
   if (!state_ || !view.pose.cov.allFinite() || !geometry::is_valid_covariance(view.pose.cov) ||
       !view.pose.T_w_c.is_finite()) {
     return 0;
   }
+  const bool reported = view.reported && view.reported->T_w_c.is_finite() && view.reported->cov.allFinite() &&
+                        geometry::is_valid_covariance(view.reported->cov);
   const auto name = std::make_pair(view.agent_id, view.seq);
   if (const auto it = views_.find(name); it != views_.end()) {
     const geometry::SE3 d = it->second.T_w_c.inverse() * view.pose.T_w_c;
     const bool same = d.translation().norm() < 1e-9 && d.quaternion().vec().norm() < 1e-9;
     if (same && state_->find_view(it->second.key) >= 0) return it->second.key;
+    // A reported view aligned anew by a later update: the same pose error (one report), its
+    // block linearised at the first alignment T_0: T ⊖ T_a = n + (T_0 ⊖ T_a) to first order.
+    if (reported && it->second.reported && state_->find_view(it->second.key) >= 0) {
+      offset.head<3>() = it->second.T_w_c.translation() - view.pose.T_w_c.translation();
+      offset.tail<3>() = geometry::so3_log(it->second.T_w_c.rotation() * view.pose.T_w_c.rotation().transpose());
+      return it->second.key;
+    }
     views_.erase(it);  // another pose under the same name: a new view (the old block stays while referred to)
   }
   // Linearised at the pose the matches were made with (T_a, the initializer's alignment to
@@ -441,15 +451,14 @@ std::uint64_t MonoSlam::view_block(const SecondView& view) {
   // Without a report (an older initializer): N(0, Σ_a).
   Vec6 n0 = Vec6::Zero();
   Mat6 P_nn = view.pose.cov;
-  if (view.reported && view.reported->T_w_c.is_finite() && view.reported->cov.allFinite() &&
-      geometry::is_valid_covariance(view.reported->cov)) {
+  if (reported) {
     n0.head<3>() = view.reported->T_w_c.translation() - view.pose.T_w_c.translation();
     n0.tail<3>() = geometry::so3_log(view.reported->T_w_c.rotation() * view.pose.T_w_c.rotation().transpose());
     P_nn = view.reported->cov;
   }
   const std::uint64_t key = next_view_key_++;
   if (StateHelper::add_view(*state_, key, n0, P_nn) < 0) return 0;
-  views_[name] = ViewEntry{key, view.pose.T_w_c};
+  views_[name] = ViewEntry{key, view.pose.T_w_c, reported};
   return key;
 }
 
@@ -583,7 +592,7 @@ void MonoSlam::add_features(const cv::Mat& gray, FrameStats& st) {
 }
 
 bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, std::uint64_t view_key,
-                           CoopStats& cs) {
+                           CoopStats& cs, const Vec6& view_offset) {
   if (match.status != MatchStatus::kInitialized) {
     ++cs.not_initialized;
     return false;
@@ -642,6 +651,7 @@ bool MonoSlam::apply_match(const LandmarkMatch& match, const LandmarkUpdate& upd
   const bool probation = options_.coop_probation_frames > 0;
   const int v = view_key != 0 ? state_->find_view(view_key) : -1;
   StateHelper::Nuisance pose_error{v >= 0 ? state_->views()[static_cast<std::size_t>(v)].offset : -1, m.J_pose};
+  if (v >= 0) m.z -= m.J_pose * view_offset;  // z = h(T_a) + J (n + offset): kept so for the test and revert
   const auto r = StateHelper::iterated_feature_update(
       *state_, idx, ekf::second_view_model(*state_, idx, m), m.z, v >= 0 ? m.R_pixel : m.R, options_.coop_iterations,
       options_.coop_gate_chi2,
@@ -679,8 +689,9 @@ CoopStats MonoSlam::apply_cooperative(const LandmarkUpdate& update) {
     if (by_view[v].empty()) continue;
     const bool any = std::any_of(by_view[v].begin(), by_view[v].end(),
                                  [](const LandmarkMatch* m) { return m->status == MatchStatus::kInitialized; });
-    const std::uint64_t key = any ? view_block(update.views[v]) : 0;
-    for (const LandmarkMatch* match : by_view[v]) apply_match(*match, update, key, cs);
+    Vec6 offset = Vec6::Zero();
+    const std::uint64_t key = any ? view_block(update.views[v], offset) : 0;
+    for (const LandmarkMatch* match : by_view[v]) apply_match(*match, update, key, cs, offset);
   }
   release_views();
   coop_since_frame_ += cs.applied;

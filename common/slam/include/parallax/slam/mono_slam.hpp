@@ -192,11 +192,13 @@ class MonoSlam {
     /// measurement.J_pose; its test and revert are joint on [feature; view]. 0: none (R).
     std::uint64_t view_key = 0;
   };
-  /// A second view's pose-error block in the state: the view's nominal pose (a view sent
-  /// again with another pose is another view).
+  /// A second view's pose-error block in the state: the view's nominal pose, the block's
+  /// linearisation point (a view sent again with another pose is another view, unless both
+  /// carry the owner's report: then the same block, see view_block).
   struct ViewEntry {
     std::uint64_t key = 0;
     geometry::SE3 T_w_c;
+    bool reported = false;  ///< the block's prior is the owner's report
   };
   void initialize(const cv::Mat& gray);
   void search(const cv::Mat& gray, std::vector<Candidate>& cands, FrameStats& st);
@@ -211,12 +213,15 @@ class MonoSlam {
   bool predicted_patch(const Track& t, int feature, const Vec2& uv_pred, cv::Mat& out) const;
   int add_inverse_depth_feature(const cv::Mat& gray, const Vec2& uv);
   /// `view_key`: the key of the match's view's pose-error block in the state, or 0.
-  bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, std::uint64_t view_key, CoopStats& cs);
+  bool apply_match(const LandmarkMatch& match, const LandmarkUpdate& update, std::uint64_t view_key, CoopStats& cs,
+                   const Vec6& view_offset = Vec6::Zero());
   /// Takes a probation's update back (see apply_cooperative); false if neither way works.
   bool revert(int index, const Probation& p);
   /// The key of the view's block in the state, added with prior N(0, Σ_pose) if not there; 0
   /// if the view's covariance is not valid.
-  std::uint64_t view_block(const SecondView& view);
+  /// The view's block (0: none); `offset` = T_block ⊖ view.pose, the block's linearisation
+  /// pose from this update's (non-zero when a reported view's block is reused by a later update).
+  std::uint64_t view_block(const SecondView& view, Vec6& offset);
   /// The probation's view block as a nuisance (into `out`), or nullptr if it has none.
   const ekf::StateHelper::Nuisance* probation_view(const Probation& p, ekf::StateHelper::Nuisance& out) const;
   /// Marginalises out the view blocks no probation refers to any more.
