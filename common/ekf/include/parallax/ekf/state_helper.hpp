@@ -77,12 +77,35 @@ class StateHelper {
   };
   using FeatureModel =
       std::function<bool(const Eigen::VectorXd& y, Vec2& h, Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y)>;
+  /// A nuisance block of the state (see add_nuisance) the measurement also depends on,
+  /// linearly: z = h(y) + J n + noise(R).
+  struct Nuisance {
+    int offset = -1;
+    Eigen::Matrix<double, 2, Eigen::Dynamic> J;
+  };
   /// `before_commit` (optional) is called with y_lin after the gate and before the state is
   /// touched; false leaves the state unchanged (a caller that must be able to take the update
-  /// back checks here that it can).
+  /// back checks here that it can). With `nuisance`, S, the gain and the update include its
+  /// block and cross-covariances.
   static IteratedResult iterated_feature_update(
       State& s, int feature, const FeatureModel& model, const Vec2& z, const Mat2& R, int max_iterations,
-      double gate_chi2, const std::function<bool(const Eigen::VectorXd& y_lin)>& before_commit = {});
+      double gate_chi2, const std::function<bool(const Eigen::VectorXd& y_lin)>& before_commit = {},
+      const Nuisance* nuisance = nullptr);
+
+  /// Appends a view block n ~ N(0, P_nn) (6×6), uncorrelated with the state, at the end of
+  /// the state; returns its index in views(), or -1 (unchanged) if the key is taken or P_nn is
+  /// not a finite 6×6 matrix. Measurements that share an error (the pose error of one second
+  /// view) are fused through it one by one (iterated_feature_update with a Nuisance), which
+  /// equals fusing them jointly with their full covariance; while it is in the state each of
+  /// them can be taken back exactly, with what it told about n and, through n, about the others
+  /// (remove_feature_measurement with the same Nuisance).
+  static int add_view(State& s, std::uint64_t key, const Mat6& P_nn);
+  /// The same with the block's prior n ~ N(n0, P_nn): e.g. the measurements linearised at one
+  /// pose and an independent report of it at n0 from there.
+  static int add_view(State& s, std::uint64_t key, const Vec6& n0, const Mat6& P_nn);
+  /// Marginalises view block v out (drops its rows and columns): the correlations it gave the
+  /// features stay.
+  static void remove_view(State& s, int v);
 
   /// Removes the information of such a measurement again (a revert): the EKF update with −R,
   /// with the given Jacobian H_y (2×size of the feature's block) and innovation ν = z − h(ŷ):
@@ -91,8 +114,10 @@ class StateHelper {
   /// For a linear measurement of a static feature this exactly undoes its update, whatever was
   /// fused since: the measurement's factor involves only the feature, which prediction never
   /// touches. Returns false (state unchanged) if −S is not positive definite or the model fails.
+  /// With `nuisance`, the measurement is z = h(y) + J n + noise(R) (n its block): S, the gain and
+  /// the removal include n, so it also takes out what the measurement told about n.
   static bool remove_feature_measurement(State& s, int feature, const Eigen::Matrix<double, 2, Eigen::Dynamic>& H_y,
-                                         const Vec2& nu, const Mat2& R);
+                                         const Vec2& nu, const Mat2& R, const Nuisance* nuisance = nullptr);
   /// χ² of the measurement against the current estimate: νᵀ (H P_yy Hᵀ + R)⁻¹ ν; NaN if the
   /// model fails.
   static double feature_measurement_chi2(const State& s, int feature, const FeatureModel& model, const Vec2& z,
