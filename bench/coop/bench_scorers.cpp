@@ -60,6 +60,10 @@ std::vector<Config> configs() {
       "patch_ncc+lk", [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc, o.lk.enabled = true; },
       brief + patches, "BRIEF + patches");
   add(
+      "patch_ncc+lk+ray",
+      [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc, o.lk.enabled = o.ncc.ray_surface = true; },
+      brief + patches, "BRIEF + patches");
+  add(
       "patch_ncc+lk+back",
       [](coop::CoopOptions& o) { o.scorer = coop::ScorerKind::kPatchNcc, o.lk.enabled = o.back_match = true; },
       brief + patches, "+ robot image");

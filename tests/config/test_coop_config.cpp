@@ -32,6 +32,7 @@ void expect_same(const coop::CoopOptions& a, const coop::CoopOptions& b) {
   EXPECT_EQ(a.align_features, b.align_features);
   EXPECT_EQ(a.align_min_matches, b.align_min_matches);
   EXPECT_DOUBLE_EQ(a.half_scale_below, b.half_scale_below);
+  EXPECT_EQ(a.ncc.ray_surface, b.ncc.ray_surface);
   EXPECT_EQ(a.threads, b.threads);
 }
 
@@ -51,6 +52,7 @@ TEST(CoopConfig, TextRoundTrips) {
   o.align_features = 7;
   o.align_min_matches = 5;
   o.half_scale_below = 0.0;
+  o.ncc.ray_surface = true;
   o.threads = 3;
   expect_same(parse_coop_config(coop_config_text(o), "round_trip.pbtxt"), o);
 }

@@ -1,6 +1,8 @@
 // Precision and recall on office.pbtxt (5 seeds × 2 keyframe pairs) with ground truth from
 // the exact depth maps, and the comparison with what a user would otherwise do: OpenCV ORB on
 // both images, brute-force Hamming matching (cross-check), and an epipolar-distance check.
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -12,6 +14,8 @@
 #include "sim_pair.hpp"
 
 #include "parallax/config/scenario.hpp"
+#include "parallax/coop/local_map.hpp"
+#include "parallax/coop/patch_warp.hpp"
 #include "parallax/geometry/so3.hpp"
 
 using namespace parallax;
@@ -448,4 +452,120 @@ TEST(AccuracyOffice, WorkersGiveTheUpdateOfOneThread) {
     EXPECT_EQ(d1.total_candidates, d4.total_candidates);
     EXPECT_GT(initialized, 30) << (reported ? "reported pose" : "true pose");
   }
+}
+
+// Where the office features are lost, by the scale at which the human sees them (√|det A| of
+// the true local map, from the robot's exact depth map) and by status, with the patch warped by
+// the axis-facing map only and with the ray-facing one too (PatchNccOptions::ray_surface). The
+// premise, at the true pixel and the true depth: the better of the two warped templates reaches
+// the scorer's threshold (ZNCC ≥ ncc.min_ncc) for more features than the axis-facing one alone.
+TEST(AccuracyOffice, RaySurfaceRecallByScale) {
+  auto file = config::load_scenario(std::string(PARALLAX_SOURCE_DIR) + "/deploy/scenarios/office.pbtxt");
+  constexpr int kBins = 4;
+  const std::array<double, kBins + 1> edges{0, 0.35, 0.5, 0.7, 1e9};
+  struct Bin {
+    std::array<int, 2> correct{}, wrong{};
+    std::array<std::array<int, kMatchStatusCount>, 2> status{};
+    int eligible = 0, axis_at_truth = 0, either_at_truth = 0;
+  };
+  std::array<Bin, kBins> bins{};
+  coop::CoopOptions off, on;
+  off.ncc.ray_surface = false;
+  on.ncc.ray_surface = true;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    file.scenario.seed = seed;
+    auto renderer = std::make_shared<const sim::Renderer>(file.scenario.world);
+    for (int frame : {60 * static_cast<int>(seed), 60 * static_cast<int>(seed) + 300}) {
+      const test::SimPair p = office_pair(file.scenario, renderer, frame, seed * 1000 + frame);
+      sim::AgentSimulator rsim(file.scenario, test::find_agent(file.scenario, AgentRole::kRobot), renderer);
+      const cv::Mat depth1 = rsim.frame(frame).depth;
+      const geometry::Camera cam1(p.robot.intrinsics), cam2(p.human.intrinsics);
+      const geometry::SE3 T_h_r = p.T_w_human_true.inverse() * p.robot.pose.T_w_c;
+      // True image-1 → image-2 map: central differences over ±3 px through the exact depths.
+      auto true_map = [&](const Vec2& uv1, Mat2& A) {
+        auto through = [&](const Vec2& q, Vec2& out) {
+          const float z = depth1.at<float>(static_cast<int>(std::lround(q.y())), static_cast<int>(std::lround(q.x())));
+          Vec3 r;
+          return z > 0 && cam1.unproject(q, r) && cam2.project(T_h_r * Vec3(double(z) * r), out);
+        };
+        Vec2 px, mx, py, my;
+        if (!through(uv1 + Vec2(3, 0), px) || !through(uv1 - Vec2(3, 0), mx) || !through(uv1 + Vec2(0, 3), py) ||
+            !through(uv1 - Vec2(0, 3), my))
+          return false;
+        A.col(0) = (px - mx) / 6.0;
+        A.col(1) = (py - my) / 6.0;
+        return A.determinant() > 0;
+      };
+      std::array<LandmarkUpdate, 2> u{coop::initialize(p.robot, p.human, off), coop::initialize(p.robot, p.human, on)};
+      const int border = coop::ncc_border(on.ncc.window);
+      for (std::size_t i = 0; i < p.robot.features.size(); ++i) {
+        const auto& t = p.truth[i];
+        const auto& f = p.robot.features[i];
+        Mat2 A_true;
+        if (!(t.visible2 && t.parallax_rad >= on.min_parallax_rad) || !true_map(f.uv, A_true)) continue;
+        const double s = coop::map_scale(A_true);
+        int b = 0;
+        while (b < kBins - 1 && !(s < edges[static_cast<std::size_t>(b + 1)])) ++b;
+        Bin& B = bins[static_cast<std::size_t>(b)];
+        ++B.eligible;
+        for (int k = 0; k < 2; ++k) {
+          const auto& m = u[static_cast<std::size_t>(k)].matches[i];
+          B.status[static_cast<std::size_t>(k)][static_cast<std::size_t>(m.status)]++;
+          if (m.status != MatchStatus::kInitialized) continue;
+          const bool ok = (m.uv_second - t.uv2).norm() <= 2.0;
+          B.correct[static_cast<std::size_t>(k)] += ok;
+          B.wrong[static_cast<std::size_t>(k)] += !ok;
+        }
+        const double z1 = (p.robot.pose.T_w_c.inverse() * t.p_w).z();
+        const int x = static_cast<int>(std::lround(t.uv2.x())), y = static_cast<int>(std::lround(t.uv2.y()));
+        if (x < border || y < border || x >= 640 - border || y >= 480 - border) continue;
+        double best = -1, axis = -1;
+        for (coop::SurfaceFacing facing : {coop::SurfaceFacing::kAxis, coop::SurfaceFacing::kRay}) {
+          const auto A = coop::predict_local_map(f.uv, z1, cam1, cam2, T_h_r, facing);
+          coop::WarpedTemplate w;
+          if (!A || !coop::warp_template(f, *A, on.ncc.window, on.ncc.min_pixels, on.ncc.half_scale_below, w)) continue;
+          const double z = coop::zncc_at(w, p.human.image, x, y);
+          if (facing == coop::SurfaceFacing::kAxis) axis = z;
+          best = std::max(best, z);
+        }
+        B.axis_at_truth += axis >= on.ncc.min_ncc;
+        B.either_at_truth += best >= on.ncc.min_ncc;
+      }
+    }
+  }
+  int small = 0, small_off = 0, small_on = 0, axis_total = 0, either_total = 0;
+  for (int b = 0; b < kBins; ++b) {
+    const Bin& B = bins[static_cast<std::size_t>(b)];
+    std::printf(
+        "[ office ] scale [%.2f, %.2f): %d eligible; true pixel within the threshold: axis %d, axis or ray %d\n",
+        edges[static_cast<std::size_t>(b)], std::min(edges[static_cast<std::size_t>(b + 1)], 99.0), B.eligible,
+        B.axis_at_truth, B.either_at_truth);
+    for (int k = 0; k < 2; ++k) {
+      std::printf("    %-9s correct %3d (recall %5.1f %%), wrong %d; statuses:", k ? "axis+ray" : "axis",
+                  B.correct[static_cast<std::size_t>(k)],
+                  B.eligible ? 100.0 * B.correct[static_cast<std::size_t>(k)] / B.eligible : 0.0,
+                  B.wrong[static_cast<std::size_t>(k)]);
+      for (int st = 0; st < kMatchStatusCount; ++st) {
+        const int n = B.status[static_cast<std::size_t>(k)][static_cast<std::size_t>(st)];
+        if (n) std::printf(" %s=%d", to_string(static_cast<MatchStatus>(st)), n);
+      }
+      std::printf("\n");
+    }
+    if (b < 2) small += B.eligible, small_off += B.correct[0], small_on += B.correct[1];
+    axis_total += B.axis_at_truth;
+    either_total += B.either_at_truth;
+  }
+  ASSERT_GE(small, 200);  // a third of the eligible features are seen at under half the robot's scale
+  EXPECT_GE(small_on, 1.2 * small_off);
+  EXPECT_GE(either_total, 1.1 * axis_total);
+}
+
+// With the ray-facing surface hypothesis (PatchNccOptions::ray_surface) the office pairs meet
+// the issue's targets (precision ≥ 98 %, recall ≥ 70 %); measured 99.5 % / 74.5 %.
+TEST(AccuracyOffice, RaySurfaceMeetsTheIssueTargets) {
+  coop::CoopOptions o;
+  o.ncc.ray_surface = true;
+  const OfficeResult r = run_office(o);
+  EXPECT_GE(r.precision, 0.98);
+  EXPECT_GE(r.recall, 0.70);
 }

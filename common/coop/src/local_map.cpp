@@ -7,16 +7,31 @@
 namespace parallax::coop {
 
 std::optional<Mat2> predict_local_map(const Vec2& uv1, double z, const geometry::Camera& cam1,
-                                      const geometry::Camera& cam2, const geometry::SE3& T_c2_c1) {
+                                      const geometry::Camera& cam2, const geometry::SE3& T_c2_c1,
+                                      SurfaceFacing facing) {
   constexpr double kStep = 2.0;  // px
   Vec3 r0, rx, ry;
   if (!(z > 0) || !cam1.unproject(uv1, r0) || !cam1.unproject(uv1 + Vec2(kStep, 0), rx) ||
       !cam1.unproject(uv1 + Vec2(0, kStep), ry)) {
     return std::nullopt;
   }
+  // The plane through P = z·r0 with normal n: the optical axis (z = const, r = (x, y, 1) meets
+  // it at λ = z), or the ray, n = r0/‖r0‖ (λ = (n·P)/(n·r) = z·(r0·r0)/(r0·r)).
+  const Vec3 P = z * r0;
+  auto on_plane = [&](const Vec3& r, Vec3& X) {
+    if (facing == SurfaceFacing::kAxis) {
+      X = z * r;
+      return true;
+    }
+    const double den = r0.dot(r);
+    if (!(den > 0)) return false;
+    X = (z * r0.squaredNorm() / den) * r;
+    return true;
+  };
+  Vec3 Px, Py;
+  if (!on_plane(rx, Px) || !on_plane(ry, Py)) return std::nullopt;
   Vec2 a, bx, by;
-  if (!cam2.project(T_c2_c1 * Vec3(z * r0), a) || !cam2.project(T_c2_c1 * Vec3(z * rx), bx) ||
-      !cam2.project(T_c2_c1 * Vec3(z * ry), by)) {
+  if (!cam2.project(T_c2_c1 * P, a) || !cam2.project(T_c2_c1 * Px, bx) || !cam2.project(T_c2_c1 * Py, by)) {
     return std::nullopt;
   }
   Mat2 A;
@@ -51,7 +66,9 @@ Stretches make_stretches(const SearchBand& band, const Vec2& uv1, const geometry
     const double s = s_near + (s_far - s_near) * (k + 0.5) / n;
     st.depth = s > 1e-9 ? 1.0 / s : 1e9;
     const Vec3 P_w = band.ray.at(st.depth);
-    st.map = predict_local_map(uv1, (T_c1_w * P_w).z(), cam1, cam2, T_c2_c1);
+    const double z_c1 = (T_c1_w * P_w).z();
+    st.map = predict_local_map(uv1, z_c1, cam1, cam2, T_c2_c1, SurfaceFacing::kAxis);
+    st.map_ray = predict_local_map(uv1, z_c1, cam1, cam2, T_c2_c1, SurfaceFacing::kRay);
     if (!cam2.project(T_c2_w * P_w, st.centre)) st.centre = Vec2::Constant(1e18);
   }
   out.index();

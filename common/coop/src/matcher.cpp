@@ -150,7 +150,8 @@ MatchStatus FeatureMatcher::accept(const KeyframeFeature& f, const PreparedView&
     std::vector<Aligned> cands;
     for (int i : u.ranked) {
       const auto k = static_cast<std::size_t>(costs_.stretch[static_cast<std::size_t>(i)]);
-      const std::optional<Mat2>& A = stretches.stretches[k].map;
+      std::optional<Mat2> A = scorer_->map_at(static_cast<int>(k), px[static_cast<std::size_t>(i)]);
+      if (!A) A = stretches.stretches[k].map;
       const cv::Mat templ =
           A ? lk_template(f, *A, o_.lk.window, o_.ncc.min_pixels, o_.ncc.half_scale_below) : cv::Mat();
       Aligned a{i, align_lk(templ, view.image->gray, px[static_cast<std::size_t>(i)], o_.lk), 0.0};
@@ -176,8 +177,9 @@ MatchStatus FeatureMatcher::accept(const KeyframeFeature& f, const PreparedView&
     }
     uv2 = best->lk.uv;
   }
-  const std::optional<Mat2>& A =
-      stretches.stretches[static_cast<std::size_t>(costs_.stretch[static_cast<std::size_t>(chosen)])].map;
+  const int chosen_k = costs_.stretch[static_cast<std::size_t>(chosen)];
+  std::optional<Mat2> A = scorer_->map_at(chosen_k, px[static_cast<std::size_t>(chosen)]);
+  if (!A) A = stretches.stretches[static_cast<std::size_t>(chosen_k)].map;
   if (o_.back_match && !robot_image_.empty()) {
     const bool ok = A && back_match(f, view, uv2, *A);
     out.diag.back_match = ok ? 1 : 0;

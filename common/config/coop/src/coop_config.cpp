@@ -85,6 +85,7 @@ coop::CoopOptions coop_options_from_proto(const proto::CoopConfig& c, const std:
   o.ncc.uniqueness_ratio = c.ncc().uniqueness_ratio();
   o.ncc.half_scale_below = c.ncc().half_scale_below();
   o.ncc.coarse_margin = c.ncc().coarse_margin();
+  o.ncc.ray_surface = c.ncc().ray_surface();
   o.sift.keypoint_size = c.sift().keypoint_size();
   o.sift.max_distance = c.sift().max_distance();
   o.sift.uniqueness_ratio = c.sift().uniqueness_ratio();
@@ -170,6 +171,7 @@ proto::CoopConfig to_proto(const coop::CoopOptions& o) {
   n->set_uniqueness_ratio(o.ncc.uniqueness_ratio);
   n->set_half_scale_below(o.ncc.half_scale_below);
   n->set_coarse_margin(o.ncc.coarse_margin);
+  n->set_ray_surface(o.ncc.ray_surface);
   auto* s = c.mutable_sift();
   s->set_keypoint_size(o.sift.keypoint_size);
   s->set_max_distance(o.sift.max_distance);

@@ -46,11 +46,12 @@ class PatchNccScorer final : public Scorer {
   double border() const override { return ncc_border(o_.ncc.window); }
   Mat2 map(int k) const override { return templates_[static_cast<std::size_t>(k)].map; }
   cv::Mat template_of(int k) const override;
+  std::optional<Mat2> map_at(int k, const Vec2& px) const override;
 
  private:
   const CoopOptions& o_;
   const ViewImage* image_ = nullptr;
-  std::vector<WarpedTemplate> templates_;
+  std::vector<WarpedTemplate> templates_, templates_ray_;  ///< per stretch: axis- and ray-facing surface
 };
 
 class SiftScorer final : public Scorer {

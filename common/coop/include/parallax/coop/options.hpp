@@ -45,6 +45,13 @@ struct PatchNccOptions {
   /// below this factor (√|det A|): it is pre-filtered, the full-resolution one would alias.
   double half_scale_below = 0.6;
   double coarse_margin = 0.15;  ///< coarse pass: refine around costs ≤ limit + this
+  /// Two surface hypotheses per stretch (local_map.hpp, SurfaceFacing): the patch warped by the
+  /// map of a surface facing camera 1's axis and by that of one facing it along the ray; a
+  /// pixel's cost is the lower of the two, and the alignment and back-match warp with the
+  /// template that correlates better there. false (default): the axis-facing map only. Office
+  /// pairs: recall 62.9 → 74.5 % at 99.3 → 99.5 % precision, but a few more wrong matches on
+  /// corridor, photo_walls and office with the reported pose (docs/results.md).
+  bool ray_surface = false;
 };
 
 /// SIFT scorer (ScorerKind::kSift).

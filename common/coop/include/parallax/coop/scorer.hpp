@@ -45,6 +45,13 @@ class Scorer {
     (void)k;
     return {};
   }
+  /// The full-resolution local map the verification should warp the robot's patch with at
+  /// integer pixel px of stretch k: the surface hypothesis that scores px best (a scorer with
+  /// several); std::nullopt: the stretch's map (Stretch::map).
+  virtual std::optional<Mat2> map_at(int k, const Vec2& px) const {
+    (void)k, (void)px;
+    return std::nullopt;
+  }
 };
 
 /// The scorer of options.scorer (BRIEF uses `brief`, which must outlive it).
