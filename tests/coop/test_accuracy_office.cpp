@@ -155,11 +155,16 @@ TEST(AccuracyOffice, SearchSpaceAndOrbComparison) {
 
 // The matcher's targets on the office pairs (5 seeds × 2, true human pose): precision ≥ 98 % at
 // recall ≥ 70 %, with the default matcher (warped-patch ZNCC + Lucas–Kanade verification).
-// NOT met yet: precision 99.3 %, recall 62.9 % (docs/matching.md). A third of the eligible
-// features are seen by the human at less than a third of the robot's scale (√|det A| < 0.35),
-// where a 15 px window of image 2 covers ~50 px of the robot's neighbourhood; their recall is
-// ~45 % against ~80 % above 0.7. Disabled so the suite stays green; run with
-// --gtest_also_run_disabled_tests.
+// NOT met yet by the default: precision 99.3 %, recall 62.9 % (docs/matching.md). Measured by
+// the scale at which the human sees a feature (RaySurfaceRecallByScale, true local maps): recall
+// 58.5 % below √|det A| = 0.35, 42.5 % in [0.35, 0.5), 69.7 % in [0.5, 0.7), 72.7 % above; the
+// losses are mostly `unverified` with a best candidate that is not the true pixel, because the
+// fronto-parallel local map is wrong there: at the true pixel and depth it reaches ZNCC ≥ 0.5
+// for 122 of 207 features below 0.35 (the true map: 203). With the ray-facing surface
+// hypothesis (ncc.ray_surface) the targets are met, 99.5 % / 74.5 %
+// (RaySurfaceMeetsTheIssueTargets), but it is not the default: it costs precision on corridor
+// (98.1 → 97.1 %), photo_walls (98.2 → 97.9 %) and office with the reported pose (100 → 99.7 %).
+// Disabled so the suite stays green; run with --gtest_also_run_disabled_tests.
 TEST(AccuracyOffice, DISABLED_IssueTargets) {
   const OfficeResult r = run_office();
   EXPECT_GE(r.precision, 0.98);
