@@ -135,6 +135,16 @@ int HumanNode::run() {
                                    ": not acknowledged by the matched readers within 5 s");
         }
         ++keyframes_sent_;
+        // The live viewer draws the camera at its latest keyframe (status: pose, camera, paths).
+        auto& st = status_.status();
+        st.pose = kf.pose;
+        st.true_pose = frame->T_w_c;
+        st.camera = intrinsics;
+        path_.push(kf.pose.T_w_c.translation().cast<float>());
+        truth_complete_ = truth_complete_ && frame->T_w_c.has_value();
+        if (truth_complete_) true_path_.push(frame->T_w_c->translation().cast<float>());
+        st.path = path_.points();
+        st.true_path = truth_complete_ ? true_path_.points() : std::vector<Eigen::Vector3f>{};
         if (keyframes_csv_.is_open()) {
           keyframes_csv_ << kf.seq << ',' << dataset::format_stamp(kf.stamp) << '\n';
           keyframes_csv_.flush();

@@ -23,6 +23,7 @@
 #include "parallax/dataset/frame_source.hpp"
 #include "parallax/dds/convert.hpp"
 #include "parallax/dds/entity.hpp"
+#include "parallax/types/decimated_path.hpp"
 
 namespace parallax::human {
 
@@ -71,6 +72,10 @@ class HumanNode {
   std::int64_t skipped_ = 0;  ///< unreadable frames (dataset::next_readable)
   std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
   std::optional<TimestampNs> stamp0_, last_reported_;
+  /// Camera centres of the keyframes (as reported; true while every keyframe had truth),
+  /// for the status (the live viewer).
+  DecimatedPath<Eigen::Vector3f> path_{512}, true_path_{512};
+  bool truth_complete_ = true;
 };
 
 }  // namespace parallax::human

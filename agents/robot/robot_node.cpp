@@ -224,6 +224,10 @@ int RobotNode::run() {
       continue;
     }
     maybe_publish_keyframe(stats.frame, *frame);
+    path_.push(slam_.state().r().cast<float>());
+    truth_complete_ = truth_complete_ && frame->T_w_c.has_value();
+    last_true_pose_ = frame->T_w_c;
+    if (truth_complete_) true_path_.push(frame->T_w_c->translation().cast<float>());
 
     ++fps_frames;
     const auto now = std::chrono::steady_clock::now();
@@ -240,6 +244,7 @@ int RobotNode::run() {
     st.messages_rejected = updates_rejected_ + updates_foreign_ + frames_rejected_;
     st.bytes_sent = transport_ ? static_cast<long long>(transport_->keyframe_writer.bytes_written()) : 0;
     status_->extra()["fps"] = fps;
+    if (transport_ && status_->due()) fill_view_status();
     status_->publish();
   }
   if (frames == 0 && frames_skipped_ > 0)
@@ -254,6 +259,7 @@ int RobotNode::run() {
   apply_parked(frames, true);  // the last keyframes' updates count too
   if (recorder_) recorder_->write(slam_, run_summary(), node_metrics());
 
+  if (transport_) fill_view_status();
   status_->status().state = "finished";
   status_->publish(true);
   log().info("robot {}: {} frames in {:.1f} s, {} keyframes sent, {} updates applied ({} features)", options_.id,
@@ -299,6 +305,25 @@ nlohmann::json RobotNode::node_metrics() const {
   for (const auto& [seq, at] : applied_log_) j["updates_log"].push_back({{"keyframe_seq", seq}, {"frame", at}});
   j["latency"] = agent::summarize(latency_ms_);
   return j;
+}
+
+void RobotNode::fill_view_status() {
+  auto& st = status_->status();
+  st.camera = source_->camera().intrinsics;
+  if (!slam_.initialized()) return;
+  st.pose = slam_.pose();
+  st.true_pose = last_true_pose_;
+  st.path = path_.points();
+  st.true_path = truth_complete_ ? true_path_.points() : std::vector<Eigen::Vector3f>{};
+  const auto& state = slam_.state();
+  st.landmarks.clear();
+  st.landmarks.reserve(static_cast<std::size_t>(state.feature_count()));
+  for (int i = 0; i < state.feature_count(); ++i) {
+    const Vec3 p = state.point(i);
+    if (!p.allFinite()) continue;
+    const FeatureId id = state.features()[static_cast<std::size_t>(i)].id;
+    st.landmarks.push_back(LandmarkSummary{id, p.cast<float>(), slam_.has_cooperative_information(id)});
+  }
 }
 
 void RobotNode::maybe_write_metrics() {

@@ -25,6 +25,7 @@
 #include "parallax/dds/entity.hpp"
 #include "parallax/slam/mono_slam.hpp"
 #include "parallax/slam/recorder.hpp"
+#include "parallax/types/decimated_path.hpp"
 
 namespace parallax::robot {
 
@@ -63,6 +64,8 @@ class RobotNode {
   nlohmann::json node_metrics() const;
   /// Rewrites metrics.json (atomically) every agent::kMetricsPeriod: a kill leaves the last one.
   void maybe_write_metrics();
+  /// The live viewer's members of the status (pose, paths, landmarks), from the filter now.
+  void fill_view_status();
 
   NodeOptions options_;
   std::unique_ptr<dataset::FrameSource> source_;
@@ -100,6 +103,12 @@ class RobotNode {
   long long features_initialized_ = 0, coop_features_applied_ = 0;
   long long keyframes_sent_ = 0, waits_timed_out_ = 0;
   std::map<std::string, long long> rejected_;
+  /// Camera centres of the accepted frames (estimated; true while every frame had truth),
+  /// decimated to kViewPathPoints for the status (the live viewer).
+  static constexpr std::size_t kViewPathPoints = 512;
+  DecimatedPath<Eigen::Vector3f> path_{kViewPathPoints}, true_path_{kViewPathPoints};
+  bool truth_complete_ = true;
+  std::optional<geometry::SE3> last_true_pose_;
 };
 
 }  // namespace parallax::robot

@@ -177,6 +177,90 @@ TEST(Convert, AgentStatusRoundTrip) {
   EXPECT_EQ(r.bytes_sent, s.bytes_sent);
 }
 
+/// A status with the live viewer's members filled (pose, truth, camera, paths, landmarks).
+AgentStatus viewer_status() {
+  AgentStatus s = test::make_status();
+  s.role = AgentRole::kRobot;
+  s.pose = test::make_robot_keyframe(3, 4).pose;
+  s.true_pose = geometry::SE3(Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ())), Vec3(1.0, -2.0, 0.25));
+  s.camera = test::make_robot_keyframe(3, 4).intrinsics;
+  for (int i = 0; i < 5; ++i) {
+    s.path.emplace_back(0.1f * static_cast<float>(i), 1.0f, 0.3f);
+    s.true_path.emplace_back(0.1f * static_cast<float>(i), 1.01f, 0.3f);
+  }
+  s.landmarks = {LandmarkSummary{11, Eigen::Vector3f(1.5f, 2.5f, 0.125f), true},
+                 LandmarkSummary{12, Eigen::Vector3f(-1.0f, 0.5f, 2.0f), false}};
+  return s;
+}
+
+TEST(Convert, AgentStatusViewerMembersRoundTrip) {
+  const AgentStatus s = viewer_status();
+  const auto back = from_msg(*to_msg(s));
+  ASSERT_TRUE(back.ok()) << back.reason();
+  const AgentStatus& r = back.value();
+  ASSERT_TRUE(r.pose && r.true_pose && r.camera);
+  EXPECT_TRUE(r.pose->T_w_c.matrix() == s.pose->T_w_c.matrix());
+  EXPECT_TRUE(r.pose->cov == s.pose->cov);
+  EXPECT_TRUE(r.true_pose->matrix() == s.true_pose->matrix());
+  EXPECT_EQ(r.camera->width, s.camera->width);
+  EXPECT_EQ(r.camera->fx, s.camera->fx);
+  EXPECT_EQ(r.path, s.path);
+  EXPECT_EQ(r.true_path, s.true_path);
+  ASSERT_EQ(r.landmarks.size(), 2u);
+  EXPECT_EQ(r.landmarks[0].id, 11);
+  EXPECT_EQ(r.landmarks[0].p_w, s.landmarks[0].p_w);
+  EXPECT_TRUE(r.landmarks[0].cooperative);
+  EXPECT_FALSE(r.landmarks[1].cooperative);
+  // An agent that sends none of them (an older writer, the initializer): all empty.
+  const auto plain = from_msg(*to_msg(test::make_status()));
+  ASSERT_TRUE(plain.ok());
+  EXPECT_FALSE(plain.value().pose || plain.value().true_pose || plain.value().camera);
+  EXPECT_TRUE(plain.value().path.empty() && plain.value().landmarks.empty());
+}
+
+TEST(MalformedAgentStatus, ViewerMembers) {
+  {
+    auto msg = to_msg(viewer_status());
+    msg->path._buffer[3].p[1] = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THAT(from_msg(*msg).reason(), HasSubstr("path[3].p[1] is not finite"));
+  }
+  {
+    auto msg = to_msg(viewer_status());
+    msg->landmarks._buffer[1].id = msg->landmarks._buffer[0].id;
+    EXPECT_THAT(from_msg(*msg).reason(), HasSubstr("landmarks: duplicated id 11"));
+  }
+  {
+    auto msg = to_msg(viewer_status());
+    msg->landmarks._buffer[0].p_w[2] = std::numeric_limits<float>::infinity();
+    EXPECT_THAT(from_msg(*msg).reason(), HasSubstr("landmarks[0].p_w[2] is not finite"));
+  }
+  {
+    auto msg = to_msg(viewer_status());
+    msg->true_path._length = 2;
+    EXPECT_THAT(from_msg(*msg).reason(), HasSubstr("true_path: 2 points for 5 in path"));
+  }
+  {
+    auto msg = to_msg(viewer_status());
+    msg->pose.orientation[0] = 2.0;
+    EXPECT_THAT(from_msg(*msg).reason(), HasSubstr("pose.orientation: not a unit quaternion"));
+  }
+  {
+    auto msg = to_msg(viewer_status());
+    msg->camera.fx = -1.0;
+    EXPECT_THAT(from_msg(*msg).reason(), HasSubstr("camera"));
+  }
+  {
+    auto msg = to_msg(viewer_status());
+    msg->path._length = static_cast<uint32_t>(kMaxPathPoints + 1);
+    msg->path._maximum = msg->path._length;  // claims more than it holds: the limit comes first
+    EXPECT_THAT(from_msg(*msg).reason(), HasSubstr("over the limit of 4096"));
+    msg->path._length = msg->path._maximum = 5;
+  }
+  auto s = viewer_status();
+  s.true_path.pop_back();
+  EXPECT_THROW(to_msg(s), std::invalid_argument);
+}
+
 TEST(Convert, ToMsgRefusesWhatCannotGoOnTheWire) {
   auto kf = test::make_human_keyframe(7);
   kf.image = cv::Mat(480, 640, CV_8UC3, cv::Scalar(1, 2, 3));

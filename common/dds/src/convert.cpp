@@ -674,6 +674,27 @@ Owned<parallax_AgentStatus> to_msg(const AgentStatus& s) {
   m.updates_applied = s.updates_applied;
   m.messages_rejected = s.messages_rejected;
   m.bytes_sent = s.bytes_sent;
+  m.has_pose = s.pose.has_value();
+  if (s.pose) put_pose(*s.pose, m.pose);
+  m.has_true_pose = s.true_pose.has_value();
+  if (s.true_pose) put_pose(PoseWithCovariance{*s.true_pose, Mat6::Zero()}, m.true_pose);
+  if (s.camera) put_intrinsics(*s.camera, m.camera);
+  if (!s.true_path.empty() && s.true_path.size() != s.path.size())
+    throw std::invalid_argument("AgentStatus.true_path: " + std::to_string(s.true_path.size()) + " points for " +
+                                std::to_string(s.path.size()) + " in path");
+  auto put_path = [](const std::vector<Eigen::Vector3f>& path, auto& seq) {
+    auto* dst = alloc_seq(seq, path.size());
+    for (std::size_t i = 0; i < path.size(); ++i)
+      for (int k = 0; k < 3; ++k) dst[i].p[k] = path[i][k];
+  };
+  put_path(s.path, m.path);
+  put_path(s.true_path, m.true_path);
+  auto* lm = alloc_seq(m.landmarks, s.landmarks.size());
+  for (std::size_t i = 0; i < s.landmarks.size(); ++i) {
+    lm[i].id = s.landmarks[i].id;
+    for (int k = 0; k < 3; ++k) lm[i].p_w[k] = s.landmarks[i].p_w[k];
+    lm[i].cooperative = s.landmarks[i].cooperative;
+  }
   return out;
 }
 
@@ -698,6 +719,44 @@ Decoded<AgentStatus> from_msg(const parallax_AgentStatus& m) {
     s.updates_applied = m.updates_applied;
     s.messages_rejected = m.messages_rejected;
     s.bytes_sent = m.bytes_sent;
+    if (m.has_pose) s.pose = get_pose(m.pose, root("pose"));
+    if (m.has_true_pose) s.true_pose = get_pose(m.true_pose, root("true_pose")).T_w_c;
+    if (m.camera.width != 0 || m.camera.height != 0) s.camera = get_intrinsics(m.camera, root("camera"));
+    auto get_path = [](const auto& seq, const Where& field) {
+      check_seq(seq, field, kMaxPathPoints);
+      std::vector<Eigen::Vector3f> path;
+      path.reserve(seq._length);
+      for (uint32_t i = 0; i < seq._length; ++i) {
+        const float* p = seq._buffer[i].p;
+        for (int k = 0; k < 3; ++k)
+          if (!std::isfinite(p[k]))
+            reject(field.at(i).str() + ".p[" + std::to_string(k) + "] is not finite (" + std::to_string(p[k]) + ")");
+        path.emplace_back(p[0], p[1], p[2]);
+      }
+      return path;
+    };
+    s.path = get_path(m.path, root("path"));
+    s.true_path = get_path(m.true_path, root("true_path"));
+    if (!s.true_path.empty() && s.true_path.size() != s.path.size())
+      reject("true_path: " + std::to_string(s.true_path.size()) + " points for " + std::to_string(s.path.size()) +
+             " in path (expected 0 or as many)");
+    const Where landmarks = root("landmarks");
+    check_seq(m.landmarks, landmarks, kMaxFeatures);
+    s.landmarks.reserve(m.landmarks._length);
+    std::vector<FeatureId> ids;
+    ids.reserve(m.landmarks._length);
+    for (uint32_t i = 0; i < m.landmarks._length; ++i) {
+      const parallax_LandmarkSummary& l = m.landmarks._buffer[i];
+      for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(l.p_w[k]))
+          reject(landmarks.at(i).str() + ".p_w[" + std::to_string(k) + "] is not finite (" + std::to_string(l.p_w[k]) +
+                 ")");
+      s.landmarks.push_back(LandmarkSummary{l.id, Eigen::Vector3f(l.p_w[0], l.p_w[1], l.p_w[2]), l.cooperative});
+      ids.push_back(l.id);
+    }
+    std::sort(ids.begin(), ids.end());
+    if (const auto dup = std::adjacent_find(ids.begin(), ids.end()); dup != ids.end())
+      reject("landmarks: duplicated id " + std::to_string(*dup));
     return s;
   });
 }

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "parallax/dds/entity.hpp"
+#include "parallax/dds/topics.hpp"
 #include "parallax/dds/wire.hpp"
 #include "parallax/types/keyframe.hpp"
 
@@ -33,6 +34,9 @@ class StatusReporter {
   /// Extra fields for the JSON line only (e.g. total_frames, fps).
   nlohmann::json& extra() { return extra_; }
 
+  /// Will the next publish() send (kStatusPeriod passed since the last one)? Lets an agent
+  /// fill the costly members (the viewer's path and landmarks) only for the samples sent.
+  bool due() const { return std::chrono::steady_clock::now() - last_ >= dds::kStatusPeriod; }
   /// Publishes if at least `period` passed since the last publish (or `force`).
   void publish(bool force = false);
 

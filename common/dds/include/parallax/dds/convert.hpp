@@ -18,7 +18,11 @@
 ///  * invalid intrinsics (CameraIntrinsics::validate());
 ///  * images: size ≠ the intrinsics' width × height, RAW bytes ≠ width × height, PNG/JPEG
 ///    that does not decode to an 8-bit single-channel image of the declared size;
-///  * anything over the limits below (kMaxImageSide, kMaxImageBytes, kMaxFeatures, kMaxViews),
+///  * AgentStatus (viewer members): a true path that is neither empty nor as long as the path;
+///    NaN/Inf in a path point or landmark; duplicated landmark ids; a camera with only one
+///    of width and height 0;
+///  * anything over the limits below (kMaxImageSide, kMaxImageBytes, kMaxFeatures (also the
+///    landmarks of an AgentStatus), kMaxViews, kMaxPathPoints),
 ///    an encoded image's header checked before it is decoded;
 ///  * duplicated feature ids; a landmark match whose view_index is outside [-1, views) or
 ///    that is initialized without a view.
@@ -43,6 +47,7 @@ inline constexpr int kMaxImageSide = 4096;                ///< intrinsics width 
 inline constexpr std::size_t kMaxImageBytes = 32u << 20;  ///< an image's data, encoded or RAW
 inline constexpr std::size_t kMaxFeatures = 4096;         ///< per keyframe, matches per update
 inline constexpr std::size_t kMaxViews = 64;              ///< second views per landmark update
+inline constexpr std::size_t kMaxPathPoints = 4096;       ///< AgentStatus path and true_path
 
 /// A decoded domain value, or the reason the wire sample was rejected.
 template <class T>

@@ -124,6 +124,13 @@ struct LandmarkUpdate {
   std::vector<LandmarkMatch> matches;
 };
 
+/// One landmark of a robot's map for the live viewer (AgentStatus::landmarks).
+struct LandmarkSummary {
+  FeatureId id = 0;
+  Eigen::Vector3f p_w = Eigen::Vector3f::Zero();  ///< [m], world frame
+  bool cooperative = false;                       ///< holds a cooperative update
+};
+
 struct AgentStatus {
   AgentId agent_id = 0;
   AgentRole role = AgentRole::kRobot;
@@ -136,6 +143,13 @@ struct AgentStatus {
   std::int64_t updates_applied = 0;
   std::int64_t messages_rejected = 0;
   std::int64_t bytes_sent = 0;
+  // What the live viewer draws (docs/viewer.md); empty for agents that have none.
+  std::optional<PoseWithCovariance> pose;  ///< estimated T_w_c (robot), latest keyframe's (human)
+  std::optional<geometry::SE3> true_pose;  ///< ground truth at the same frame
+  std::optional<geometry::CameraIntrinsics> camera;
+  std::vector<Eigen::Vector3f> path;       ///< estimated camera centres, oldest first, decimated
+  std::vector<Eigen::Vector3f> true_path;  ///< true camera centres of the same frames, or empty
+  std::vector<LandmarkSummary> landmarks;  ///< the features in the state
 };
 
 }  // namespace parallax
