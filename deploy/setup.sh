@@ -13,6 +13,7 @@ PACKAGES=(
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libyaml-cpp-dev  # EuRoC sensor.yaml
   libsqlite3-dev  # recordings (parallax record / replay)
+  libboost-dev libjs-three  # the live viewer (parallax view): Boost.Beast; three.js served from /usr/share/javascript/three
   iproute2 procps
   clang-format
   # libFuzzer targets (deploy/fuzz.sh): clang++-14 and its runtimes (libFuzzer, ASan, UBSan)

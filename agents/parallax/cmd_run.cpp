@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -63,7 +64,43 @@ struct RunArgs {
   std::string image_encoding = "raw";
   std::string log_level = "info";
   std::string record;  ///< recording file (parallax record), empty: none
+  bool view = false;   ///< start the live viewer (parallax-view) with the run
+  int view_port = 8090;
 };
+
+/// parallax-view on the run's domain (127.0.0.1:view_port), started before any agent;
+/// returns its URL once it listens. ConfigError (its own message: a port in use) when it
+/// exits at start.
+std::string start_viewer(ProcessGroup& group, const RunArgs& args, const LaunchPlan& plan, std::size_t& index) {
+  const auto log_path = plan.run_dir / "viewer.log";
+  index = group.spawn(ChildSpec{
+      "viewer",
+      {(agent_bin_dir() / "parallax-view").string(), "--domain", std::to_string(plan.domain), "--port",
+       std::to_string(args.view_port), "--address", "127.0.0.1", "--status-stdout", "--log-level", args.log_level},
+      log_path.string()});
+  std::string url;
+  bool exited = false;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (url.empty() && !exited && std::chrono::steady_clock::now() < end) {
+    group.poll(
+        std::chrono::milliseconds(100),
+        [&](std::size_t gi, const std::string& line) {
+          if (gi != index) return;
+          const auto j = nlohmann::json::parse(line, nullptr, false);
+          if (j.is_object() && j.contains("url") && j["url"].is_string()) url = j["url"].get<std::string>();
+        },
+        [&](std::size_t gi, int) {
+          if (gi == index) exited = true;
+        });
+  }
+  if (url.empty()) {
+    group.terminate_all();
+    std::string why = last_log_line(log_path);
+    if (why.rfind("error: ", 0) == 0) why = why.substr(7);
+    throw ConfigError("--view", "the viewer did not start: " + why);
+  }
+  return url;
+}
 
 /// `parallax record` on the run's domain, started before any agent; true once it records.
 bool start_recorder(ProcessGroup& group, const RunArgs& args, const LaunchPlan& plan, std::size_t& index) {
@@ -157,6 +194,17 @@ int run_launcher(const RunArgs& args) {
     }
     next_spawn = recorder + 1;
   }
+  // The viewer next: it follows the run from its first status sample.
+  std::size_t viewer = SIZE_MAX;
+  bool viewer_stopping = false;
+  std::string viewer_run;  // the run's state as the viewer last reported it
+  std::optional<std::chrono::steady_clock::time_point> agents_gone_at, viewer_ended_at;
+  if (args.view) {
+    const std::string url = start_viewer(group, args, plan, viewer);
+    manifest["viewer_url"] = url;
+    std::cerr << "parallax run: live view at " << url << "\n";
+    next_spawn = viewer + 1;
+  }
   auto spawn_next_stage = [&](AgentStage stage) {
     for (std::size_t i = 0; i < plan.agents.size(); ++i) {
       if (plan.agents[i].stage == stage && !started[i]) {
@@ -196,6 +244,11 @@ int run_launcher(const RunArgs& args) {
   bool aborting = false;
 
   auto on_line = [&](std::size_t gi, const std::string& line) {
+    if (gi == viewer && viewer != SIZE_MAX) {
+      const auto j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_object() && j.contains("run") && j["run"].is_string()) viewer_run = j["run"].get<std::string>();
+      return;
+    }
     const std::size_t i = plan_index_of(gi);
     if (i == SIZE_MAX) return;
     auto j = nlohmann::json::parse(line, nullptr, false);
@@ -208,6 +261,13 @@ int run_launcher(const RunArgs& args) {
       if (!recorder_stopping || (code != 0 && code != 128 + SIGTERM)) {
         ++failures;
         log().error("the recorder exited with code {} (log: {})", code, (plan.run_dir / "recorder.log").string());
+      }
+      return;
+    }
+    if (gi == viewer && viewer != SIZE_MAX) {
+      if (!viewer_stopping && !interrupted && !aborting) {
+        ++failures;
+        log().error("the viewer exited with code {} (log: {})", code, (plan.run_dir / "viewer.log").string());
       }
       return;
     }
@@ -271,6 +331,19 @@ int run_launcher(const RunArgs& args) {
         std::all_of(exit_codes.begin(), exit_codes.end(), [&](int c) { return c >= 0; })) {
       recorder_stopping = true;
       group.terminate(recorder);
+    }
+    // The viewer stops once every agent is gone and its pages were told the run ended (or 4 s
+    // after, should an agent's end not reach it).
+    if (viewer != SIZE_MAX && !viewer_stopping && (services_stopping || aborting || interrupted) &&
+        std::all_of(exit_codes.begin(), exit_codes.end(), [&](int c) { return c >= 0; })) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!agents_gone_at) agents_gone_at = now;
+      if (viewer_run == "ended" && !viewer_ended_at) viewer_ended_at = now;
+      if ((viewer_ended_at && now - *viewer_ended_at > std::chrono::milliseconds(600)) ||
+          now - *agents_gone_at > std::chrono::seconds(4)) {
+        viewer_stopping = true;
+        group.terminate(viewer);
+      }
     }
     if (!alive && (robots_started || interrupted)) break;
     if (!alive && !robots_started && failures > 0) break;
@@ -338,6 +411,11 @@ const CommandRegistrar kRun{Command{
       sub.add_flag("--no-eval", args->no_eval, "Do not evaluate the run folder at the end");
       sub.add_option("--record", args->record,
                      "Record every Parallax topic of the run into this file (parallax record; SQLite, rosbag2 layout)");
+      sub.add_flag("--view", args->view,
+                   "Start the live viewer (parallax view) with the run and print its URL (http://127.0.0.1:PORT/)");
+      sub.add_option("--view-port", args->view_port, "TCP port of the live viewer's page")
+          ->check(CLI::Range(1, 65535))
+          ->capture_default_str();
       return [args] { return run_launcher(*args); };
     }}};
 
