@@ -53,7 +53,7 @@ const CommandRegistrar kView{Command{
       sub.add_option("--port", a->port, "TCP port of the page")->check(CLI::Range(1, 65535))->capture_default_str();
       sub.add_option("--address", a->address, "Address to listen on (another than 127.0.0.1 exposes the page)")
           ->capture_default_str();
-      sub.add_option("--rate", a->rate, "State messages per second to each page, at most (0..10]")
+      sub.add_option("--rate", a->rate, "State messages per second to each page, at most (0.1 to 10)")
           ->check(CLI::Range(0.1, 10.0))
           ->capture_default_str();
       sub.add_option("--viewer-log-level", a->log_level, "Log level of the viewer")->capture_default_str();

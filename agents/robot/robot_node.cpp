@@ -224,10 +224,12 @@ int RobotNode::run() {
       continue;
     }
     maybe_publish_keyframe(stats.frame, *frame);
-    path_.push(slam_.state().r().cast<float>());
     truth_complete_ = truth_complete_ && frame->T_w_c.has_value();
     last_true_pose_ = frame->T_w_c;
-    if (truth_complete_) true_path_.push(frame->T_w_c->translation().cast<float>());
+    if (const Vec3 r = slam_.state().r(); r.allFinite()) {  // both paths in step: the same frames
+      path_.push(r.cast<float>());
+      if (truth_complete_) true_path_.push(frame->T_w_c->translation().cast<float>());
+    }
 
     ++fps_frames;
     const auto now = std::chrono::steady_clock::now();
@@ -311,7 +313,11 @@ void RobotNode::fill_view_status() {
   auto& st = status_->status();
   st.camera = source_->camera().intrinsics;
   if (!slam_.initialized()) return;
-  st.pose = slam_.pose();
+  // What a receiver would reject (a diverged filter) is left out, not sent.
+  const PoseWithCovariance pose = slam_.pose();
+  st.pose.reset();
+  if (pose.T_w_c.translation().allFinite() && pose.T_w_c.quaternion().coeffs().allFinite() && pose.cov.allFinite())
+    st.pose = pose;
   st.true_pose = last_true_pose_;
   st.path = path_.points();
   st.true_path = truth_complete_ ? true_path_.points() : std::vector<Eigen::Vector3f>{};

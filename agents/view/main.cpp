@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   app.add_option("--port", port, "TCP port of the web page")->check(CLI::Range(1, 65535))->capture_default_str();
   app.add_option("--address", o.address, "Address to listen on (another than 127.0.0.1 exposes the page)")
       ->capture_default_str();
-  app.add_option("--rate", o.max_rate_hz, "State messages per second to each page, at most (0..10]")
+  app.add_option("--rate", o.max_rate_hz, "State messages per second to each page, at most (0.1 to 10)")
+      ->check(CLI::Range(0.1, 10.0))
       ->capture_default_str();
   std::string three_dir = viewer::kDefaultThreeDir;
   app.add_option(

@@ -71,8 +71,8 @@ ViewNode::ViewNode(NodeOptions options, dds::ShutdownSignal& shutdown)
       shutdown_(shutdown),
       server_(view::ServerOptions{options_.address, options_.port},
               page_files(options_.three_dir.empty() ? std::filesystem::path(kDefaultThreeDir) : options_.three_dir)) {
-  if (!(options_.max_rate_hz > 0.0 && options_.max_rate_hz <= 10.0))
-    throw ConfigError("--rate", "must be in (0, 10] messages per second, got " + std::to_string(options_.max_rate_hz));
+  if (!(options_.max_rate_hz >= 0.1 && options_.max_rate_hz <= 10.0))
+    throw ConfigError("--rate", "must be 0.1 to 10 messages per second, got " + std::to_string(options_.max_rate_hz));
   transport_ = std::make_unique<Transport>(options_.domain);
 }
 

@@ -28,7 +28,7 @@ struct NodeOptions {
   int domain = 0;
   std::string address = "127.0.0.1";
   std::uint16_t port = 8090;
-  double max_rate_hz = 5.0;         ///< state messages per second to the page, at most (≤ 10)
+  double max_rate_hz = 5.0;         ///< state messages per second to the page, at most (0.1 to 10)
   std::filesystem::path three_dir;  ///< where three.min.js is (default: kDefaultThreeDir)
   bool status_stdout = false;       ///< one JSON line per change of the run's state (for `parallax run`)
 };
