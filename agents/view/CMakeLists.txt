@@ -1,6 +1,8 @@
 # parallax-view: the live viewer (a read-only DDS participant + the web page it serves).
 # The page's own files (web/) are compiled in; three.js comes from Debian's libjs-three.
 set(PARALLAX_THREE_DIR "/usr/share/javascript/three" CACHE PATH "Where Debian's libjs-three installs three.js")
+# Re-embedded whenever a page file changes (file(READ) alone is read at configure time only).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS web/index.html web/viewer.js)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html PARALLAX_VIEW_INDEX_HTML)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/web/viewer.js PARALLAX_VIEW_VIEWER_JS)
 configure_file(web_assets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp @ONLY)
