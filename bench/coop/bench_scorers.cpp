@@ -46,6 +46,7 @@ std::vector<Config> configs() {
     o.scorer = coop::ScorerKind::kBrief;
     o.lk.enabled = false;
     o.back_match = false;
+    o.ncc.ray_surface = false;  // only the +ray configuration adds the second surface
     set(o);
     c.push_back({std::move(name), o, bytes, std::move(note)});
   };
